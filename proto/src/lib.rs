@@ -1,0 +1,1 @@
+//! The wire contract shared by every MSTypography process (filled by the service issue).
