@@ -1,1 +1,15 @@
-//! MSTypography engine.
+//! The MSTypography engine: plain functions over plain data, no network, no database.
+//!
+//! Data flows through the modules in this order:
+//!
+//! - [`text`]: fonts, shaping and glyph outlines (one glyph per character cluster);
+//! - [`mask`]: the object's silhouette (files or the built-in library) and its PCA frame;
+//! - [`geom`]: the vocabulary: cubic Béziers, contours, the Coons lattice, the glyph mesh;
+//! - [`render`]: anti-aliased coverage forward, edge-sampled gradients backward;
+//! - [`loss`]: one file per loss term, each with its analytic gradient;
+//! - [`optim`]: Adam;
+//! - [`global`]: the global level (layout, lattice deformation) producing candidates;
+//! - [`cull`]: concave-hull IoU ranking of candidates;
+//! - [`export`]: SVG, PNG and contact sheets.
+
+pub mod geom;

@@ -1,0 +1,11 @@
+//! Geometry vocabulary every other module speaks: cubic Bézier segments,
+//! closed contours and outlines in canvas pixels (y down), plus the Coons
+//! lattice and the glyph mesh built on them.
+
+mod cubic;
+mod outline;
+
+pub use cubic::Cubic;
+pub use outline::{Contour, Outline, Rect};
+
+pub use glam::Vec2;
