@@ -3,9 +3,13 @@
 //! lattice and the glyph mesh built on them.
 
 mod cubic;
+mod lattice;
+mod mesh;
 mod outline;
 
 pub use cubic::Cubic;
+pub use lattice::{LATTICE_POINTS, Lattice, apply as lattice_apply};
+pub use mesh::{Mesh, winding};
 pub use outline::{Contour, Outline, Rect};
 
 pub use glam::Vec2;
