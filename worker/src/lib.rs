@@ -13,3 +13,6 @@
 //! - [`export`]: SVG, PNG and contact sheets.
 
 pub mod geom;
+pub mod loss;
+pub mod optim;
+pub mod render;

@@ -1,0 +1,61 @@
+//! Loss terms, one per file, each returning its value and writing its
+//! analytic gradient. Weights are the paper's (see [`GlobalWeights`]).
+
+mod fill;
+mod jacobian;
+mod order;
+mod overlap;
+mod uniformity;
+
+pub use fill::fill;
+pub use jacobian::{FaceRest, jacobian};
+pub use order::order;
+pub use overlap::{PairOverlap, overlap};
+pub use uniformity::uniformity;
+
+/// `L_glob = L_fill + λ_ord L_ord + λ_pix L_pix + λ_Jac L_Jac`, with
+/// `L_pix = uniformity + λ_over · mean pairwise IoU`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GlobalWeights {
+    pub order: f32,
+    pub pix: f32,
+    pub overlap: f32,
+    pub jacobian: f32,
+    pub flip: f32,
+}
+
+impl Default for GlobalWeights {
+    fn default() -> Self {
+        GlobalWeights { order: 2.0, pix: 0.002, overlap: 3000.0, jacobian: 0.02, flip: 100.0 }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod fd {
+    //! Central finite differences for the gradient tests.
+
+    /// Relative error `|a − b| / max(|a|, |b|, floor)` of every component,
+    /// asserting each is below `tol`.
+    pub fn assert_close(analytic: &[f64], numeric: &[f64], tol: f64, floor: f64) {
+        assert_eq!(analytic.len(), numeric.len());
+        for (i, (a, n)) in analytic.iter().zip(numeric).enumerate() {
+            let err = (a - n).abs() / a.abs().max(n.abs()).max(floor);
+            assert!(err < tol, "component {i}: analytic {a} vs numeric {n} (rel. error {err:.2e})");
+        }
+    }
+
+    /// Central differences of `f` at `x` with step `h`.
+    pub fn gradient(x: &[f64], h: f64, mut f: impl FnMut(&[f64]) -> f64) -> Vec<f64> {
+        let mut xs = x.to_vec();
+        (0..x.len())
+            .map(|i| {
+                xs[i] = x[i] + h;
+                let a = f(&xs);
+                xs[i] = x[i] - h;
+                let b = f(&xs);
+                xs[i] = x[i];
+                (a - b) / (2.0 * h)
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,49 @@
+//! Adam, with a learning rate per parameter (translations move in pixels,
+//! scales in ratios: they need different steps).
+
+#[derive(Clone, Debug)]
+pub struct Adam {
+    m: Vec<f32>,
+    v: Vec<f32>,
+    t: i32,
+    pub beta1: f32,
+    pub beta2: f32,
+    pub eps: f32,
+}
+
+impl Adam {
+    pub fn new(n: usize) -> Adam {
+        Adam { m: vec![0.0; n], v: vec![0.0; n], t: 0, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
+    }
+
+    /// One step: `x -= lr_scale · lr[i] · m̂ / (√v̂ + ε)`.
+    pub fn step(&mut self, x: &mut [f32], grad: &[f32], lr: &[f32], lr_scale: f32) {
+        self.t += 1;
+        let c1 = 1.0 - self.beta1.powi(self.t);
+        let c2 = 1.0 - self.beta2.powi(self.t);
+        for i in 0..x.len() {
+            let g = grad[i];
+            self.m[i] = self.beta1 * self.m[i] + (1.0 - self.beta1) * g;
+            self.v[i] = self.beta2 * self.v[i] + (1.0 - self.beta2) * g * g;
+            let mh = self.m[i] / c1;
+            let vh = self.v[i] / c2;
+            x[i] -= lr_scale * lr[i] * mh / (vh.sqrt() + self.eps);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn minimises_a_quadratic() {
+        let mut x = vec![5.0f32, -3.0];
+        let mut opt = Adam::new(2);
+        for _ in 0..2000 {
+            let g = vec![2.0 * (x[0] - 1.0), 20.0 * (x[1] + 2.0)];
+            opt.step(&mut x, &g, &[0.05, 0.05], 1.0);
+        }
+        assert!((x[0] - 1.0).abs() < 1e-2 && (x[1] + 2.0).abs() < 1e-2, "{x:?}");
+    }
+}

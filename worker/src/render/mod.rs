@@ -1,0 +1,150 @@
+//! Rendering: anti-aliased coverage forward ([`Raster`]), edge-sampled
+//! gradients backward ([`edge_gradient`]).
+//!
+//! Each glyph is rasterised on its own layer so that losses can see glyphs
+//! apart (overlap) and together (the union `X = 1 − Π(1 − xᵢ)`). The union's
+//! derivative `∂X/∂xᵢ = Π_{k≠i}(1 − x_k)` vanishes where another glyph
+//! already covers a pixel, which is exactly the "real edges of the union"
+//! rule of edge sampling.
+
+mod edge;
+mod raster;
+
+pub use edge::{SegmentGrad, edge_gradient};
+pub use raster::{PixelBox, Raster};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::{Contour, Cubic, Outline, Vec2};
+    use crate::loss::fd;
+
+    /// A blob of four cubics around `c`.
+    fn blob(c: Vec2, r: f32) -> Outline {
+        let k = 0.5523 * r;
+        let p = |x: f32, y: f32| c + Vec2::new(x, y);
+        let segs = vec![
+            Cubic([p(r, 0.0), p(r, k), p(k * 0.6, r), p(0.0, r * 1.1)]),
+            Cubic([p(0.0, r * 1.1), p(-k, r), p(-r, k), p(-r * 0.9, 0.0)]),
+            Cubic([p(-r * 0.9, 0.0), p(-r, -k), p(-k, -r), p(0.0, -r)]),
+            Cubic([p(0.0, -r), p(k, -r), p(r, -k * 0.8), p(r, 0.0)]),
+        ];
+        let o = Outline { contours: vec![Contour { segments: segs }] };
+        assert!(o.area() > 0.0, "outer contours are positive");
+        o
+    }
+
+    fn weight(x: u32, y: u32) -> f32 {
+        let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
+        2.0 + (x / 9.0).sin() + 0.5 * (y / 7.0).cos()
+    }
+
+    /// Parameters are the distinct control points: a segment's end is the
+    /// next segment's start, as in every outline the engine builds.
+    fn params(outlines: &[Outline]) -> Vec<f64> {
+        let mut x = Vec::new();
+        for o in outlines {
+            for c in &o.contours {
+                for s in &c.segments {
+                    x.extend(s.0[..3].iter().flat_map(|p| [p.x as f64, p.y as f64]));
+                }
+            }
+        }
+        x
+    }
+
+    fn with_params(template: &[Outline], x: &[f64]) -> Vec<Outline> {
+        let mut k = 0;
+        template
+            .iter()
+            .map(|o| {
+                let mut o = o.clone();
+                for c in &mut o.contours {
+                    for s in &mut c.segments {
+                        for p in &mut s.0[..3] {
+                            *p = Vec2::new(x[k] as f32, x[k + 1] as f32);
+                            k += 2;
+                        }
+                    }
+                    let n = c.segments.len();
+                    for i in 0..n {
+                        c.segments[i].0[3] = c.segments[(i + 1) % n].0[0];
+                    }
+                }
+                o
+            })
+            .collect()
+    }
+
+    /// Folds each segment's end gradient into the next segment's start.
+    fn fold(o: &Outline, g: &[[Vec2; 4]]) -> Vec<f64> {
+        let mut out = Vec::new();
+        let mut base = 0;
+        for c in &o.contours {
+            let n = c.segments.len();
+            for i in 0..n {
+                let prev = &g[base + (i + n - 1) % n];
+                let s = &g[base + i];
+                let p0 = s[0] + prev[3];
+                for p in [p0, s[1], s[2]] {
+                    out.extend([p.x as f64, p.y as f64]);
+                }
+            }
+            base += n;
+        }
+        out
+    }
+
+    /// `Σ w·X` on the 64-pixel canvas, with coverage measured on a canvas
+    /// `ss` times finer (ss = 1: the renderer as the engine uses it).
+    fn loss(raster: &mut Raster, outlines: &[Outline], ss: u32) -> f64 {
+        let scaled: Vec<Outline> = outlines.iter().map(|o| o.map(|p| p * ss as f32)).collect();
+        raster.draw(&scaled);
+        let size = raster.size();
+        let x = raster.coverage();
+        let k = 1.0 / (ss * ss) as f64;
+        (0..size * size).map(|i| k * weight(i % size / ss, i / size / ss) as f64 * x[i as usize] as f64).sum()
+    }
+
+    fn check(outlines: Vec<Outline>) {
+        let size = 64;
+        let mut raster = Raster::new(size, outlines.len());
+        raster.draw(&outlines);
+        let mut analytic = Vec::new();
+        for (i, o) in outlines.iter().enumerate() {
+            let mut g = vec![[Vec2::ZERO; 4]; o.segment_count()];
+            edge_gradient(o, 0.25, &mut g, |x, y| {
+                if x >= size || y >= size { 0.0 } else { weight(x, y) * raster.exposure(i, x, y) }
+            });
+            analytic.extend(fold(o, &g));
+        }
+        let x0 = params(&outlines);
+        let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let rel = |numeric: &[f64]| {
+            let diff: Vec<f64> = analytic.iter().zip(numeric).map(|(a, b)| a - b).collect();
+            norm(&diff) / norm(numeric)
+        };
+        // Against exact-area coverage (4×4 supersampled): the math itself.
+        let mut fine = Raster::new(size * 4, outlines.len());
+        let exact = fd::gradient(&x0, 2.0, |x| loss(&mut fine, &with_params(&outlines, x), 4));
+        let e = rel(&exact);
+        assert!(e < 1e-2, "relative error against exact coverage {e:.3e}");
+        let floor = 0.1 * norm(&exact) / (exact.len() as f64).sqrt();
+        fd::assert_close(&analytic, &exact, 5e-2, floor.max(1.0));
+        // Against the engine's own renderer at 64×64 (its quantised
+        // anti-aliasing makes finite differences noisier).
+        let coarse = fd::gradient(&x0, 2.0, |x| loss(&mut raster, &with_params(&outlines, x), 1));
+        let e = rel(&coarse);
+        assert!(e < 4e-2, "relative error against the 64-pixel renderer {e:.3e}");
+    }
+
+    #[test]
+    fn edge_sampled_gradient_matches_finite_differences() {
+        check(vec![blob(Vec2::new(30.0, 31.0), 14.0)]);
+    }
+
+    #[test]
+    fn overlapping_glyphs_only_count_the_union_boundary() {
+        check(vec![blob(Vec2::new(26.0, 30.0), 12.0), blob(Vec2::new(38.0, 33.0), 11.0)]);
+    }
+}
