@@ -16,3 +16,7 @@ pub mod geom;
 pub mod loss;
 pub mod optim;
 pub mod render;
+pub mod candidate;
+pub mod cull;
+pub mod global;
+pub mod export;

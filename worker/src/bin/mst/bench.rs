@@ -1,0 +1,90 @@
+//! `mst bench`: how fast one candidate is on one core, where its time goes,
+//! and how K candidates scale over all cores. Medians of repeated runs.
+
+use anyhow::Result;
+use clap::Args;
+use mst::global::{self, GlobalSettings};
+use mst::mask::Mask;
+use mst::text::{FontRequest, shape_word};
+use rayon::prelude::*;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[arg(long, default_value = "SHARK")]
+    pub word: String,
+    #[arg(long, default_value = "shark")]
+    pub shape: String,
+    /// Repetitions per figure (the median is printed).
+    #[arg(long, default_value_t = 7)]
+    pub runs: usize,
+    #[arg(long, default_value_t = 500)]
+    pub iterations: u32,
+    /// Candidates for the all-cores figure.
+    #[arg(long, default_value_t = 32)]
+    pub candidates: u64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+pub fn bench(a: BenchArgs) -> Result<()> {
+    let word = shape_word(&a.word, None, &FontRequest::Default)?;
+    let settings = GlobalSettings { iterations: a.iterations, ..GlobalSettings::default() };
+    let mask = Mask::builtin(&a.shape, settings.resolution)?;
+    let mut go = |_: global::Progress| ControlFlow::Continue(());
+    let runs = a.runs.max(1);
+    println!(
+        "word {} ({} glyphs), shape {}, {} iterations at {}x{}, {} runs each",
+        a.word,
+        word.glyphs.len(),
+        a.shape,
+        a.iterations,
+        settings.resolution,
+        settings.resolution,
+        runs
+    );
+    let (mut total, mut render, mut backward, mut losses, mut cull) = (vec![], vec![], vec![], vec![], vec![]);
+    for r in 0..runs {
+        let t = Instant::now();
+        let c = global::run(&word, &mask, &settings, r as u64, &mut go)?;
+        let wall = t.elapsed().as_secs_f64() * 1e3;
+        let tm = c.report.timings;
+        total.push(wall - tm.cull_ms);
+        render.push(tm.render_ms);
+        backward.push(tm.backward_ms);
+        losses.push(tm.losses_ms);
+        cull.push(tm.cull_ms);
+    }
+    let t = median(total.clone());
+    println!("one candidate, one core: median {:.1} ms (min {:.1}, max {:.1})", t, total.iter().cloned().fold(f64::MAX, f64::min), total.iter().cloned().fold(0.0, f64::max));
+    let (r, b, l) = (median(render), median(backward), median(losses));
+    println!("  render   {:>7.1} ms  {:>4.0}%", r, 100.0 * r / t);
+    println!("  backward {:>7.1} ms  {:>4.0}%", b, 100.0 * b / t);
+    println!("  losses   {:>7.1} ms  {:>4.0}%", l, 100.0 * l / t);
+    println!("  hull IoU (culling, once per candidate) {:.1} ms", median(cull));
+
+    let cores = rayon::current_num_threads();
+    let mut walls = vec![];
+    for _ in 0..runs.min(3) {
+        let t = Instant::now();
+        let _: Vec<_> = (0..a.candidates)
+            .into_par_iter()
+            .map(|s| global::run(&word, &mask, &settings, s, &mut |_| ControlFlow::Continue(())).map(|c| c.report.hull_iou))
+            .collect();
+        walls.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let w = median(walls);
+    let serial = t * a.candidates as f64;
+    println!(
+        "{} candidates on {} threads: median {:.0} ms wall, {:.2}x the one-core rate",
+        a.candidates,
+        cores,
+        w,
+        serial / w
+    );
+    Ok(())
+}

@@ -1,0 +1,59 @@
+//! `mst`: the engine without a server, for artists, debugging and benchmarks.
+//!
+//! - `mst run`: candidates for one word and shape, written to a folder;
+//! - `mst shapes` / `mst fonts`: what is built in and installed;
+//! - `mst bench`: speed figures (medians over repeated runs).
+
+mod bench;
+mod run;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "mst", version, about = "Semantic typography: shape a word like what it means.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fit a word to a shape: every candidate's SVG and PNG, a contact sheet and report.json.
+    Run(run::RunArgs),
+    /// List the built-in silhouettes.
+    Shapes,
+    /// List the fonts the engine can use.
+    Fonts,
+    /// Print speed figures (medians of repeated runs).
+    Bench(bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Shapes => {
+            for s in mst::mask::shapes::all() {
+                println!("{:<14} {}  {}", s.name, s.emoji, s.synonyms.join(", "));
+            }
+            Ok(())
+        }
+        Command::Fonts => {
+            for f in mst::text::available_fonts() {
+                let scripts: Vec<String> = f.scripts.iter().map(|s| s.to_string()).collect();
+                let at = f.path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "(embedded)".into());
+                println!("{:<34} {:<28} {}", f.name, scripts.join(","), at);
+            }
+            Ok(())
+        }
+        Command::Bench(a) => bench::bench(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

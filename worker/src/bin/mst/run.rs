@@ -1,0 +1,165 @@
+//! `mst run`: K global candidates in parallel, ranked by hull IoU.
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use mst::candidate::Candidate;
+use mst::export::{SheetEntry, contact_sheet};
+use mst::global::{self, GlobalSettings};
+use mst::mask::Mask;
+use mst::text::{FontRequest, Script, ShapedWord, shape_word};
+use rayon::prelude::*;
+use serde_json::json;
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// The word to shape (1–12 characters).
+    #[arg(long)]
+    pub word: String,
+    /// A built-in silhouette (see `mst shapes`).
+    #[arg(long, required_unless_present = "mask", conflicts_with = "mask")]
+    pub shape: Option<String>,
+    /// A mask image (PNG, JPEG or WebP): the object on a plain background, or with alpha.
+    #[arg(long)]
+    pub mask: Option<PathBuf>,
+    /// A font file (TTF, OTF or TTC) or an installed font's name.
+    #[arg(long)]
+    pub font: Option<String>,
+    /// Face index inside a TTC collection.
+    #[arg(long, default_value_t = 0)]
+    pub face: u32,
+    /// The word's script, when the guess from its characters is wrong.
+    #[arg(long, value_parser = parse_script)]
+    pub script: Option<Script>,
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub candidates: u32,
+    /// How many of the best candidates to keep.
+    #[arg(long, default_value_t = 4)]
+    pub top: u32,
+    /// First seed; candidate i uses seed + i.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u32).range(1..=20000))]
+    pub iterations: u32,
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(64..=1024))]
+    pub resolution: u32,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn parse_script(s: &str) -> Result<Script, String> {
+    serde_json::from_value(json!(s.to_lowercase()))
+        .map_err(|_| format!("unknown script '{s}' (latin, chinese, japanese, korean, arabic)"))
+}
+
+pub fn font_request(font: &Option<String>, face: u32) -> FontRequest {
+    match font {
+        None => FontRequest::Default,
+        Some(f) if std::path::Path::new(f).exists() => FontRequest::Path(PathBuf::from(f), face),
+        Some(f) if f.contains('/') || f.ends_with(".ttf") || f.ends_with(".otf") || f.ends_with(".ttc") => {
+            FontRequest::Path(PathBuf::from(f), face)
+        }
+        Some(f) => FontRequest::Named(f.clone()),
+    }
+}
+
+/// Shapes the word and loads the mask, or says exactly what is wrong.
+pub fn prepare(a: &RunArgs) -> Result<(ShapedWord, Mask)> {
+    let word = shape_word(&a.word, a.script, &font_request(&a.font, a.face))?;
+    let mask = match (&a.shape, &a.mask) {
+        (_, Some(p)) => Mask::from_path(p, a.resolution)?,
+        (Some(s), None) => Mask::builtin(s, a.resolution)?,
+        (None, None) => bail!("give a built-in shape with --shape or a mask image with --mask"),
+    };
+    Ok((word, mask))
+}
+
+pub fn run(a: RunArgs) -> Result<()> {
+    if a.top == 0 || a.top > a.candidates {
+        bail!("--top must be between 1 and --candidates ({})", a.candidates);
+    }
+    let (word, mask) = prepare(&a)?;
+    std::fs::create_dir_all(a.out.join("candidates")).with_context(|| format!("cannot create {}", a.out.display()))?;
+    let settings = GlobalSettings { iterations: a.iterations, resolution: a.resolution, ..GlobalSettings::default() };
+
+    let bar = ProgressBar::new(a.candidates as u64 * a.iterations as u64);
+    bar.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {percent}% {elapsed}/{duration}").unwrap_or(ProgressStyle::default_bar()));
+    bar.set_message(format!("{} candidates", a.candidates));
+    let started = Instant::now();
+    let mut candidates: Vec<Candidate> = (0..a.candidates as u64)
+        .into_par_iter()
+        .map(|i| {
+            let mut last = 0;
+            let mut tick = |p: global::Progress| {
+                if p.iteration - last >= 25 || p.iteration == p.total {
+                    bar.inc((p.iteration - last) as u64);
+                    last = p.iteration;
+                }
+                ControlFlow::Continue(())
+            };
+            global::run(&word, &mask, &settings, a.seed + i, &mut tick).expect("never cancelled here")
+        })
+        .collect();
+    bar.finish_and_clear();
+    let wall = started.elapsed();
+
+    let order = mst::cull::rank(&candidates);
+    let ranked: Vec<Candidate> = order.iter().map(|&i| candidates[i].clone()).collect();
+    candidates.clear();
+    std::fs::write(a.out.join("mask.png"), mask.to_png())?;
+    let mut entries = Vec::new();
+    for (rank, c) in ranked.iter().enumerate() {
+        let stem = format!("candidates/rank{:02}-seed{}", rank + 1, c.seed);
+        std::fs::write(a.out.join(format!("{stem}.svg")), mst::export::svg(c))?;
+        std::fs::write(a.out.join(format!("{stem}.png")), mst::export::png(c, 512))?;
+        entries.push(json!({
+            "rank": rank + 1,
+            "seed": c.seed,
+            "top": rank < a.top as usize,
+            "svg": format!("{stem}.svg"),
+            "png": format!("{stem}.png"),
+            "hull_iou": c.report.hull_iou,
+            "pixel_iou": c.report.pixel_iou,
+            "area_ratios": c.report.area_ratios,
+            "overlaps": c.report.overlaps,
+            "timings": c.report.timings,
+            "losses": c.report.losses,
+        }));
+    }
+    let sheet: Vec<SheetEntry> = ranked
+        .iter()
+        .enumerate()
+        .map(|(r, c)| SheetEntry { candidate: c, label: format!("#{} IoU {:.3}", r + 1, c.report.hull_iou), highlight: r < a.top as usize })
+        .collect();
+    std::fs::write(a.out.join("sheet.png"), contact_sheet(&sheet, &mask.data, 192, 8))?;
+    if let Some(best) = ranked.first() {
+        std::fs::write(a.out.join("best.svg"), mst::export::svg(best))?;
+        std::fs::write(a.out.join("best.png"), mst::export::png(best, 512))?;
+    }
+    let report = json!({
+        "word": word.word,
+        "script": word.script,
+        "font": word.font.name,
+        "shape": a.shape,
+        "mask": a.mask,
+        "canvas": mask.size,
+        "settings": settings,
+        "wall_ms": wall.as_secs_f64() * 1e3,
+        "candidates": entries,
+    });
+    std::fs::write(a.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
+    let best = ranked.first().map(|c| c.report.hull_iou).unwrap_or(0.0);
+    println!(
+        "{} candidates in {:.1} s; best hull IoU {:.3} (seed {}); wrote {}",
+        ranked.len(),
+        wall.as_secs_f64(),
+        best,
+        ranked.first().map(|c| c.seed).unwrap_or(0),
+        a.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! Culling: the concave hull of a candidate's deformed outline samples,
+//! filled, against the mask. Perception judges a silhouette by its outer
+//! contour, so the hull, not the ink, is what is compared.
+
+use crate::candidate::Candidate;
+use crate::mask::Mask;
+use geo::{ConcaveHull, Coord, MultiPoint, Point, concave_hull::ConcaveHullOptions};
+use tiny_skia::{FillRule, PathBuilder, Transform};
+
+/// Samples per Bézier segment for the hull.
+const HULL_SAMPLES: usize = 3;
+/// geo's concavity: lower is more concave; 2 follows silhouettes closely
+/// while bridging the gaps between glyphs.
+const CONCAVITY: f64 = 2.0;
+/// Hull edges shorter than this share of the canvas are not drilled further.
+const MIN_EDGE: f64 = 0.04;
+
+/// The concave hull of the candidate's outline samples as a filled coverage
+/// mask (0/1) on the candidate's canvas.
+pub fn hull_mask(c: &Candidate) -> Vec<u8> {
+    let size = c.canvas;
+    let pts: Vec<Point<f64>> = c
+        .outlines()
+        .flat_map(|o| o.contours.iter().flat_map(|ct| ct.sample(HULL_SAMPLES)))
+        .map(|p| Point(Coord { x: p.x as f64, y: p.y as f64 }))
+        .collect();
+    let mut out = vec![0u8; (size * size) as usize];
+    if pts.len() < 3 {
+        return out;
+    }
+    let hull = MultiPoint(pts).concave_hull_with_options(ConcaveHullOptions { concavity: CONCAVITY, length_threshold: MIN_EDGE * size as f64 });
+    let mut pb = PathBuilder::new();
+    for (i, p) in hull.exterior().points().enumerate() {
+        if i == 0 {
+            pb.move_to(p.x() as f32, p.y() as f32);
+        } else {
+            pb.line_to(p.x() as f32, p.y() as f32);
+        }
+    }
+    pb.close();
+    let (Some(path), Some(mut m)) = (pb.finish(), tiny_skia::Mask::new(size, size)) else { return out };
+    m.fill_path(&path, FillRule::Winding, false, Transform::identity());
+    for (o, &v) in out.iter_mut().zip(m.data()) {
+        *o = (v > 127) as u8;
+    }
+    out
+}
+
+/// IoU of the candidate's filled concave hull with the mask.
+pub fn hull_iou(c: &Candidate, mask: &Mask) -> f32 {
+    let hull = hull_mask(c);
+    binary_iou(&hull, &mask.data)
+}
+
+fn binary_iou(a: &[u8], b: &[u8]) -> f32 {
+    let (mut inter, mut union) = (0u32, 0u32);
+    for (&x, &y) in a.iter().zip(b) {
+        inter += (x & y) as u32;
+        union += (x | y) as u32;
+    }
+    if union == 0 { 0.0 } else { inter as f32 / union as f32 }
+}
+
+/// Soft IoU of a coverage image with a binary mask.
+pub fn pixel_iou(coverage: &[f32], mask: &[u8]) -> f32 {
+    let (mut inter, mut union) = (0.0f64, 0.0f64);
+    for (&x, &m) in coverage.iter().zip(mask) {
+        let m = m as f64;
+        inter += x as f64 * m;
+        union += (x as f64).max(m);
+    }
+    if union == 0.0 { 0.0 } else { (inter / union) as f32 }
+}
+
+/// Indices of `candidates` ranked by hull IoU, best first (ties by seed).
+pub fn rank(candidates: &[Candidate]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..candidates.len()).collect();
+    idx.sort_by(|&a, &b| {
+        let (ca, cb) = (&candidates[a], &candidates[b]);
+        cb.report.hull_iou.total_cmp(&ca.report.hull_iou).then(ca.seed.cmp(&cb.seed))
+    });
+    idx
+}

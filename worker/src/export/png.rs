@@ -1,0 +1,37 @@
+//! PNG previews: black glyphs on white, at any size.
+
+use crate::candidate::Candidate;
+use tiny_skia::{Color, FillRule, Paint, Pixmap, Transform};
+
+/// Renders `c` into a `size`×`size` pixmap, optionally over a tinted mask.
+pub fn render(c: &Candidate, size: u32, mask: Option<&[u8]>) -> Pixmap {
+    let mut pm = Pixmap::new(size, size).expect("positive size");
+    pm.fill(Color::WHITE);
+    let k = size as f32 / c.canvas as f32;
+    if let Some(m) = mask {
+        let mut paint = Paint::default();
+        paint.set_color_rgba8(255, 205, 160, 255);
+        for y in 0..c.canvas {
+            for x in 0..c.canvas {
+                if m[(y * c.canvas + x) as usize] != 0 {
+                    if let Some(r) = tiny_skia::Rect::from_xywh(x as f32 * k, y as f32 * k, k, k) {
+                        pm.fill_rect(r, &paint, Transform::identity(), None);
+                    }
+                }
+            }
+        }
+    }
+    let mut paint = Paint::default();
+    paint.set_color_rgba8(0, 0, 0, 255);
+    paint.anti_alias = true;
+    for g in &c.glyphs {
+        if let Some(path) = g.outline.to_path() {
+            pm.fill_path(&path, &paint, FillRule::Winding, Transform::from_scale(k, k), None);
+        }
+    }
+    pm
+}
+
+pub fn png(c: &Candidate, size: u32) -> Vec<u8> {
+    render(c, size, None).encode_png().unwrap_or_default()
+}

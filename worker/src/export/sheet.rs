@@ -1,0 +1,46 @@
+//! Contact sheets: candidates side by side, ranked, each over its mask and
+//! labelled with its rank and score.
+
+use super::{Label, render};
+use crate::candidate::Candidate;
+use tiny_skia::{Color, Paint, Pixmap, PixmapPaint, Rect, Transform};
+
+pub struct SheetEntry<'a> {
+    pub candidate: &'a Candidate,
+    pub label: String,
+    /// Drawn with a coloured frame (e.g. the culled top N).
+    pub highlight: bool,
+}
+
+/// A grid of `cell`-pixel tiles, `columns` wide, the mask tinted behind each.
+pub fn contact_sheet(entries: &[SheetEntry], mask: &[u8], cell: u32, columns: u32) -> Vec<u8> {
+    let columns = columns.max(1);
+    let rows = (entries.len() as u32).div_ceil(columns).max(1);
+    let label_h = (cell / 8).max(14);
+    let pad = 6;
+    let w = columns * (cell + pad) + pad;
+    let h = rows * (cell + label_h + pad) + pad;
+    let Some(mut sheet) = Pixmap::new(w, h) else { return Vec::new() };
+    sheet.fill(Color::from_rgba8(238, 238, 238, 255));
+    for (i, e) in entries.iter().enumerate() {
+        let (col, row) = (i as u32 % columns, i as u32 / columns);
+        let x = pad + col * (cell + pad);
+        let y = pad + row * (cell + label_h + pad);
+        if e.highlight {
+            let mut p = Paint::default();
+            p.set_color_rgba8(30, 120, 230, 255);
+            if let Some(r) = Rect::from_xywh(x as f32 - 3.0, y as f32 - 3.0, cell as f32 + 6.0, (cell + label_h) as f32 + 6.0) {
+                sheet.fill_rect(r, &p, Transform::identity(), None);
+            }
+        }
+        let tile = render(e.candidate, cell, Some(mask));
+        sheet.draw_pixmap(x as i32, y as i32, tile.as_ref(), &PixmapPaint::default(), Transform::identity(), None);
+        let mut p = Paint::default();
+        p.set_color_rgba8(255, 255, 255, 255);
+        if let Some(r) = Rect::from_xywh(x as f32, (y + cell) as f32, cell as f32, label_h as f32) {
+            sheet.fill_rect(r, &p, Transform::identity(), None);
+        }
+        Label::draw(&mut sheet, &e.label, x as f32 + 4.0, (y + cell + label_h) as f32 - label_h as f32 * 0.25, label_h as f32 * 0.8, [20, 20, 20]);
+    }
+    sheet.encode_png().unwrap_or_default()
+}

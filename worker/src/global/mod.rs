@@ -1,0 +1,78 @@
+//! The global level: many fast candidates, each fitting the word to the
+//! mask's silhouette by translation, scale and Coons-lattice deformation
+//! under `L_glob = L_fill + 2 L_ord + 0.002 L_pix + 0.02 L_Jac`.
+
+mod deform;
+mod layout;
+mod problem;
+
+pub use deform::{Bound, Deformation, LearningRates};
+pub use layout::{initial_layout, reading_direction};
+pub use problem::Problem;
+
+use crate::candidate::Candidate;
+use crate::loss::GlobalWeights;
+use crate::mask::Mask;
+use crate::text::ShapedWord;
+use serde::{Deserialize, Serialize};
+use std::ops::ControlFlow;
+
+/// Settings of one global run; the defaults are the paper's.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default)]
+pub struct GlobalSettings {
+    pub iterations: u32,
+    /// Side of the square canvas the optimisation renders at.
+    pub resolution: u32,
+    pub weights: GlobalWeights,
+    pub rates: LearningRates,
+    /// Words longer than this bind adjacent glyphs into shared lattices.
+    pub group_above: usize,
+    /// Record the loss terms every this many iterations.
+    pub record_every: u32,
+}
+
+impl Default for GlobalSettings {
+    fn default() -> Self {
+        GlobalSettings {
+            iterations: 500,
+            resolution: 256,
+            weights: GlobalWeights::default(),
+            rates: LearningRates::default(),
+            group_above: 6,
+            record_every: 5,
+        }
+    }
+}
+
+/// Reported to the caller every iteration.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    pub iteration: u32,
+    pub total: u32,
+    pub loss: f32,
+}
+
+/// The caller asked the run to stop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the run was cancelled")]
+pub struct Cancelled;
+
+/// One candidate for `word` in `mask`, varied by `seed` (layout jitter,
+/// lattice noise, grouping). `mask` must be at `settings.resolution`.
+pub fn run(
+    word: &ShapedWord,
+    mask: &Mask,
+    settings: &GlobalSettings,
+    seed: u64,
+    on_progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+) -> Result<Candidate, Cancelled> {
+    let mut problem = Problem::new(word, mask, settings, seed);
+    for it in 0..settings.iterations {
+        let loss = problem.step(it);
+        if on_progress(Progress { iteration: it + 1, total: settings.iterations, loss }).is_break() {
+            return Err(Cancelled);
+        }
+    }
+    Ok(problem.finish())
+}

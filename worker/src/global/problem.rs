@@ -1,0 +1,292 @@
+//! One global optimisation in progress: the bound glyphs, their meshes, the
+//! raster and the optimiser, stepped one iteration at a time.
+
+use super::deform::{Bound, Deformation};
+use super::layout::{initial_layout, reading_direction};
+use super::GlobalSettings;
+use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
+use crate::cull;
+use crate::geom::{Mesh, Outline, Rect, Vec2};
+use crate::loss::{self, FaceRest};
+use crate::mask::Mask;
+use crate::optim::Adam;
+use crate::render::{Raster, SegmentGrad, edge_gradient};
+use crate::text::ShapedWord;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+/// Longest Bézier segment (canvas pixels) before the glyphs are bound: the
+/// lattice moves control points, so long segments would not bend with it.
+const MAX_SEGMENT_PX: f32 = 14.0;
+/// Mesh samples per segment.
+const MESH_SAMPLES: usize = 2;
+/// Edge-sampling spacing in pixels.
+const EDGE_SPACING: f32 = 1.0;
+
+struct GlyphState {
+    text: String,
+    rest: Outline,
+    /// One bound point per control point, segment by segment.
+    points: Vec<Bound>,
+    mesh_points: Vec<Bound>,
+    faces: Vec<FaceRest>,
+    rest_area: f32,
+}
+
+pub struct Problem<'a> {
+    settings: GlobalSettings,
+    mask: &'a Mask,
+    seed: u64,
+    dir: Vec2,
+    glyphs: Vec<GlyphState>,
+    deform: Deformation,
+    adam: Adam,
+    raster: Raster,
+    // Scratch buffers reused every iteration.
+    outlines: Vec<Outline>,
+    pixel_grad: Vec<f32>,
+    seg_grad: Vec<SegmentGrad>,
+    param_grad: Vec<f32>,
+    positions: Vec<Vec2>,
+    face_count: usize,
+    losses: Vec<LossSample>,
+    timings: Timings,
+}
+
+impl<'a> Problem<'a> {
+    pub fn new(word: &ShapedWord, mask: &'a Mask, settings: &GlobalSettings, seed: u64) -> Problem<'a> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = word.glyphs.len();
+        let dir = reading_direction(mask, word.rtl);
+        // Seed 0 is the plain layout; others jitter it.
+        let amp = if seed == 0 { 0.0 } else { 1.0 };
+        let jitter: Vec<[f32; 2]> = (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
+        let scale_jitter = amp * rng.random_range(-1.0..1.0);
+        let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
+        let placed = initial_layout(&em, mask, dir, &jitter, scale_jitter);
+        let units = group(n, settings.group_above, &mut rng, seed);
+
+        let boxes: Vec<Rect> = units
+            .iter()
+            .map(|r| {
+                let b = placed[r.clone()].iter().fold(Rect::EMPTY, |b, o| b.union(o.bbox()));
+                let pad = b.size() * 0.04;
+                Rect { min: b.min - pad, max: b.max + pad }
+            })
+            .collect();
+        let mut deform = Deformation::new(&boxes, settings.rates, mask.size);
+        let unit_of: Vec<usize> = (0..n).map(|i| units.iter().position(|r| r.contains(&i)).unwrap_or(0)).collect();
+
+        let glyphs: Vec<GlyphState> = placed
+            .into_iter()
+            .zip(&word.glyphs)
+            .enumerate()
+            .map(|(i, (rest, g))| {
+                let rest = rest.subdivided(MAX_SEGMENT_PX * mask.size as f32 / 256.0);
+                let u = unit_of[i];
+                let points = rest.points().map(|p| deform.bind(u, p)).collect();
+                let mesh = Mesh::of_outline(&rest, MESH_SAMPLES);
+                let mesh_points = mesh.vertices.iter().map(|&p| deform.bind(u, p)).collect();
+                let faces = mesh.faces.iter().filter_map(|&f| FaceRest::new(f, &mesh.vertices)).collect();
+                let rest_area = rest.area().max(1e-3);
+                GlyphState { text: g.text.clone(), rest, points, mesh_points, faces, rest_area }
+            })
+            .collect();
+
+        // Lattice noise: a few pixels on every control point but the seed-0 one.
+        if seed != 0 {
+            let noise = 0.03 * mask.size as f32 / 256.0 * 40.0;
+            for u in 0..deform.units() {
+                for k in 0..24 {
+                    deform.params[u * super::deform::UNIT_PARAMS + 3 + k] += noise * rng.random_range(-1.0..1.0);
+                }
+            }
+        }
+        let params = deform.params.len();
+        let glyphs_faces = glyphs.iter().map(|g| g.faces.len()).sum();
+        let outlines: Vec<Outline> = glyphs.iter().map(|g| g.rest.clone()).collect();
+        let max_segs = glyphs.iter().map(|g| g.rest.segment_count()).max().unwrap_or(0);
+        Problem {
+            settings: settings.clone(),
+            mask,
+            seed,
+            dir,
+            raster: Raster::new(mask.size, n),
+            glyphs,
+            adam: Adam::new(params),
+            deform,
+            outlines,
+            pixel_grad: vec![0.0; (mask.size * mask.size) as usize],
+            seg_grad: vec![[Vec2::ZERO; 4]; max_segs],
+            param_grad: vec![0.0; params],
+            positions: Vec::new(),
+            face_count: glyphs_faces,
+            losses: Vec::new(),
+            timings: Timings::default(),
+        }
+    }
+
+    /// Writes the deformed outlines for the current parameters.
+    fn forward(&mut self) {
+        for (g, out) in self.glyphs.iter().zip(&mut self.outlines) {
+            self.deform.apply(&g.points, &mut self.positions);
+            let mut k = 0;
+            for c in &mut out.contours {
+                for s in &mut c.segments {
+                    s.0.copy_from_slice(&self.positions[k..k + 4]);
+                    k += 4;
+                }
+            }
+        }
+    }
+
+    /// One iteration; returns the weighted total loss before the step.
+    pub fn step(&mut self, it: u32) -> f32 {
+        let w = self.settings.weights;
+        let size = self.mask.size;
+        let t0 = Instant::now();
+        self.forward();
+        self.raster.draw(&self.outlines);
+        let t1 = Instant::now();
+
+        let fill = loss::fill(self.raster.coverage(), &self.mask.data, &mut self.pixel_grad);
+        let (overlap, pairs) = loss::overlap(&self.raster);
+        let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
+        let ratios: Vec<f32> = areas.iter().zip(&self.glyphs).map(|(a, g)| a / g.rest_area).collect();
+        let mut d_ratio = vec![0.0; ratios.len()];
+        let uniformity = loss::uniformity(&ratios, &mut d_ratio);
+        let centroids: Vec<Vec2> = self.outlines.iter().map(centroid).collect();
+        let mut d_centroid = vec![Vec2::ZERO; centroids.len()];
+        let order = loss::order(&centroids, self.dir, &mut d_centroid);
+        let t2 = Instant::now();
+
+        self.param_grad.fill(0.0);
+        let mut jac_total = 0.0;
+        let mut faces_total = 0usize;
+        let k_over = w.pix * w.overlap;
+        for (i, g) in self.glyphs.iter().enumerate() {
+            let outline = &self.outlines[i];
+            let nseg = outline.segment_count();
+            let sg = &mut self.seg_grad[..nseg];
+            sg.fill([Vec2::ZERO; 4]);
+            let raster = &self.raster;
+            let pg = &self.pixel_grad;
+            let mine: Vec<_> = pairs.iter().filter(|p| p.i == i || p.j == i).map(|p| (if p.i == i { p.j } else { p.i }, p.c1, p.c0)).collect();
+            edge_gradient(outline, EDGE_SPACING, sg, |x, y| {
+                if x >= size || y >= size {
+                    return 0.0;
+                }
+                let mut f = pg[(y * size + x) as usize] * raster.exposure(i, x, y);
+                for &(j, c1, c0) in &mine {
+                    f += k_over * (c1 * raster.glyph_at(j, x, y) - c0);
+                }
+                f
+            });
+            // Area uniformity through the exact area gradient; order through
+            // the centroid (the mean of the control points).
+            let ka = w.pix * d_ratio[i] / g.rest_area;
+            let kc = w.order * d_centroid[i] / (4 * nseg) as f32;
+            let mut point_grad: Vec<Vec2> = Vec::with_capacity(4 * nseg);
+            for (c, s) in outline.contours.iter().flat_map(|c| c.segments.iter()).zip(sg.iter()) {
+                let ag = c.area_term_grad();
+                for k in 0..4 {
+                    point_grad.push(s[k] + ag[k] * ka + kc);
+                }
+            }
+            self.deform.backprop(&g.points, &point_grad, &mut self.param_grad);
+
+            // Jacobian on the mesh (mean over all faces of the word).
+            self.deform.apply(&g.mesh_points, &mut self.positions);
+            let mut mg = vec![Vec2::ZERO; self.positions.len()];
+            let j = loss::jacobian(&g.faces, &self.positions, w.flip, &mut mg);
+            jac_total += j * g.faces.len() as f32;
+            faces_total += g.faces.len();
+            // A glyph's mean, weighted by its share of the word's faces.
+            let share = g.faces.len() as f32 / self.face_count.max(1) as f32;
+            for v in &mut mg {
+                *v *= w.jacobian * share;
+            }
+            self.positions.clear();
+            self.deform.backprop(&g.mesh_points, &mg, &mut self.param_grad);
+        }
+        let jacobian = jac_total / faces_total.max(1) as f32;
+        let t3 = Instant::now();
+
+        let total = fill + w.order * order + w.pix * (uniformity + w.overlap * overlap) + w.jacobian * jacobian;
+        let progress = it as f32 / self.settings.iterations.max(1) as f32;
+        let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
+        self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);
+        self.deform.clamp(0.3, 3.0);
+        let t4 = Instant::now();
+
+        self.timings.render_ms += (t1 - t0).as_secs_f64() * 1e3;
+        self.timings.losses_ms += (t2 - t1).as_secs_f64() * 1e3;
+        self.timings.backward_ms += (t3 - t2).as_secs_f64() * 1e3 + (t4 - t3).as_secs_f64() * 1e3;
+        if it % self.settings.record_every.max(1) == 0 || it + 1 == self.settings.iterations {
+            self.losses.push(LossSample { iteration: it, total, fill, order, uniformity, overlap, jacobian });
+        }
+        total
+    }
+
+    pub fn finish(mut self) -> Candidate {
+        self.forward();
+        self.raster.draw(&self.outlines);
+        let n = self.glyphs.len();
+        let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
+        let area_ratios = areas.iter().zip(&self.glyphs).map(|(a, g)| a / g.rest_area).collect();
+        let (_, pairs) = loss::overlap(&self.raster);
+        let mut overlaps = vec![0.0f32; n];
+        for p in &pairs {
+            overlaps[p.i] = overlaps[p.i].max(p.iou);
+            overlaps[p.j] = overlaps[p.j].max(p.iou);
+        }
+        let pixel_iou = cull::pixel_iou(self.raster.coverage(), &self.mask.data);
+        self.timings.optimise_ms = self.timings.render_ms + self.timings.losses_ms + self.timings.backward_ms;
+        let glyphs = self.glyphs.iter().zip(self.outlines).map(|(g, outline)| PlacedGlyph { text: g.text.clone(), outline }).collect();
+        let mut c = Candidate {
+            seed: self.seed,
+            canvas: self.mask.size,
+            glyphs,
+            report: CandidateReport {
+                hull_iou: 0.0,
+                pixel_iou,
+                area_ratios,
+                overlaps,
+                losses: self.losses,
+                iterations: self.settings.iterations,
+                timings: self.timings,
+            },
+        };
+        let t = Instant::now();
+        c.report.hull_iou = cull::hull_iou(&c, self.mask);
+        c.report.timings.cull_ms = t.elapsed().as_secs_f64() * 1e3;
+        c
+    }
+}
+
+fn centroid(o: &Outline) -> Vec2 {
+    let mut s = Vec2::ZERO;
+    let mut n = 0;
+    for p in o.points() {
+        s += p;
+        n += 1;
+    }
+    s / n.max(1) as f32
+}
+
+/// Units of adjacent glyphs: one per glyph for short words; for longer
+/// words, pairs (and a few singles, placed by the seed).
+fn group(n: usize, group_above: usize, rng: &mut ChaCha8Rng, seed: u64) -> Vec<std::ops::Range<usize>> {
+    if n <= group_above {
+        return (0..n).map(|i| i..i + 1).collect();
+    }
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < n {
+        let len = if i + 1 < n && (seed == 0 || rng.random_bool(0.75)) { 2 } else { 1 };
+        out.push(i..i + len);
+        i += len;
+    }
+    out
+}
