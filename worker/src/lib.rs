@@ -13,3 +13,5 @@
 //! - [`export`]: SVG, PNG and contact sheets.
 
 pub mod geom;
+pub mod mask;
+pub mod text;

@@ -1,0 +1,65 @@
+//! Text: fonts, shaping and glyph outlines.
+//!
+//! A word becomes a [`ShapedWord`]: one [`Glyph`] per character cluster, in
+//! reading order, each an [`Outline`] in em units (y down, baseline at y = 0)
+//! placed where the shaper typeset it on one line. The outlines are the
+//! engine's own contours of cubics: outer contours positive, holes negative,
+//! and no two contours of a glyph overlapping.
+
+mod font;
+mod outline;
+mod script;
+mod shape;
+mod union;
+
+pub use font::{FontInfo, FontRef, FontRequest, available_fonts, font_dirs};
+pub use script::{Script, detect_script};
+pub use shape::shape_word;
+
+use crate::geom::Outline;
+use serde::{Deserialize, Serialize};
+
+/// The longest word accepted, in characters after NFC normalisation.
+pub const MAX_CHARS: usize = 12;
+
+/// One character cluster of a word and its outline.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Glyph {
+    /// The cluster's characters (a letter with its marks, a syllable, a ligature).
+    pub text: String,
+    /// In em units (1.0 = 1 em), y down, pen offset included.
+    pub outline: Outline,
+}
+
+/// A word shaped with one font.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShapedWord {
+    /// The word as shaped: trimmed and NFC-normalised.
+    pub word: String,
+    pub script: Script,
+    /// Whether the line runs right to left (its glyphs are still in reading order).
+    pub rtl: bool,
+    /// In reading (logical) order.
+    pub glyphs: Vec<Glyph>,
+    pub font: FontRef,
+}
+
+/// Why a word cannot be typeset.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TextError {
+    #[error("the word is empty: give at least one character that is not a space")]
+    Empty,
+    #[error("the word has {chars} characters, more than the {max} allowed")]
+    TooLong { chars: usize, max: usize },
+    #[error(
+        "the character '{character}' (U+{:04X}) is not covered by any font tried: {}",
+        *character as u32,
+        fonts_tried.join(", ")
+    )]
+    Uncovered { character: char, fonts_tried: Vec<String> },
+    #[error("the font '{path}' cannot be used: {reason}")]
+    Font { path: String, reason: String },
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,251 @@
+//! Shaping tests against the embedded fonts (and the system ones when present).
+
+use super::union::{flatten, segments_touch, winding};
+use super::*;
+use crate::geom::{Contour, Vec2};
+use unicode_normalization::UnicodeNormalization;
+
+fn embedded(name: &str) -> FontRequest {
+    FontRequest::Named(name.into())
+}
+
+fn texts(w: &ShapedWord) -> Vec<&str> {
+    w.glyphs.iter().map(|g| g.text.as_str()).collect()
+}
+
+/// Every contour that no other contour encloses is positive; every one that
+/// is enclosed is negative (a hole); and no two contours share a point.
+fn assert_well_formed(w: &ShapedWord) {
+    for g in &w.glyphs {
+        let rings: Vec<Vec<Vec2>> = g.outline.contours.iter().map(flatten).collect();
+        assert!(!rings.is_empty(), "{}: empty glyph", g.text);
+        for (i, ring) in rings.iter().enumerate() {
+            let depth: i32 = rings.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, r)| winding(r, ring[0]).abs()).sum();
+            let area = g.outline.contours[i].area();
+            assert!(if depth == 0 { area > 0.0 } else { area < 0.0 }, "{} contour {i}: depth {depth}, area {area}", g.text);
+            for other in &rings[i + 1..] {
+                let touch = (0..ring.len()).any(|a| {
+                    (0..other.len()).any(|b| {
+                        segments_touch(ring[a], ring[(a + 1) % ring.len()], other[b], other[(b + 1) % other.len()])
+                    })
+                });
+                assert!(!touch, "{}: contours overlap", g.text);
+            }
+        }
+    }
+}
+
+fn centre_x(g: &Glyph) -> f32 {
+    g.outline.bbox().center().x
+}
+
+#[test]
+fn latin_word_has_one_glyph_per_letter() {
+    let w = shape_word("SHARK", None, &FontRequest::Default).unwrap();
+    assert_eq!(w.script, Script::Latin);
+    assert!(!w.rtl);
+    assert_eq!(texts(&w), ["S", "H", "A", "R", "K"]);
+    assert_eq!(w.font, FontRef { name: "LeagueSpartan-Black".into(), path: None, face_index: 0 });
+    assert_well_formed(&w);
+    // Typeset on one line, left to right, in em units above the baseline.
+    assert!(w.glyphs.windows(2).all(|p| centre_x(&p[0]) < centre_x(&p[1])));
+    let bb = w.glyphs[1].outline.bbox();
+    assert!(bb.max.y.abs() < 0.01 && (0.5..1.0).contains(&-bb.min.y), "H box {bb:?}");
+    // 'A' and 'R' have holes, kept as the font's own curves.
+    assert!(w.glyphs[2].outline.contours.iter().any(|c| c.area() < 0.0));
+}
+
+#[test]
+fn no_discretionary_ligatures() {
+    let w = shape_word("office", None, &FontRequest::Default).unwrap();
+    assert_eq!(texts(&w), ["o", "f", "f", "i", "c", "e"]);
+}
+
+#[test]
+fn chinese_with_embedded_and_default_fonts() {
+    for font in [embedded("NotoSansCJKSC-Bold-subset"), FontRequest::Default] {
+        let w = shape_word("鲨鱼", None, &font).unwrap();
+        assert_eq!(w.script, Script::Chinese);
+        assert_eq!(texts(&w), ["鲨", "鱼"]);
+        assert_well_formed(&w);
+    }
+    let w = shape_word("鲨鱼", None, &embedded("NotoSansCJKSC-Bold-subset")).unwrap();
+    assert_eq!(w.font.path, None);
+}
+
+#[test]
+fn japanese_with_embedded_font() {
+    let w = shape_word("うさぎ", None, &embedded("NotoSansCJKJP-Bold-subset")).unwrap();
+    assert_eq!(w.script, Script::Japanese);
+    assert_eq!(texts(&w), ["う", "さ", "ぎ"]);
+    assert_well_formed(&w);
+}
+
+#[test]
+fn korean_syllables_compose_from_jamo() {
+    let decomposed: String = "고양이".nfd().collect();
+    assert_eq!(decomposed.chars().count(), 7);
+    for word in ["고양이", decomposed.as_str()] {
+        let w = shape_word(word, None, &embedded("NotoSansCJKKR-Bold-subset")).unwrap();
+        assert_eq!(w.script, Script::Korean);
+        assert_eq!(w.word, "고양이");
+        assert_eq!(texts(&w), ["고", "양", "이"]);
+        assert_well_formed(&w);
+    }
+}
+
+#[test]
+fn arabic_joins_and_reads_right_to_left() {
+    let w = shape_word("جمل", None, &FontRequest::Default).unwrap();
+    assert_eq!(w.script, Script::Arabic);
+    assert!(w.rtl);
+    assert_eq!(w.font.name, "NotoSansArabic-Bold-subset");
+    assert_eq!(texts(&w), ["ج", "م", "ل"]);
+    // Reading order is logical: the first letter is the rightmost.
+    assert!(centre_x(&w.glyphs[0]) > centre_x(&w.glyphs[1]));
+    assert!(centre_x(&w.glyphs[1]) > centre_x(&w.glyphs[2]));
+    assert_well_formed(&w);
+    // Joined forms differ from the isolated letters.
+    let isolated = shape_word("ج", None, &FontRequest::Default).unwrap();
+    assert_ne!(isolated.glyphs[0].outline.segment_count(), 0);
+    let jeem = |o: &crate::geom::Outline| o.bbox().size();
+    assert_ne!(jeem(&isolated.glyphs[0].outline), jeem(&w.glyphs[0].outline));
+}
+
+#[test]
+fn arabic_marks_stay_with_their_letter() {
+    // Beh carries a dot; with a fatha mark the cluster is still one glyph.
+    let w = shape_word("بَيت", None, &FontRequest::Default).unwrap();
+    assert_eq!(texts(&w), ["بَ", "ي", "ت"]);
+    assert_well_formed(&w);
+}
+
+#[test]
+fn joined_arabic_words_have_no_overlapping_contours() {
+    for word in ["سلام", "الله", "محمد", "قطة", "كلب", "سمكة", "فيل"] {
+        let w = shape_word(word, None, &FontRequest::Default).unwrap();
+        assert_well_formed(&w);
+    }
+}
+
+#[test]
+fn union_of_a_real_glyph_keeps_its_filled_area() {
+    // A glyph overlapping a shifted copy of itself: the non-zero fill must
+    // be the same before and after the union.
+    let w = shape_word("م", None, &FontRequest::Default).unwrap();
+    let base = &w.glyphs[0].outline;
+    let shifted = base.map(|p| p + Vec2::new(0.12, 0.05));
+    let raw = crate::geom::Outline { contours: base.contours.iter().chain(&shifted.contours).cloned().collect() };
+    let merged = super::union::resolve_overlaps(raw.clone());
+    assert_ne!(merged, raw, "the overlapping copies are merged");
+    let (a, b) = (raster_area(&raw), raster_area(&merged));
+    assert!((a - b).abs() < 0.02 * a, "filled area {a} before, {b} after");
+    assert_well_formed(&ShapedWord { glyphs: vec![Glyph { text: "م".into(), outline: merged }], ..w });
+}
+
+/// Filled area (em²) under the non-zero rule, rasterised at 256 px per em.
+fn raster_area(o: &crate::geom::Outline) -> f32 {
+    let s = 256.0;
+    let bb = o.bbox();
+    let placed = o.map(|p| (p - bb.min) * s + Vec2::splat(2.0));
+    let size = (bb.size() * s).ceil() + Vec2::splat(4.0);
+    let mut pm = tiny_skia::Pixmap::new(size.x as u32, size.y as u32).unwrap();
+    let paint = tiny_skia::Paint::default();
+    pm.fill_path(&placed.to_path().unwrap(), &paint, tiny_skia::FillRule::Winding, tiny_skia::Transform::identity(), None);
+    pm.pixels().iter().map(|p| p.alpha() as f32 / 255.0).sum::<f32>() / (s * s)
+}
+
+#[test]
+fn uncovered_character_is_named() {
+    let err = shape_word("AB\u{F0000}", None, &FontRequest::Default).unwrap_err();
+    let TextError::Uncovered { character, fonts_tried } = &err else { panic!("{err}") };
+    assert_eq!(*character, '\u{F0000}');
+    assert_eq!(fonts_tried[0], "LeagueSpartan-Black");
+    let msg = err.to_string();
+    assert!(msg.starts_with("the character '\u{F0000}' (U+F0000) is not covered by any font tried: LeagueSpartan-Black"), "{msg}");
+}
+
+#[test]
+fn cuneiform_is_found_on_the_system_or_named() {
+    match shape_word("𒀀𒀁", None, &FontRequest::Default) {
+        Ok(w) => assert!(w.font.path.is_some() && w.glyphs.len() == 2),
+        Err(TextError::Uncovered { character, .. }) => assert_eq!(character, '𒀀'),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+#[test]
+fn requested_font_falls_back_when_it_lacks_a_character() {
+    // League Spartan has no Cyrillic: the default chain takes over (or names it).
+    match shape_word("ЖУК", None, &embedded("LeagueSpartan-Black")) {
+        Ok(w) => assert_ne!(w.font.name, "LeagueSpartan-Black"),
+        Err(TextError::Uncovered { character, fonts_tried }) => {
+            assert_eq!(character, 'Ж');
+            assert_eq!(fonts_tried[0], "LeagueSpartan-Black");
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
+#[test]
+fn word_length_limits() {
+    assert_eq!(shape_word(" \t ", None, &FontRequest::Default), Err(TextError::Empty));
+    assert_eq!(shape_word("", None, &FontRequest::Default), Err(TextError::Empty));
+    let err = shape_word("ABCDEFGHIJKLM", None, &FontRequest::Default).unwrap_err();
+    assert_eq!(err, TextError::TooLong { chars: 13, max: 12 });
+    assert_eq!(err.to_string(), "the word has 13 characters, more than the 12 allowed");
+    assert_eq!(shape_word("ABCDEFGHIJKL", None, &FontRequest::Default).unwrap().glyphs.len(), 12);
+    // Spaces count as characters but draw no glyph.
+    assert_eq!(shape_word("ICE CREAM", None, &FontRequest::Default).unwrap().glyphs.len(), 8);
+}
+
+#[test]
+fn bad_font_requests_are_errors() {
+    let err = shape_word("CAT", None, &FontRequest::Path("/no/such/font.ttf".into(), 0)).unwrap_err();
+    assert!(matches!(err, TextError::Font { .. }), "{err}");
+    assert!(err.to_string().starts_with("the font '/no/such/font.ttf' cannot be used: "), "{err}");
+    let err = shape_word("CAT", None, &FontRequest::Named("No Such Font 123".into())).unwrap_err();
+    assert!(matches!(err, TextError::Font { .. }), "{err}");
+    let dir = std::env::temp_dir().join(format!("mst-text-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let junk = dir.join("junk.ttf");
+    std::fs::write(&junk, b"not a font").unwrap();
+    let err = shape_word("CAT", None, &FontRequest::Path(junk, 0)).unwrap_err();
+    assert!(err.to_string().contains("not a usable TrueType/OpenType font"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn font_from_a_path_and_a_collection_face() {
+    let ttc = std::path::PathBuf::from("/usr/share/fonts/opentype/noto/NotoSansCJK-Bold.ttc");
+    if !ttc.exists() {
+        return;
+    }
+    let w = shape_word("상어", None, &FontRequest::Path(ttc.clone(), 1)).unwrap();
+    assert_eq!(w.font.face_index, 1);
+    assert_eq!(texts(&w), ["상", "어"]);
+    let err = shape_word("상어", None, &FontRequest::Path(ttc, 99)).unwrap_err();
+    assert!(err.to_string().contains("no face 99"), "{err}");
+}
+
+#[test]
+fn embedded_fonts_are_listed_with_their_scripts() {
+    let fonts = available_fonts();
+    let find = |n: &str| fonts.iter().find(|f| f.name == n && f.path.is_none()).unwrap();
+    assert_eq!(find("LeagueSpartan-Black").scripts, [Script::Latin]);
+    assert!(find("NotoSansArabic-Bold-subset").scripts.contains(&Script::Arabic));
+    assert!(find("NotoSansCJKKR-Bold-subset").scripts.contains(&Script::Korean));
+    assert!(find("NotoSansCJKSC-Bold-subset").scripts.contains(&Script::Chinese));
+    assert!(find("NotoSansCJKJP-Bold-subset").scripts.contains(&Script::Japanese));
+}
+
+#[test]
+fn contours_are_closed() {
+    let w = shape_word("猫", None, &FontRequest::Default).unwrap();
+    for c in w.glyphs.iter().flat_map(|g| &g.outline.contours) {
+        let c: &Contour = c;
+        for (i, s) in c.segments.iter().enumerate() {
+            assert_eq!(s.end(), c.segments[(i + 1) % c.segments.len()].start());
+        }
+    }
+}
