@@ -13,10 +13,12 @@
 //! - [`export`]: SVG, PNG and contact sheets.
 
 pub mod geom;
-pub mod loss;
-pub mod optim;
-pub mod render;
 pub mod candidate;
 pub mod cull;
-pub mod global;
 pub mod export;
+pub mod global;
+pub mod loss;
+pub mod mask;
+pub mod optim;
+pub mod render;
+pub mod text;
