@@ -6,6 +6,6 @@ mod sheet;
 mod svg;
 
 pub use label::Label;
-pub use png::{png, render};
+pub use png::{png, render, render_colored};
 pub use sheet::{SheetEntry, contact_sheet};
 pub use svg::svg;

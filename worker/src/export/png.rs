@@ -32,6 +32,24 @@ pub fn render(c: &Candidate, size: u32, mask: Option<&[u8]>) -> Pixmap {
     pm
 }
 
+/// Like [`render`], each glyph in its own colour: shows which glyph went where.
+pub fn render_colored(c: &Candidate, size: u32) -> Pixmap {
+    const HUES: [[u8; 3]; 6] = [[214, 39, 40], [31, 119, 180], [44, 160, 44], [148, 103, 189], [255, 127, 14], [23, 190, 207]];
+    let mut pm = Pixmap::new(size, size).expect("positive size");
+    pm.fill(Color::WHITE);
+    let k = size as f32 / c.canvas as f32;
+    for (i, g) in c.glyphs.iter().enumerate() {
+        let [r, gg, b] = HUES[i % HUES.len()];
+        let mut paint = Paint::default();
+        paint.set_color_rgba8(r, gg, b, 200);
+        paint.anti_alias = true;
+        if let Some(path) = g.outline.to_path() {
+            pm.fill_path(&path, &paint, FillRule::Winding, Transform::from_scale(k, k), None);
+        }
+    }
+    pm
+}
+
 pub fn png(c: &Candidate, size: u32) -> Vec<u8> {
     render(c, size, None).encode_png().unwrap_or_default()
 }

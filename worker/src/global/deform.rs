@@ -25,6 +25,7 @@ pub struct Deformation {
 
 /// Learning rates in canvas pixels (scaled to the canvas size) and in scale units.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct LearningRates {
     pub translation: f32,
     pub scale: f32,

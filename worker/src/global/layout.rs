@@ -21,8 +21,11 @@ pub fn reading_direction(mask: &Mask, rtl: bool) -> Vec2 {
     if rtl { -d } else { d }
 }
 
-/// Places `glyphs` (em units) into the canvas; `jitter` in [-1, 1]³ per glyph
-/// (along, across, unused) and `scale_jitter` vary the layout per candidate.
+/// Places `glyphs` (em units) into the canvas. The row spans the object's
+/// length; each glyph is then stretched across the row towards the object's
+/// local thickness in its own cell (anisotropy bounded by [`MAX_STRETCH`]),
+/// so the start already follows the silhouette without any collision.
+/// `jitter` (per glyph, in [-1, 1]²) and `scale_jitter` vary it per candidate.
 pub fn initial_layout(glyphs: &[&Outline], mask: &Mask, dir: Vec2, jitter: &[[f32; 2]], scale_jitter: f32) -> Vec<Outline> {
     let n = glyphs.len();
     let normal = Vec2::new(-dir.y, dir.x);
@@ -32,38 +35,49 @@ pub fn initial_layout(glyphs: &[&Outline], mask: &Mask, dir: Vec2, jitter: &[[f3
     let length_em: f32 = boxes.iter().map(along).sum::<f32>() + GAP_EM * (n.saturating_sub(1)) as f32;
     let (lo, hi) = mask.frame.along;
     let (clo, chi) = mask.frame.across;
-    let mut scale = SPAN * (hi - lo) / length_em.max(1e-3);
     let tallest = boxes.iter().map(across).fold(0.0, f32::max);
-    scale = scale.min(0.95 * (chi - clo) / tallest.max(1e-3)) * (1.0 + 0.08 * scale_jitter);
+    let scale = (SPAN * (hi - lo) / length_em.max(1e-3)).min(0.95 * (chi - clo) / tallest.max(1e-3)) * (1.0 + 0.08 * scale_jitter);
     let centre = mask.frame.centre;
-    let mid = 0.5 * (lo + hi);
-    let mut pos = mid - 0.5 * length_em * scale;
+    let mut pos = 0.5 * (lo + hi) - 0.5 * length_em * scale;
     let mut out = Vec::with_capacity(n);
     for (i, (g, b)) in glyphs.iter().zip(&boxes).enumerate() {
         let half = 0.5 * along(b) * scale;
-        let s = pos + half;
+        let (cell_lo, cell_hi) = (pos, pos + 2.0 * half);
         pos += 2.0 * half + GAP_EM * scale;
+        // The object's thickness and middle across the row, over this cell.
+        let runs: Vec<(f32, f32)> =
+            (0..5).map(|k| cell_lo + (cell_hi - cell_lo) * (0.1 + 0.2 * k as f32)).map(|s| longest_run(mask, centre + dir * s, normal)).collect();
+        let mut widths: Vec<f32> = runs.iter().map(|r| r.1 - r.0).collect();
+        widths.sort_by(f32::total_cmp);
+        let thickness = widths[widths.len() / 2];
+        let middle = runs.iter().filter(|r| r.1 > r.0).map(|r| 0.5 * (r.0 + r.1)).sum::<f32>() / runs.iter().filter(|r| r.1 > r.0).count().max(1) as f32;
+        let height = across(b) * scale;
+        let stretch = if height > 0.0 { (0.85 * thickness / height).clamp(1.0 / MAX_STRETCH, MAX_STRETCH) } else { 1.0 };
         let [ja, jc] = jitter.get(i).copied().unwrap_or([0.0, 0.0]);
-        let on_axis = centre + dir * s;
-        let cross = cross_section_middle(mask, on_axis, normal);
-        let at = on_axis + normal * cross + dir * (ja * 0.25 * half) + normal * (jc * 0.15 * across(b) * scale);
+        let at = centre + dir * (0.5 * (cell_lo + cell_hi) + ja * 0.2 * half) + normal * (middle + jc * 0.1 * height * stretch);
         let c = b.center();
-        out.push(g.map(|p| at + (p - c) * scale));
+        out.push(g.map(|p| {
+            let q = p - c;
+            at + dir * (q.dot(dir) * scale) + normal * (q.dot(normal) * scale * stretch)
+        }));
     }
     out
 }
 
-/// Offset along `normal` from `p` to the middle of the longest run of object
-/// pixels on the line through `p` (0 when the line misses the object).
-fn cross_section_middle(mask: &Mask, p: Vec2, normal: Vec2) -> f32 {
+/// Bound on how much the initial layout stretches a glyph across the row.
+pub const MAX_STRETCH: f32 = 1.6;
+
+/// The longest run of object pixels on the line `p + t·normal`, as `(t0, t1)`
+/// (empty when the line misses the object).
+fn longest_run(mask: &Mask, p: Vec2, normal: Vec2) -> (f32, f32) {
     let size = mask.size as f32;
     let mut best = (0.0f32, 0.0f32);
     let mut run: Option<f32> = None;
     let steps = (2.0 * size) as i32;
-    for k in -steps..=steps {
+    for k in -steps..=steps + 1 {
         let t = k as f32 * 0.5;
         let q = p + normal * t;
-        let inside = q.x >= 0.0 && q.y >= 0.0 && q.x < size && q.y < size && mask.get(q.x as u32, q.y as u32);
+        let inside = k <= steps && q.x >= 0.0 && q.y >= 0.0 && q.x < size && q.y < size && mask.get(q.x as u32, q.y as u32);
         match (inside, run) {
             (true, None) => run = Some(t),
             (false, Some(start)) => {
@@ -75,5 +89,5 @@ fn cross_section_middle(mask: &Mask, p: Vec2, normal: Vec2) -> f32 {
             _ => {}
         }
     }
-    if best.1 > best.0 { 0.5 * (best.0 + best.1) } else { 0.0 }
+    best
 }

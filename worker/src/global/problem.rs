@@ -165,6 +165,7 @@ impl<'a> Problem<'a> {
         let mut jac_total = 0.0;
         let mut faces_total = 0usize;
         let k_over = w.pix * w.overlap;
+        let outside = 1.0 / (size * size) as f32;
         for (i, g) in self.glyphs.iter().enumerate() {
             let outline = &self.outlines[i];
             let nseg = outline.segment_count();
@@ -175,7 +176,9 @@ impl<'a> Problem<'a> {
             let mine: Vec<_> = pairs.iter().filter(|p| p.i == i || p.j == i).map(|p| (if p.i == i { p.j } else { p.i }, p.c1, p.c0)).collect();
             edge_gradient(outline, EDGE_SPACING, sg, |x, y| {
                 if x >= size || y >= size {
-                    return 0.0;
+                    // Off the canvas counts as background half covered:
+                    // the same push back as ink over the background.
+                    return outside;
                 }
                 let mut f = pg[(y * size + x) as usize] * raster.exposure(i, x, y);
                 for &(j, c1, c0) in &mine {
@@ -185,7 +188,7 @@ impl<'a> Problem<'a> {
             });
             // Area uniformity through the exact area gradient; order through
             // the centroid (the mean of the control points).
-            let ka = w.pix * d_ratio[i] / g.rest_area;
+            let ka = w.pix * w.uniformity * d_ratio[i] / g.rest_area;
             let kc = w.order * d_centroid[i] / (4 * nseg) as f32;
             let mut point_grad: Vec<Vec2> = Vec::with_capacity(4 * nseg);
             for (c, s) in outline.contours.iter().flat_map(|c| c.segments.iter()).zip(sg.iter()) {
@@ -213,7 +216,7 @@ impl<'a> Problem<'a> {
         let jacobian = jac_total / faces_total.max(1) as f32;
         let t3 = Instant::now();
 
-        let total = fill + w.order * order + w.pix * (uniformity + w.overlap * overlap) + w.jacobian * jacobian;
+        let total = fill + w.order * order + w.pix * (w.uniformity * uniformity + w.overlap * overlap) + w.jacobian * jacobian;
         let progress = it as f32 / self.settings.iterations.max(1) as f32;
         let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
         self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);

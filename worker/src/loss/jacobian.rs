@@ -12,11 +12,13 @@ pub struct FaceRest {
 }
 
 impl FaceRest {
-    /// None for degenerate faces, which carry no shape to preserve.
+    /// None for slivers: a face much thinner than long has an ill-conditioned
+    /// rest matrix, so its Jacobian would amplify rounding into huge values.
     pub fn new(idx: [u32; 3], rest: &[Vec2]) -> Option<FaceRest> {
         let [a, b, c] = idx.map(|i| rest[i as usize]);
         let e = Mat2::from_cols(b - a, c - a);
-        (e.determinant().abs() > 1e-6).then(|| FaceRest { idx, inv: e.inverse() })
+        let longest = (b - a).length_squared().max((c - a).length_squared()).max((c - b).length_squared());
+        (e.determinant().abs() > 0.05 * longest).then(|| FaceRest { idx, inv: e.inverse() })
     }
 
     /// The face's Jacobian at the deformed positions `pts`.

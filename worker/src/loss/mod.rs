@@ -14,11 +14,13 @@ pub use overlap::{PairOverlap, overlap};
 pub use uniformity::uniformity;
 
 /// `L_glob = L_fill + λ_ord L_ord + λ_pix L_pix + λ_Jac L_Jac`, with
-/// `L_pix = uniformity + λ_over · mean pairwise IoU`.
+/// `L_pix = λ_uni · uniformity + λ_over · overlap` (the paper has λ_uni = 1).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct GlobalWeights {
     pub order: f32,
     pub pix: f32,
+    pub uniformity: f32,
     pub overlap: f32,
     pub jacobian: f32,
     pub flip: f32,
@@ -26,7 +28,7 @@ pub struct GlobalWeights {
 
 impl Default for GlobalWeights {
     fn default() -> Self {
-        GlobalWeights { order: 2.0, pix: 0.002, overlap: 3000.0, jacobian: 0.02, flip: 100.0 }
+        GlobalWeights { order: 2.0, pix: 0.002, uniformity: 1.0, overlap: 3000.0, jacobian: 0.02, flip: 100.0 }
     }
 }
 

@@ -24,15 +24,17 @@ pub fn pair_iou(a: f64, area_i: f64, area_j: f64) -> (f64, f64) {
     (a / b, b)
 }
 
-/// Mean pairwise IoU over all glyph pairs; pairs that touch are returned
-/// with their gradient coefficients.
+/// Pairwise IoU summed over all pairs and divided by the number of
+/// neighbouring pairs (n − 1): in a row, only neighbours can touch, and a
+/// mean over all n(n−1)/2 pairs would dilute the penalty as words grow.
+/// Pairs that touch are returned with their gradient coefficients.
 pub fn overlap(raster: &Raster) -> (f32, Vec<PairOverlap>) {
     let n = raster.glyph_count();
     if n < 2 {
         return (0.0, Vec::new());
     }
     let areas: Vec<f64> = (0..n).map(|i| raster.glyph_area(i) as f64).collect();
-    let npairs = (n * (n - 1) / 2) as f64;
+    let npairs = (n - 1) as f64;
     let size = raster.size();
     let mut pairs = Vec::new();
     let mut total = 0.0;

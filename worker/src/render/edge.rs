@@ -32,10 +32,9 @@ fn sample_segment(seg: &Cubic, spacing: f32, g: &mut SegmentGrad, field: &mut im
     for j in 0..m {
         let t = (j as f32 + 0.5) * dt;
         let p = seg.eval(t);
-        if p.x < 0.0 || p.y < 0.0 {
-            continue;
-        }
-        let w = field(p.x as u32, p.y as u32);
+        // Off-canvas points map to u32::MAX, which callers treat as outside.
+        let px = |v: f32| if v < 0.0 { u32::MAX } else { v as u32 };
+        let w = field(px(p.x), px(p.y));
         if w == 0.0 {
             continue;
         }

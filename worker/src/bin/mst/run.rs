@@ -46,6 +46,10 @@ pub struct RunArgs {
     pub iterations: u32,
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(64..=1024))]
     pub resolution: u32,
+    /// Advanced: global-level settings as JSON, merged over the defaults
+    /// (e.g. '{"weights":{"overlap":3000},"rates":{"lattice":0.3}}').
+    #[arg(long)]
+    pub settings: Option<String>,
     /// Output folder (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -84,7 +88,12 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     let (word, mask) = prepare(&a)?;
     std::fs::create_dir_all(a.out.join("candidates")).with_context(|| format!("cannot create {}", a.out.display()))?;
-    let settings = GlobalSettings { iterations: a.iterations, resolution: a.resolution, ..GlobalSettings::default() };
+    let mut settings: GlobalSettings = match &a.settings {
+        Some(j) => serde_json::from_str(j).context("--settings is not valid global-settings JSON")?,
+        None => GlobalSettings::default(),
+    };
+    settings.iterations = a.iterations;
+    settings.resolution = a.resolution;
 
     let bar = ProgressBar::new(a.candidates as u64 * a.iterations as u64);
     bar.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {percent}% {elapsed}/{duration}").unwrap_or(ProgressStyle::default_bar()));
@@ -116,6 +125,9 @@ pub fn run(a: RunArgs) -> Result<()> {
         let stem = format!("candidates/rank{:02}-seed{}", rank + 1, c.seed);
         std::fs::write(a.out.join(format!("{stem}.svg")), mst::export::svg(c))?;
         std::fs::write(a.out.join(format!("{stem}.png")), mst::export::png(c, 512))?;
+        if std::env::var_os("MST_DEBUG_COLORS").is_some() {
+            mst::export::render_colored(c, 512).save_png(a.out.join(format!("{stem}-colors.png")))?;
+        }
         entries.push(json!({
             "rank": rank + 1,
             "seed": c.seed,
