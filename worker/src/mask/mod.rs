@@ -1,1 +1,142 @@
-//! placeholder
+//! The mask: the object's silhouette as a binary square canvas, and its PCA
+//! frame.
+//!
+//! Every source (an uploaded PNG/JPEG/WebP, a file, a built-in shape) goes
+//! through one pipeline: binarise, fill holes, keep the largest piece, check
+//! the object's share of the image, then fit it into the canvas. The canvas
+//! is the frame every later stage draws in, so results and `mask.png` line up.
+
+mod fit;
+mod load;
+mod morph;
+mod pca;
+pub mod shapes;
+
+pub use pca::PcaFrame;
+
+use morph::Bitmap;
+use std::path::Path;
+
+/// Fraction of the canvas left free on each side of the object.
+pub const DEFAULT_PADDING: f32 = 0.06;
+
+/// Objects covering less of the source image than this are refused (percent).
+const MIN_PERCENT: f32 = 1.0;
+/// Objects covering more than this leave no outline to fill (percent).
+const MAX_PERCENT: f32 = 95.0;
+/// Built-in shapes are rasterised this many times finer than the canvas, so
+/// the fit's resampling gives a clean edge.
+const BUILTIN_OVERSAMPLE: u32 = 4;
+
+/// A binary silhouette on a square canvas (object = 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mask {
+    /// Width and height of the canvas in pixels.
+    pub size: u32,
+    /// Row-major, 0 or 1.
+    pub data: Vec<u8>,
+    /// Number of object pixels.
+    pub area: u32,
+    pub frame: PcaFrame,
+}
+
+/// Why an image cannot be a mask.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MaskError {
+    #[error("the mask is not an image that can be read (PNG, JPEG or WebP): {reason}")]
+    NotAnImage { reason: String },
+    #[error("the mask image has no object: it is blank (a single flat colour, or fully transparent)")]
+    Empty,
+    #[error("the object covers only {percent:.2}% of the mask image; it must cover at least 1%")]
+    TooSmall { percent: f32 },
+    #[error("the object covers {percent:.1}% of the mask image, leaving no background; it must cover at most 95%")]
+    TooLarge { percent: f32 },
+    #[error("{}", unknown_shape(name, closest))]
+    UnknownShape { name: String, closest: Vec<String> },
+    #[error("the mask file '{path}' cannot be read: {reason}")]
+    Io { path: String, reason: String },
+}
+
+fn unknown_shape(name: &str, closest: &[String]) -> String {
+    if closest.is_empty() {
+        format!("unknown shape '{name}'; none of the built-in shapes has a similar name")
+    } else {
+        format!("unknown shape '{name}'; did you mean: {}", closest.join(", "))
+    }
+}
+
+impl Mask {
+    /// A mask from an encoded image (PNG, JPEG or WebP, guessed from the content).
+    ///
+    /// ```
+    /// # let png = mst::mask::Mask::builtin("fish", 64).unwrap().to_png();
+    /// let mask = mst::mask::Mask::from_bytes(&png, 128).unwrap();
+    /// assert_eq!(mask.size, 128);
+    /// assert!(mask.frame.direction.x >= 0.0);
+    /// ```
+    pub fn from_bytes(bytes: &[u8], size: u32) -> Result<Mask, MaskError> {
+        let img = load::decode(bytes)?;
+        Mask::from_bitmap(load::binarise(&img), size)
+    }
+
+    pub fn from_path(path: &Path, size: u32) -> Result<Mask, MaskError> {
+        let bytes =
+            std::fs::read(path).map_err(|e| MaskError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        Mask::from_bytes(&bytes, size)
+    }
+
+    /// A built-in shape by name or synonym (case-insensitive); see [`shapes::all`].
+    pub fn builtin(name: &str, size: u32) -> Result<Mask, MaskError> {
+        let shape = shapes::find(name)?;
+        Mask::from_bitmap(shapes::rasterise(shape, (size * BUILTIN_OVERSAMPLE).clamp(256, 4096)), size)
+    }
+
+    fn from_bitmap(mut b: Bitmap, size: u32) -> Result<Mask, MaskError> {
+        let size = size.max(1);
+        let total = b.data.len() as f32;
+        morph::fill_holes(&mut b);
+        let b = morph::largest_component(&b);
+        let area = b.count();
+        if area == 0 {
+            return Err(MaskError::Empty);
+        }
+        let percent = 100.0 * area as f32 / total;
+        if percent < MIN_PERCENT {
+            return Err(MaskError::TooSmall { percent });
+        }
+        if percent > MAX_PERCENT {
+            return Err(MaskError::TooLarge { percent });
+        }
+        // Resampling can open a pinhole or cut a thread-thin part loose.
+        let mut c = fit::fit(&b, size, DEFAULT_PADDING);
+        morph::fill_holes(&mut c);
+        let c = morph::largest_component(&c);
+        let area = c.count();
+        if area == 0 {
+            return Err(MaskError::TooSmall { percent });
+        }
+        Ok(Mask { size, area, frame: pca::frame(&c), data: c.data })
+    }
+
+    /// Whether pixel `(x, y)` is object; false outside the canvas.
+    pub fn get(&self, x: u32, y: u32) -> bool {
+        x < self.size && y < self.size && self.data[(y * self.size + x) as usize] != 0
+    }
+
+    /// The object's share of the canvas.
+    pub fn fraction(&self) -> f32 {
+        self.area as f32 / (self.size as f32 * self.size as f32)
+    }
+
+    /// Black object on white, 8-bit grey PNG (the `mask.png` artifact).
+    pub fn to_png(&self) -> Vec<u8> {
+        let px: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();
+        let img = image::GrayImage::from_raw(self.size, self.size, px).expect("size² pixels");
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Png).expect("PNG encoding to memory");
+        out.into_inner()
+    }
+}
+
+#[cfg(test)]
+mod tests;
