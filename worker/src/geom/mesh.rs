@@ -16,6 +16,17 @@ impl Mesh {
     /// Triangulates `outline` sampled at `per_segment` points per cubic.
     /// Faces whose centroid lies outside the glyph (non-zero rule) are dropped.
     pub fn of_outline(outline: &Outline, per_segment: usize) -> Mesh {
+        Self::triangulate(outline, per_segment, false)
+    }
+
+    /// Like [`Mesh::of_outline`], but keeps the faces of counters and of the
+    /// gaps between strokes too (the convex hull of the samples): a map that
+    /// keeps these faces undistorted keeps holes open and parts together.
+    pub fn of_outline_filled(outline: &Outline, per_segment: usize) -> Mesh {
+        Self::triangulate(outline, per_segment, true)
+    }
+
+    fn triangulate(outline: &Outline, per_segment: usize, keep_outside: bool) -> Mesh {
         let mut points: Vec<Point2<f64>> = Vec::new();
         let mut edges: Vec<[usize; 2]> = Vec::new();
         let mut rings: Vec<Vec<Vec2>> = Vec::new();
@@ -48,7 +59,7 @@ impl Mesh {
         for f in cdt.inner_faces() {
             let vs = f.vertices().map(|v| v.fix().index() as u32);
             let c = (vertices[vs[0] as usize] + vertices[vs[1] as usize] + vertices[vs[2] as usize]) / 3.0;
-            if winding(&rings, c) != 0 {
+            if keep_outside || winding(&rings, c) != 0 {
                 faces.push(vs);
             }
         }
@@ -106,5 +117,7 @@ mod tests {
         let m = Mesh::of_outline(&o, 4);
         assert!((m.area() - 84.0).abs() < 1e-3, "area {}", m.area());
         assert!(m.faces.len() >= 8);
+        let filled = Mesh::of_outline_filled(&o, 4);
+        assert!((filled.area() - 100.0).abs() < 1e-3, "filled area {}", filled.area());
     }
 }

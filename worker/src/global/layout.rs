@@ -10,15 +10,53 @@ const GAP_EM: f32 = 0.06;
 /// Share of the object's length the row spans.
 const SPAN: f32 = 0.9;
 
-/// The reading direction for a row along the mask's principal axis: left to
-/// right (right to left for RTL scripts), top to bottom for upright objects.
-pub fn reading_direction(mask: &Mask, rtl: bool) -> Vec2 {
-    let d = mask.frame.direction;
-    if d.y.abs() > 1.5 * d.x.abs() {
-        return if d.y < 0.0 { -d } else { d };
+/// The row the word is laid along: its reading direction and the object's
+/// extents along it and across it (relative to the object's centre).
+#[derive(Clone, Copy, Debug)]
+pub struct Row {
+    pub dir: Vec2,
+    pub along: (f32, f32),
+    pub across: (f32, f32),
+}
+
+/// The row for a word: the mask's principal axis, unless that axis is
+/// steep while a horizontal row would be nearly as long (a camel's neck
+/// tilts its axis, yet its body reads left to right). Rows read left to
+/// right (right to left for RTL scripts), top to bottom when upright.
+pub fn reading_row(mask: &Mask, rtl: bool) -> Row {
+    let pca = mask.frame.direction;
+    let horizontal = Vec2::X;
+    let steep = pca.x.abs() < (20f32).to_radians().cos();
+    let d = if steep && extents(mask, horizontal).0 >= 0.8 * extents(mask, pca).0 { horizontal } else { pca };
+    let d = if d.y.abs() > 1.5 * d.x.abs() {
+        if d.y < 0.0 { -d } else { d }
+    } else {
+        let d = if d.x < 0.0 { -d } else { d };
+        if rtl { -d } else { d }
+    };
+    let (_, along, across) = extents(mask, d);
+    Row { dir: d, along, across }
+}
+
+/// Length of the object along `d`, and its extents along and across `d`.
+fn extents(mask: &Mask, d: Vec2) -> (f32, (f32, f32), (f32, f32)) {
+    let n = Vec2::new(-d.y, d.x);
+    let c = mask.frame.centre;
+    let (mut a, mut b) = ((f32::INFINITY, f32::NEG_INFINITY), (f32::INFINITY, f32::NEG_INFINITY));
+    for y in 0..mask.size {
+        for x in 0..mask.size {
+            if mask.get(x, y) {
+                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) - c;
+                let (u, v) = (p.dot(d), p.dot(n));
+                a = (a.0.min(u), a.1.max(u));
+                b = (b.0.min(v), b.1.max(v));
+            }
+        }
     }
-    let d = if d.x < 0.0 { -d } else { d };
-    if rtl { -d } else { d }
+    if a.0 > a.1 {
+        return (0.0, (0.0, 0.0), (0.0, 0.0));
+    }
+    (a.1 - a.0, a, b)
 }
 
 /// Places `glyphs` (em units) into the canvas. The row spans the object's
@@ -26,15 +64,16 @@ pub fn reading_direction(mask: &Mask, rtl: bool) -> Vec2 {
 /// local thickness in its own cell (anisotropy bounded by [`MAX_STRETCH`]),
 /// so the start already follows the silhouette without any collision.
 /// `jitter` (per glyph, in [-1, 1]²) and `scale_jitter` vary it per candidate.
-pub fn initial_layout(glyphs: &[&Outline], mask: &Mask, dir: Vec2, jitter: &[[f32; 2]], scale_jitter: f32) -> Vec<Outline> {
+pub fn initial_layout(glyphs: &[&Outline], mask: &Mask, row: &Row, jitter: &[[f32; 2]], scale_jitter: f32) -> Vec<Outline> {
     let n = glyphs.len();
+    let dir = row.dir;
     let normal = Vec2::new(-dir.y, dir.x);
     let boxes: Vec<Rect> = glyphs.iter().map(|g| g.bbox()).collect();
     let along = |r: &Rect| dir.x.abs() * r.size().x + dir.y.abs() * r.size().y;
     let across = |r: &Rect| normal.x.abs() * r.size().x + normal.y.abs() * r.size().y;
     let length_em: f32 = boxes.iter().map(along).sum::<f32>() + GAP_EM * (n.saturating_sub(1)) as f32;
-    let (lo, hi) = mask.frame.along;
-    let (clo, chi) = mask.frame.across;
+    let (lo, hi) = row.along;
+    let (clo, chi) = row.across;
     let tallest = boxes.iter().map(across).fold(0.0, f32::max);
     let scale = (SPAN * (hi - lo) / length_em.max(1e-3)).min(0.95 * (chi - clo) / tallest.max(1e-3)) * (1.0 + 0.08 * scale_jitter);
     let centre = mask.frame.centre;
@@ -65,7 +104,7 @@ pub fn initial_layout(glyphs: &[&Outline], mask: &Mask, dir: Vec2, jitter: &[[f3
 }
 
 /// Bound on how much the initial layout stretches a glyph across the row.
-pub const MAX_STRETCH: f32 = 1.6;
+pub const MAX_STRETCH: f32 = 2.0;
 
 /// The longest run of object pixels on the line `p + t·normal`, as `(t0, t1)`
 /// (empty when the line misses the object).

@@ -7,7 +7,7 @@ mod layout;
 mod problem;
 
 pub use deform::{Bound, Deformation, LearningRates};
-pub use layout::{initial_layout, reading_direction};
+pub use layout::{Row, initial_layout, reading_row};
 pub use problem::Problem;
 
 use crate::candidate::Candidate;
@@ -30,6 +30,8 @@ pub struct GlobalSettings {
     pub group_above: usize,
     /// Record the loss terms every this many iterations.
     pub record_every: u32,
+    /// Measure the Jacobian over counters and gaps too, not only the ink.
+    pub mesh_gaps: bool,
 }
 
 impl Default for GlobalSettings {
@@ -41,6 +43,7 @@ impl Default for GlobalSettings {
             rates: LearningRates::default(),
             group_above: 6,
             record_every: 5,
+            mesh_gaps: true,
         }
     }
 }

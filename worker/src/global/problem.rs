@@ -2,7 +2,7 @@
 //! raster and the optimiser, stepped one iteration at a time.
 
 use super::deform::{Bound, Deformation};
-use super::layout::{initial_layout, reading_direction};
+use super::layout::{initial_layout, reading_row};
 use super::GlobalSettings;
 use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
 use crate::cull;
@@ -58,13 +58,14 @@ impl<'a> Problem<'a> {
     pub fn new(word: &ShapedWord, mask: &'a Mask, settings: &GlobalSettings, seed: u64) -> Problem<'a> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = word.glyphs.len();
-        let dir = reading_direction(mask, word.rtl);
+        let row = reading_row(mask, word.rtl);
+        let dir = row.dir;
         // Seed 0 is the plain layout; others jitter it.
         let amp = if seed == 0 { 0.0 } else { 1.0 };
         let jitter: Vec<[f32; 2]> = (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
         let scale_jitter = amp * rng.random_range(-1.0..1.0);
         let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
-        let placed = initial_layout(&em, mask, dir, &jitter, scale_jitter);
+        let placed = initial_layout(&em, mask, &row, &jitter, scale_jitter);
         let units = group(n, settings.group_above, &mut rng, seed);
 
         let boxes: Vec<Rect> = units
@@ -86,7 +87,7 @@ impl<'a> Problem<'a> {
                 let rest = rest.subdivided(MAX_SEGMENT_PX * mask.size as f32 / 256.0);
                 let u = unit_of[i];
                 let points = rest.points().map(|p| deform.bind(u, p)).collect();
-                let mesh = Mesh::of_outline(&rest, MESH_SAMPLES);
+                let mesh = if settings.mesh_gaps { Mesh::of_outline_filled(&rest, MESH_SAMPLES) } else { Mesh::of_outline(&rest, MESH_SAMPLES) };
                 let mesh_points = mesh.vertices.iter().map(|&p| deform.bind(u, p)).collect();
                 let faces = mesh.faces.iter().filter_map(|&f| FaceRest::new(f, &mesh.vertices)).collect();
                 let rest_area = rest.area().max(1e-3);
@@ -165,7 +166,8 @@ impl<'a> Problem<'a> {
         let mut jac_total = 0.0;
         let mut faces_total = 0usize;
         let k_over = w.pix * w.overlap;
-        let outside = 1.0 / (size * size) as f32;
+        // Off the canvas is a wall: ten times the push of ink over background.
+        let outside = 10.0 / (size * size) as f32;
         for (i, g) in self.glyphs.iter().enumerate() {
             let outline = &self.outlines[i];
             let nseg = outline.segment_count();
@@ -176,8 +178,6 @@ impl<'a> Problem<'a> {
             let mine: Vec<_> = pairs.iter().filter(|p| p.i == i || p.j == i).map(|p| (if p.i == i { p.j } else { p.i }, p.c1, p.c0)).collect();
             edge_gradient(outline, EDGE_SPACING, sg, |x, y| {
                 if x >= size || y >= size {
-                    // Off the canvas counts as background half covered:
-                    // the same push back as ink over the background.
                     return outside;
                 }
                 let mut f = pg[(y * size + x) as usize] * raster.exposure(i, x, y);
