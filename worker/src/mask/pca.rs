@@ -23,9 +23,10 @@ pub struct PcaFrame {
 
 pub(crate) fn frame(b: &Bitmap) -> PcaFrame {
     let points = || {
-        (0..b.h).flat_map(move |y| (0..b.w).map(move |x| (x, y))).filter(|&(x, y)| b.get(x, y)).map(|(x, y)| {
-            Vec2::new(x as f32 + 0.5, y as f32 + 0.5)
-        })
+        (0..b.h)
+            .flat_map(move |y| (0..b.w).map(move |x| (x, y)))
+            .filter(|&(x, y)| b.get(x, y))
+            .map(|(x, y)| Vec2::new(x as f32 + 0.5, y as f32 + 0.5))
     };
     let (mut n, mut sum) = (0f64, [0f64; 2]);
     for p in points() {
@@ -48,7 +49,10 @@ pub(crate) fn frame(b: &Bitmap) -> PcaFrame {
     let direction = Vec2::new(theta.cos() as f32, theta.sin() as f32);
     let normal = Vec2::new(-direction.y, direction.x);
     let centre = Vec2::new(c[0] as f32, c[1] as f32);
-    let (mut along, mut across) = ((f32::INFINITY, f32::NEG_INFINITY), (f32::INFINITY, f32::NEG_INFINITY));
+    let (mut along, mut across) = (
+        (f32::INFINITY, f32::NEG_INFINITY),
+        (f32::INFINITY, f32::NEG_INFINITY),
+    );
     for p in points() {
         let (a, b) = ((p - centre).dot(direction), (p - centre).dot(normal));
         along = (along.0.min(a), along.1.max(a));
@@ -57,7 +61,13 @@ pub(crate) fn frame(b: &Bitmap) -> PcaFrame {
     if along.0 > along.1 {
         (along, across) = ((0.0, 0.0), (0.0, 0.0));
     }
-    PcaFrame { centre, direction, normal, along, across }
+    PcaFrame {
+        centre,
+        direction,
+        normal,
+        along,
+        across,
+    }
 }
 
 #[cfg(test)]
@@ -75,9 +85,20 @@ mod tests {
         }
         let f = frame(&b);
         let s = std::f32::consts::FRAC_1_SQRT_2;
-        assert!((f.direction - Vec2::new(s, s)).length() < 0.02, "{:?}", f.direction);
+        assert!(
+            (f.direction - Vec2::new(s, s)).length() < 0.02,
+            "{:?}",
+            f.direction
+        );
         assert!(f.normal.y >= 0.0 && f.direction.dot(f.normal).abs() < 1e-6);
-        assert!(f.along.1 - f.along.0 > 60.0 && f.across.1 - f.across.0 < 4.0, "{f:?}");
-        assert!((f.centre - Vec2::new(33.0, 32.0)).length() < 0.1, "{:?}", f.centre);
+        assert!(
+            f.along.1 - f.along.0 > 60.0 && f.across.1 - f.across.0 < 4.0,
+            "{f:?}"
+        );
+        assert!(
+            (f.centre - Vec2::new(33.0, 32.0)).length() < 0.1,
+            "{:?}",
+            f.centre
+        );
     }
 }
