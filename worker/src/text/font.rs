@@ -133,8 +133,8 @@ fn embedded_for(script: Script) -> impl Iterator<Item = &'static Embedded> {
     EMBEDDED.iter().filter(move |e| e.script == script)
 }
 
-/// One entry of a default chain: a system file (found by file name in the
-/// font directories) or an embedded font.
+/// One entry of a script's default chain: a system file (found by file name
+/// in the font directories) or an embedded font.
 enum Fallback {
     System(&'static str, u32),
     Embedded(Script),
@@ -165,7 +165,8 @@ fn defaults(script: Script) -> &'static [Fallback] {
 }
 
 /// The directories searched for system fonts: the usual fontconfig ones plus
-/// those listed in `MST_FONT_DIRS` (separated like `PATH`).
+/// those listed in `MST_FONT_DIRS` (separated like `PATH`). They are walked
+/// once per process, at the first lookup, so set the variable before that.
 pub fn font_dirs() -> Vec<PathBuf> {
     let mut dirs = vec![
         PathBuf::from("/usr/share/fonts"),
@@ -540,7 +541,10 @@ pub(crate) fn choose(
         .unwrap_or(visible[0]);
     let mut fonts_tried: Vec<String> = tried.iter().map(|t| t.font.name.clone()).collect();
     if others > 0 {
-        fonts_tried.push(format!("{others} other installed fonts"));
+        fonts_tried.push(format!(
+            "{others} other installed font{}",
+            if others == 1 { "" } else { "s" }
+        ));
     }
     Ok(Choice::Uncovered {
         character,

@@ -13,23 +13,29 @@ fn texts(w: &ShapedWord) -> Vec<&str> {
     w.glyphs.iter().map(|g| g.text.as_str()).collect()
 }
 
-/// Every contour that no other contour encloses is positive; every one that
-/// is enclosed is negative (a hole); and no two contours share a point.
+/// Every contour lying where the rest of the glyph is unfilled is positive
+/// (an outer contour, or an island in a hole); every contour lying where the
+/// rest is filled is negative (a hole); and no two contours share a point.
 fn assert_well_formed(w: &ShapedWord) {
     for g in &w.glyphs {
         let rings: Vec<Vec<Vec2>> = g.outline.contours.iter().map(flatten).collect();
         assert!(!rings.is_empty(), "{}: empty glyph", g.text);
         for (i, ring) in rings.iter().enumerate() {
+            // Positive contours wind +1 around their inside, holes −1.
             let depth: i32 = rings
                 .iter()
                 .enumerate()
                 .filter(|(j, _)| *j != i)
-                .map(|(_, r)| winding(r, ring[0]).abs())
+                .map(|(_, r)| winding(r, ring[0]))
                 .sum();
             let area = g.outline.contours[i].area();
             assert!(
-                if depth == 0 { area > 0.0 } else { area < 0.0 },
-                "{} contour {i}: depth {depth}, area {area}",
+                if depth == 0 {
+                    area > 0.0
+                } else {
+                    depth == 1 && area < 0.0
+                },
+                "{} contour {i}: winding of the rest {depth}, area {area}",
                 g.text
             );
             for other in &rings[i + 1..] {
@@ -368,5 +374,129 @@ fn contours_are_closed() {
         for (i, s) in c.segments.iter().enumerate() {
             assert_eq!(s.end(), c.segments[(i + 1) % c.segments.len()].start());
         }
+    }
+}
+
+/// Draws a few shaped words (each contour's outline in a colour, fills in
+/// grey) for a person to look at: `cargo test -p mst-worker --lib word_sheet
+/// -- --ignored` writes /tmp/words.png.
+#[test]
+#[ignore]
+fn word_sheet() {
+    // MST_WORDS=word,word… draws those instead, larger.
+    let env = std::env::var("MST_WORDS").ok();
+    let default = "SHARK,Quixotic,جمل,الله,سمكة,鲨鱼,骆驼,うさぎ,らくだ,고양이,물고기";
+    let words: Vec<&str> = env.as_deref().unwrap_or(default).split(',').collect();
+    let em = if env.is_some() { 360.0 } else { 120.0 };
+    let (w, row) = ((em * 6.0) as u32, (em * 1.35) as u32);
+    let mut pm = tiny_skia::Pixmap::new(w, row * words.len() as u32).unwrap();
+    pm.fill(tiny_skia::Color::WHITE);
+    for (i, word) in words.iter().enumerate() {
+        let shaped = shape_word(word, None, &FontRequest::Default).unwrap();
+        let segments: Vec<usize> = shaped
+            .glyphs
+            .iter()
+            .map(|g| g.outline.segment_count())
+            .collect();
+        eprintln!(
+            "{word}: font {}, texts {:?}, segments {segments:?}",
+            shaped.font.name,
+            texts(&shaped)
+        );
+        let place = |p: Vec2| p * em + Vec2::new(20.0, em * 1.08 + (i as u32 * row) as f32);
+        for (k, g) in shaped.glyphs.iter().enumerate() {
+            let o = g.outline.map(place);
+            let mut fill = tiny_skia::Paint::default();
+            fill.set_color_rgba8(200, 200, 200, 255);
+            let path = o.to_path().unwrap();
+            pm.fill_path(
+                &path,
+                &fill,
+                tiny_skia::FillRule::Winding,
+                tiny_skia::Transform::identity(),
+                None,
+            );
+            let mut stroke = tiny_skia::Paint::default();
+            let c = [(200, 30, 30), (30, 120, 30), (30, 30, 200), (180, 120, 0)][k % 4];
+            stroke.set_color_rgba8(c.0, c.1, c.2, 255);
+            let st = tiny_skia::Stroke {
+                width: 1.5,
+                ..Default::default()
+            };
+            pm.stroke_path(&path, &stroke, &st, tiny_skia::Transform::identity(), None);
+            // Segment ends as dots: shows where the union replaced curves by polylines.
+            for p in o
+                .contours
+                .iter()
+                .flat_map(|c| c.segments.iter().map(|s| s.start()))
+            {
+                let r = tiny_skia::Rect::from_xywh(p.x - 1.5, p.y - 1.5, 3.0, 3.0).unwrap();
+                pm.fill_rect(r, &stroke, tiny_skia::Transform::identity(), None);
+            }
+        }
+    }
+    pm.save_png("/tmp/words.png").unwrap();
+}
+
+/// Runs the overlap removal over every glyph of some system fonts and checks
+/// the result wherever a union was needed: `cargo test -p mst-worker --lib
+/// union_survey -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn union_survey() {
+    use super::outline::{Builder, normalise_orientation};
+    let files = std::env::var("MST_SURVEY_FONTS").unwrap_or(
+        "/usr/share/fonts/truetype/noto/NotoKufiArabic-Bold.ttf:/usr/share/fonts/truetype/noto/NotoSansArabic-Bold.ttf:/usr/share/fonts/truetype/noto/NotoSans-Bold.ttf:/usr/share/fonts/opentype/league-spartan/LeagueSpartan-Black.otf".into(),
+    );
+    for file in files.split(':') {
+        let Ok(data) = std::fs::read(file) else {
+            continue;
+        };
+        let face = ttf_parser::Face::parse(&data, 0).unwrap();
+        let (mut united, mut worst) = (0, 0f32);
+        let t = std::time::Instant::now();
+        for id in 0..face.number_of_glyphs() {
+            let mut b = Builder::new(face.units_per_em() as f32, Vec2::ZERO);
+            face.outline_glyph(ttf_parser::GlyphId(id), &mut b);
+            let raw = normalise_orientation(b.finish());
+            if raw.contours.is_empty() {
+                continue;
+            }
+            let out = super::union::resolve_overlaps(raw.clone());
+            if out != raw {
+                united += 1;
+                if united <= 12 {
+                    eprint!(
+                        "{} ",
+                        face.glyph_name(ttf_parser::GlyphId(id)).unwrap_or("?")
+                    );
+                }
+                let (a, b) = (raster_area(&raw), raster_area(&out));
+                worst = worst.max((a - b).abs() / a);
+                let g = Glyph {
+                    text: format!("#{id}"),
+                    outline: out,
+                };
+                let w = ShapedWord {
+                    word: String::new(),
+                    script: Script::Other,
+                    rtl: false,
+                    glyphs: vec![g],
+                    font: FontRef {
+                        name: String::new(),
+                        path: None,
+                        face_index: 0,
+                    },
+                };
+                assert_well_formed(&w);
+            }
+        }
+        eprintln!(
+            "{file}: {} glyphs, {united} united, worst area change {:.2}%, {:?}",
+            face.number_of_glyphs(),
+            worst * 100.0,
+            t.elapsed()
+        );
+        assert!(worst < 0.02);
     }
 }
