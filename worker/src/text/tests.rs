@@ -196,6 +196,29 @@ fn union_of_a_real_glyph_keeps_its_filled_area() {
     });
 }
 
+#[test]
+fn a_font_glyph_with_overlapping_contours_is_united() {
+    // League Spartan draws '©' as a ring and a 'C' that overlap.
+    use super::outline::{Builder, normalise_orientation};
+    use ttf_parser::OutlineBuilder as _;
+    let w = shape_word("©", None, &FontRequest::Default).unwrap();
+    assert_eq!(w.font.name, "LeagueSpartan-Black");
+    let data = include_bytes!("../../assets/fonts/LeagueSpartan-Black.otf");
+    let face = ttf_parser::Face::parse(data, 0).unwrap();
+    let mut b = Builder::new(face.units_per_em() as f32, Vec2::ZERO);
+    face.outline_glyph(face.glyph_index('©').unwrap(), &mut b);
+    b.close();
+    let raw = normalise_orientation(b.finish());
+    let united = &w.glyphs[0].outline;
+    assert_ne!(&raw, united, "the union ran");
+    let (a, b) = (raster_area(&raw), raster_area(united));
+    assert!(
+        (a - b).abs() < 0.02 * a,
+        "filled area {a} before, {b} after"
+    );
+    assert_well_formed(&w);
+}
+
 /// Filled area (em²) under the non-zero rule, rasterised at 256 px per em.
 fn raster_area(o: &crate::geom::Outline) -> f32 {
     let s = 256.0;
