@@ -387,6 +387,27 @@ fn embedded_fonts_are_listed_with_their_scripts() {
             .scripts
             .contains(&Script::Japanese)
     );
+    // With the Debian CJK font installed: its faces are listed and found by family.
+    let ttc = std::path::Path::new("/usr/share/fonts/opentype/noto/NotoSansCJK-Bold.ttc");
+    if ttc.exists() {
+        let sc = fonts
+            .iter()
+            .find(|f| f.path.as_deref() == Some(ttc) && f.face_index == 2)
+            .unwrap();
+        assert!(sc.scripts.contains(&Script::Chinese), "{sc:?}");
+        let w = shape_word("鱼", None, &FontRequest::Named("noto sans cjk sc".into())).unwrap();
+        assert_eq!(
+            w.font.name, "NotoSansCJKsc-Bold",
+            "the bold face of the family"
+        );
+        let w = shape_word(
+            "鱼",
+            None,
+            &FontRequest::Named("NotoSansCJK-Bold.ttc".into()),
+        )
+        .unwrap();
+        assert_eq!((w.font.path.as_deref(), w.font.face_index), (Some(ttc), 0));
+    }
 }
 
 #[test]
