@@ -156,7 +156,16 @@ impl<'a> Problem<'a> {
         let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
         let ratios: Vec<f32> = areas.iter().zip(&self.glyphs).map(|(a, g)| a / g.rest_area).collect();
         let mut d_ratio = vec![0.0; ratios.len()];
+        // d_ratio holds the weighted ∂L/∂Sᵢ of uniformity and bounds.
         let uniformity = loss::uniformity(&ratios, &mut d_ratio);
+        for d in &mut d_ratio {
+            *d *= w.pix * w.uniformity;
+        }
+        let mut d_bounds = vec![0.0; ratios.len()];
+        let bounds = w.bounds * loss::area_bounds(&ratios, w.area_min, w.area_max, &mut d_bounds);
+        for (d, b) in d_ratio.iter_mut().zip(&d_bounds) {
+            *d += w.bounds * b;
+        }
         let centroids: Vec<Vec2> = self.outlines.iter().map(centroid).collect();
         let mut d_centroid = vec![Vec2::ZERO; centroids.len()];
         let order = loss::order(&centroids, self.dir, &mut d_centroid);
@@ -188,7 +197,7 @@ impl<'a> Problem<'a> {
             });
             // Area uniformity through the exact area gradient; order through
             // the centroid (the mean of the control points).
-            let ka = w.pix * w.uniformity * d_ratio[i] / g.rest_area;
+            let ka = d_ratio[i] / g.rest_area;
             let kc = w.order * d_centroid[i] / (4 * nseg) as f32;
             let mut point_grad: Vec<Vec2> = Vec::with_capacity(4 * nseg);
             for (c, s) in outline.contours.iter().flat_map(|c| c.segments.iter()).zip(sg.iter()) {
@@ -216,7 +225,7 @@ impl<'a> Problem<'a> {
         let jacobian = jac_total / faces_total.max(1) as f32;
         let t3 = Instant::now();
 
-        let total = fill + w.order * order + w.pix * (w.uniformity * uniformity + w.overlap * overlap) + w.jacobian * jacobian;
+        let total = fill + w.order * order + w.pix * (w.uniformity * uniformity + w.overlap * overlap) + w.jacobian * jacobian + bounds;
         let progress = it as f32 / self.settings.iterations.max(1) as f32;
         let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
         self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);

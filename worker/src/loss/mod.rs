@@ -11,7 +11,7 @@ pub use fill::fill;
 pub use jacobian::{FaceRest, jacobian};
 pub use order::order;
 pub use overlap::{PairOverlap, overlap};
-pub use uniformity::uniformity;
+pub use uniformity::{area_bounds, uniformity};
 
 /// `L_glob = L_fill + λ_ord L_ord + λ_pix L_pix + λ_Jac L_Jac`, with
 /// `L_pix = λ_uni · uniformity + λ_over · overlap` (the paper has λ_uni = 1).
@@ -24,11 +24,35 @@ pub struct GlobalWeights {
     pub overlap: f32,
     pub jacobian: f32,
     pub flip: f32,
+    /// Weight of [`area_bounds`] (not in the paper; see there).
+    pub bounds: f32,
+    pub area_min: f32,
+    pub area_max: f32,
 }
 
+impl GlobalWeights {
+    /// The paper's weights exactly (and no area bounds).
+    pub fn paper() -> Self {
+        GlobalWeights { order: 2.0, pix: 0.002, uniformity: 1.0, overlap: 3000.0, jacobian: 0.02, flip: 100.0, bounds: 0.0, area_min: 0.3, area_max: 3.0 }
+    }
+}
+
+/// The defaults keep the paper's structure and its order, pixel and flip
+/// weights, but strengthen three terms: with the paper's values our glyphs
+/// inflated into touching blobs (area ratios up to 8, counters closed; see
+/// the engine issue's note), so area uniformity (×100), overlap (×10) and
+/// the Jacobian (×25) weigh more, and area ratios are held in bounds.
 impl Default for GlobalWeights {
     fn default() -> Self {
-        GlobalWeights { order: 2.0, pix: 0.002, uniformity: 1.0, overlap: 3000.0, jacobian: 0.02, flip: 100.0 }
+        GlobalWeights {
+            uniformity: 100.0,
+            overlap: 30000.0,
+            jacobian: 0.5,
+            bounds: 1.0,
+            area_min: 0.45,
+            area_max: 2.6,
+            ..Self::paper()
+        }
     }
 }
 
