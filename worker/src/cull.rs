@@ -28,7 +28,10 @@ pub fn hull_mask(c: &Candidate) -> Vec<u8> {
     if pts.len() < 3 {
         return out;
     }
-    let hull = MultiPoint(pts).concave_hull_with_options(ConcaveHullOptions { concavity: CONCAVITY, length_threshold: MIN_EDGE * size as f64 });
+    let hull = MultiPoint(pts).concave_hull_with_options(ConcaveHullOptions {
+        concavity: CONCAVITY,
+        length_threshold: MIN_EDGE * size as f64,
+    });
     let mut pb = PathBuilder::new();
     for (i, p) in hull.exterior().points().enumerate() {
         if i == 0 {

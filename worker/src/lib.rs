@@ -12,10 +12,10 @@
 //! - [`cull`]: concave-hull IoU ranking of candidates;
 //! - [`export`]: SVG, PNG and contact sheets.
 
-pub mod geom;
 pub mod candidate;
 pub mod cull;
 pub mod export;
+pub mod geom;
 pub mod global;
 pub mod loss;
 pub mod mask;

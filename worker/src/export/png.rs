@@ -34,7 +34,8 @@ pub fn render(c: &Candidate, size: u32, mask: Option<&[u8]>) -> Pixmap {
 
 /// Like [`render`], each glyph in its own colour: shows which glyph went where.
 pub fn render_colored(c: &Candidate, size: u32) -> Pixmap {
-    const HUES: [[u8; 3]; 6] = [[214, 39, 40], [31, 119, 180], [44, 160, 44], [148, 103, 189], [255, 127, 14], [23, 190, 207]];
+    const HUES: [[u8; 3]; 6] =
+        [[214, 39, 40], [31, 119, 180], [44, 160, 44], [148, 103, 189], [255, 127, 14], [23, 190, 207]];
     let mut pm = Pixmap::new(size, size).expect("positive size");
     pm.fill(Color::WHITE);
     let k = size as f32 / c.canvas as f32;

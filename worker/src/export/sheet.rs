@@ -29,7 +29,9 @@ pub fn contact_sheet(entries: &[SheetEntry], mask: &[u8], cell: u32, columns: u3
         if e.highlight {
             let mut p = Paint::default();
             p.set_color_rgba8(30, 120, 230, 255);
-            if let Some(r) = Rect::from_xywh(x as f32 - 3.0, y as f32 - 3.0, cell as f32 + 6.0, (cell + label_h) as f32 + 6.0) {
+            if let Some(r) =
+                Rect::from_xywh(x as f32 - 3.0, y as f32 - 3.0, cell as f32 + 6.0, (cell + label_h) as f32 + 6.0)
+            {
                 sheet.fill_rect(r, &p, Transform::identity(), None);
             }
         }
@@ -40,7 +42,14 @@ pub fn contact_sheet(entries: &[SheetEntry], mask: &[u8], cell: u32, columns: u3
         if let Some(r) = Rect::from_xywh(x as f32, (y + cell) as f32, cell as f32, label_h as f32) {
             sheet.fill_rect(r, &p, Transform::identity(), None);
         }
-        Label::draw(&mut sheet, &e.label, x as f32 + 4.0, (y + cell + label_h) as f32 - label_h as f32 * 0.25, label_h as f32 * 0.8, [20, 20, 20]);
+        Label::draw(
+            &mut sheet,
+            &e.label,
+            x as f32 + 4.0,
+            (y + cell + label_h) as f32 - label_h as f32 * 0.25,
+            label_h as f32 * 0.8,
+            [20, 20, 20],
+        );
     }
     sheet.encode_png().unwrap_or_default()
 }

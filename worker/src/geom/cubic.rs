@@ -110,12 +110,8 @@ impl Cubic {
 }
 
 /// `K_ij = ∫₀¹ B_i(t) B_j'(t) dt` for the cubic Bernstein basis (exact rationals).
-const AREA_K: [[f32; 4]; 4] = [
-    [-0.5, 0.3, 0.15, 0.05],
-    [-0.3, 0.0, 0.15, 0.15],
-    [-0.15, -0.15, 0.0, 0.3],
-    [-0.05, -0.15, -0.3, 0.5],
-];
+const AREA_K: [[f32; 4]; 4] =
+    [[-0.5, 0.3, 0.15, 0.05], [-0.3, 0.0, 0.15, 0.15], [-0.15, -0.15, 0.0, 0.3], [-0.05, -0.15, -0.3, 0.5]];
 
 #[cfg(test)]
 mod tests {
@@ -163,7 +159,11 @@ mod tests {
                 a.0[k][axis] += h;
                 b.0[k][axis] -= h;
                 let fd = (a.area_term() - b.area_term()) / (2.0 * h);
-                assert!((fd - g[k][axis]).abs() < 1e-2 * fd.abs().max(1.0), "k={k} axis={axis}: {fd} vs {}", g[k][axis]);
+                assert!(
+                    (fd - g[k][axis]).abs() < 1e-2 * fd.abs().max(1.0),
+                    "k={k} axis={axis}: {fd} vs {}",
+                    g[k][axis]
+                );
             }
         }
     }

@@ -54,7 +54,8 @@ impl Mesh {
         let Ok(cdt) = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(points, edges, |_| {}) else {
             return Mesh::default();
         };
-        let vertices: Vec<Vec2> = cdt.vertices().map(|v| Vec2::new(v.position().x as f32, v.position().y as f32)).collect();
+        let vertices: Vec<Vec2> =
+            cdt.vertices().map(|v| Vec2::new(v.position().x as f32, v.position().y as f32)).collect();
         let mut faces = Vec::new();
         for f in cdt.inner_faces() {
             let vs = f.vertices().map(|v| v.fix().index() as u32);

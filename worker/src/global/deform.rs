@@ -161,7 +161,8 @@ mod tests {
         let mut grad = vec![0.0f32; d.params.len()];
         d.backprop(&bounds, &upstream, &mut grad);
         let x: Vec<f64> = d.params.iter().map(|&v| v as f64).collect();
-        let num = fd::gradient(&x, 1e-2, |x| {
+        // The map is bilinear in (s, C): central differences are exact up to rounding.
+        let num = fd::gradient(&x, 0.1, |x| {
             let mut e = d.clone();
             e.params = x.iter().map(|&v| v as f32).collect();
             loss(&e)

@@ -64,7 +64,13 @@ fn extents(mask: &Mask, d: Vec2) -> (f32, (f32, f32), (f32, f32)) {
 /// local thickness in its own cell (anisotropy bounded by [`MAX_STRETCH`]),
 /// so the start already follows the silhouette without any collision.
 /// `jitter` (per glyph, in [-1, 1]²) and `scale_jitter` vary it per candidate.
-pub fn initial_layout(glyphs: &[&Outline], mask: &Mask, row: &Row, jitter: &[[f32; 2]], scale_jitter: f32) -> Vec<Outline> {
+pub fn initial_layout(
+    glyphs: &[&Outline],
+    mask: &Mask,
+    row: &Row,
+    jitter: &[[f32; 2]],
+    scale_jitter: f32,
+) -> Vec<Outline> {
     let n = glyphs.len();
     let dir = row.dir;
     let normal = Vec2::new(-dir.y, dir.x);
@@ -75,7 +81,8 @@ pub fn initial_layout(glyphs: &[&Outline], mask: &Mask, row: &Row, jitter: &[[f3
     let (lo, hi) = row.along;
     let (clo, chi) = row.across;
     let tallest = boxes.iter().map(across).fold(0.0, f32::max);
-    let scale = (SPAN * (hi - lo) / length_em.max(1e-3)).min(0.95 * (chi - clo) / tallest.max(1e-3)) * (1.0 + 0.08 * scale_jitter);
+    let scale = (SPAN * (hi - lo) / length_em.max(1e-3)).min(0.95 * (chi - clo) / tallest.max(1e-3))
+        * (1.0 + 0.08 * scale_jitter);
     let centre = mask.frame.centre;
     let mut pos = 0.5 * (lo + hi) - 0.5 * length_em * scale;
     let mut out = Vec::with_capacity(n);
@@ -84,16 +91,22 @@ pub fn initial_layout(glyphs: &[&Outline], mask: &Mask, row: &Row, jitter: &[[f3
         let (cell_lo, cell_hi) = (pos, pos + 2.0 * half);
         pos += 2.0 * half + GAP_EM * scale;
         // The object's thickness and middle across the row, over this cell.
-        let runs: Vec<(f32, f32)> =
-            (0..5).map(|k| cell_lo + (cell_hi - cell_lo) * (0.1 + 0.2 * k as f32)).map(|s| longest_run(mask, centre + dir * s, normal)).collect();
+        let runs: Vec<(f32, f32)> = (0..5)
+            .map(|k| cell_lo + (cell_hi - cell_lo) * (0.1 + 0.2 * k as f32))
+            .map(|s| longest_run(mask, centre + dir * s, normal))
+            .collect();
         let mut widths: Vec<f32> = runs.iter().map(|r| r.1 - r.0).collect();
         widths.sort_by(f32::total_cmp);
         let thickness = widths[widths.len() / 2];
-        let middle = runs.iter().filter(|r| r.1 > r.0).map(|r| 0.5 * (r.0 + r.1)).sum::<f32>() / runs.iter().filter(|r| r.1 > r.0).count().max(1) as f32;
+        let middle = runs.iter().filter(|r| r.1 > r.0).map(|r| 0.5 * (r.0 + r.1)).sum::<f32>()
+            / runs.iter().filter(|r| r.1 > r.0).count().max(1) as f32;
         let height = across(b) * scale;
-        let stretch = if height > 0.0 { (0.85 * thickness / height).clamp(1.0 / MAX_STRETCH, MAX_STRETCH) } else { 1.0 };
+        let stretch =
+            if height > 0.0 { (0.85 * thickness / height).clamp(1.0 / MAX_STRETCH, MAX_STRETCH) } else { 1.0 };
         let [ja, jc] = jitter.get(i).copied().unwrap_or([0.0, 0.0]);
-        let at = centre + dir * (0.5 * (cell_lo + cell_hi) + ja * 0.2 * half) + normal * (middle + jc * 0.1 * height * stretch);
+        let at = centre
+            + dir * (0.5 * (cell_lo + cell_hi) + ja * 0.2 * half)
+            + normal * (middle + jc * 0.1 * height * stretch);
         let c = b.center();
         out.push(g.map(|p| {
             let q = p - c;
@@ -116,7 +129,8 @@ fn longest_run(mask: &Mask, p: Vec2, normal: Vec2) -> (f32, f32) {
     for k in -steps..=steps + 1 {
         let t = k as f32 * 0.5;
         let q = p + normal * t;
-        let inside = k <= steps && q.x >= 0.0 && q.y >= 0.0 && q.x < size && q.y < size && mask.get(q.x as u32, q.y as u32);
+        let inside =
+            k <= steps && q.x >= 0.0 && q.y >= 0.0 && q.x < size && q.y < size && mask.get(q.x as u32, q.y as u32);
         match (inside, run) {
             (true, None) => run = Some(t),
             (false, Some(start)) => {

@@ -1,9 +1,9 @@
 //! One global optimisation in progress: the bound glyphs, their meshes, the
 //! raster and the optimiser, stepped one iteration at a time.
 
+use super::GlobalSettings;
 use super::deform::{Bound, Deformation};
 use super::layout::{initial_layout, reading_row};
-use super::GlobalSettings;
 use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
 use crate::cull;
 use crate::geom::{Mesh, Outline, Rect, Vec2};
@@ -62,7 +62,8 @@ impl<'a> Problem<'a> {
         let dir = row.dir;
         // Seed 0 is the plain layout; others jitter it.
         let amp = if seed == 0 { 0.0 } else { 1.0 };
-        let jitter: Vec<[f32; 2]> = (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
+        let jitter: Vec<[f32; 2]> =
+            (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
         let scale_jitter = amp * rng.random_range(-1.0..1.0);
         let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
         let placed = initial_layout(&em, mask, &row, &jitter, scale_jitter);
@@ -87,7 +88,11 @@ impl<'a> Problem<'a> {
                 let rest = rest.subdivided(MAX_SEGMENT_PX * mask.size as f32 / 256.0);
                 let u = unit_of[i];
                 let points = rest.points().map(|p| deform.bind(u, p)).collect();
-                let mesh = if settings.mesh_gaps { Mesh::of_outline_filled(&rest, MESH_SAMPLES) } else { Mesh::of_outline(&rest, MESH_SAMPLES) };
+                let mesh = if settings.mesh_gaps {
+                    Mesh::of_outline_filled(&rest, MESH_SAMPLES)
+                } else {
+                    Mesh::of_outline(&rest, MESH_SAMPLES)
+                };
                 let mesh_points = mesh.vertices.iter().map(|&p| deform.bind(u, p)).collect();
                 let faces = mesh.faces.iter().filter_map(|&f| FaceRest::new(f, &mesh.vertices)).collect();
                 let rest_area = rest.area().max(1e-3);
@@ -184,7 +189,11 @@ impl<'a> Problem<'a> {
             sg.fill([Vec2::ZERO; 4]);
             let raster = &self.raster;
             let pg = &self.pixel_grad;
-            let mine: Vec<_> = pairs.iter().filter(|p| p.i == i || p.j == i).map(|p| (if p.i == i { p.j } else { p.i }, p.c1, p.c0)).collect();
+            let mine: Vec<_> = pairs
+                .iter()
+                .filter(|p| p.i == i || p.j == i)
+                .map(|p| (if p.i == i { p.j } else { p.i }, p.c1, p.c0))
+                .collect();
             edge_gradient(outline, EDGE_SPACING, sg, |x, y| {
                 if x >= size || y >= size {
                     return outside;
@@ -225,7 +234,11 @@ impl<'a> Problem<'a> {
         let jacobian = jac_total / faces_total.max(1) as f32;
         let t3 = Instant::now();
 
-        let total = fill + w.order * order + w.pix * (w.uniformity * uniformity + w.overlap * overlap) + w.jacobian * jacobian + bounds;
+        let total = fill
+            + w.order * order
+            + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
+            + w.jacobian * jacobian
+            + bounds;
         let progress = it as f32 / self.settings.iterations.max(1) as f32;
         let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
         self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);
@@ -255,7 +268,12 @@ impl<'a> Problem<'a> {
         }
         let pixel_iou = cull::pixel_iou(self.raster.coverage(), &self.mask.data);
         self.timings.optimise_ms = self.timings.render_ms + self.timings.losses_ms + self.timings.backward_ms;
-        let glyphs = self.glyphs.iter().zip(self.outlines).map(|(g, outline)| PlacedGlyph { text: g.text.clone(), outline }).collect();
+        let glyphs = self
+            .glyphs
+            .iter()
+            .zip(self.outlines)
+            .map(|(g, outline)| PlacedGlyph { text: g.text.clone(), outline })
+            .collect();
         let mut c = Candidate {
             seed: self.seed,
             canvas: self.mask.size,

@@ -33,7 +33,17 @@ pub struct GlobalWeights {
 impl GlobalWeights {
     /// The paper's weights exactly (and no area bounds).
     pub fn paper() -> Self {
-        GlobalWeights { order: 2.0, pix: 0.002, uniformity: 1.0, overlap: 3000.0, jacobian: 0.02, flip: 100.0, bounds: 0.0, area_min: 0.3, area_max: 3.0 }
+        GlobalWeights {
+            order: 2.0,
+            pix: 0.002,
+            uniformity: 1.0,
+            overlap: 3000.0,
+            jacobian: 0.02,
+            flip: 100.0,
+            bounds: 0.0,
+            area_min: 0.3,
+            area_max: 3.0,
+        }
     }
 }
 

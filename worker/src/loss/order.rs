@@ -52,7 +52,13 @@ mod tests {
 
     #[test]
     fn gradient_matches_finite_differences() {
-        let c = [Vec2::new(0.0, 0.0), Vec2::new(10.0, 3.0), Vec2::new(18.0, -4.0), Vec2::new(31.0, 2.0), Vec2::new(35.0, 12.0)];
+        let c = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(10.0, 3.0),
+            Vec2::new(18.0, -4.0),
+            Vec2::new(31.0, 2.0),
+            Vec2::new(35.0, 12.0),
+        ];
         let d = Vec2::new(1.0, 0.2).normalize();
         let x: Vec<f64> = c.iter().flat_map(|p| [p.x as f64, p.y as f64]).collect();
         let to_pts = |x: &[f64]| x.chunks(2).map(|p| Vec2::new(p[0] as f32, p[1] as f32)).collect::<Vec<_>>();

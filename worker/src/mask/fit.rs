@@ -16,17 +16,11 @@ pub(crate) fn fit(b: &Bitmap, size: u32, padding: f32) -> Bitmap {
     let (w, h) = ((x1 - x0) as f32, (y1 - y0) as f32);
     let inner = size as f32 * (1.0 - 2.0 * padding);
     let scale = inner / w.max(h);
-    let (ox, oy) = (
-        (size as f32 - w * scale) * 0.5,
-        (size as f32 - h * scale) * 0.5,
-    );
+    let (ox, oy) = ((size as f32 - w * scale) * 0.5, (size as f32 - h * scale) * 0.5);
     let k = (1.0 / scale).ceil().clamp(3.0, 12.0) as u32;
     let half = (k * k).div_ceil(2);
     let (px0, py0) = (ox.floor().max(0.0) as u32, oy.floor().max(0.0) as u32);
-    let (px1, py1) = (
-        ((ox + w * scale).ceil() as u32).min(size),
-        ((oy + h * scale).ceil() as u32).min(size),
-    );
+    let (px1, py1) = (((ox + w * scale).ceil() as u32).min(size), ((oy + h * scale).ceil() as u32).min(size));
     for py in py0..py1 {
         for px in px0..px1 {
             let mut hits = 0;

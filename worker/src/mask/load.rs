@@ -12,9 +12,7 @@ const MAX_SIDE: u32 = 8192;
 /// Decodes PNG, JPEG or WebP (the format is guessed from the content).
 pub(crate) fn decode(bytes: &[u8]) -> Result<image::RgbaImage, MaskError> {
     let not = |reason: String| MaskError::NotAnImage { reason };
-    let mut reader = ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| not(e.to_string()))?;
+    let mut reader = ImageReader::new(Cursor::new(bytes)).with_guessed_format().map_err(|e| not(e.to_string()))?;
     if reader.format().is_none() {
         return Err(not("its content is not PNG, JPEG or WebP".into()));
     }
@@ -51,8 +49,7 @@ pub(crate) fn binarise(img: &image::RgbaImage) -> Bitmap {
     let dark: Vec<bool> = lum.iter().map(|&l| l <= t).collect();
     let border = |want: bool| {
         let on = |x: u32, y: u32| (dark[(y * w + x) as usize] == want) as u32;
-        (0..w).map(|x| on(x, 0) + on(x, h - 1)).sum::<u32>()
-            + (0..h).map(|y| on(0, y) + on(w - 1, y)).sum::<u32>()
+        (0..w).map(|x| on(x, 0) + on(x, h - 1)).sum::<u32>() + (0..h).map(|y| on(0, y) + on(w - 1, y)).sum::<u32>()
     };
     let object_is_dark = border(true) <= border(false);
     for (v, &d) in b.data.iter_mut().zip(&dark) {
@@ -67,11 +64,7 @@ fn otsu(lum: &[u8]) -> u8 {
     let mut hist = [0u64; 256];
     lum.iter().for_each(|&l| hist[l as usize] += 1);
     let total = lum.len() as f64;
-    let sum: f64 = hist
-        .iter()
-        .enumerate()
-        .map(|(i, &n)| i as f64 * n as f64)
-        .sum();
+    let sum: f64 = hist.iter().enumerate().map(|(i, &n)| i as f64 * n as f64).sum();
     let (mut w0, mut s0, mut best, mut t) = (0.0, 0.0, -1.0, 255u8);
     for (i, &n) in hist.iter().enumerate() {
         w0 += n as f64;

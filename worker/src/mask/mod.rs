@@ -45,15 +45,11 @@ pub struct Mask {
 pub enum MaskError {
     #[error("the mask is not an image that can be read (PNG, JPEG or WebP): {reason}")]
     NotAnImage { reason: String },
-    #[error(
-        "the mask image has no object: it is blank (a single flat colour, or fully transparent)"
-    )]
+    #[error("the mask image has no object: it is blank (a single flat colour, or fully transparent)")]
     Empty,
     #[error("the object covers only {percent:.2}% of the mask image; it must cover at least 1%")]
     TooSmall { percent: f32 },
-    #[error(
-        "the object covers {percent:.1}% of the mask image, leaving no background; it must cover at most 95%"
-    )]
+    #[error("the object covers {percent:.1}% of the mask image, leaving no background; it must cover at most 95%")]
     TooLarge { percent: f32 },
     #[error("{}", unknown_shape(name, closest))]
     UnknownShape { name: String, closest: Vec<String> },
@@ -65,10 +61,7 @@ fn unknown_shape(name: &str, closest: &[String]) -> String {
     if closest.is_empty() {
         format!("unknown shape '{name}'; none of the built-in shapes has a similar name")
     } else {
-        format!(
-            "unknown shape '{name}'; did you mean: {}",
-            closest.join(", ")
-        )
+        format!("unknown shape '{name}'; did you mean: {}", closest.join(", "))
     }
 }
 
@@ -87,20 +80,15 @@ impl Mask {
     }
 
     pub fn from_path(path: &Path, size: u32) -> Result<Mask, MaskError> {
-        let bytes = std::fs::read(path).map_err(|e| MaskError::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
+        let bytes = std::fs::read(path)
+            .map_err(|e| MaskError::Io { path: path.display().to_string(), reason: e.to_string() })?;
         Mask::from_bytes(&bytes, size)
     }
 
     /// A built-in shape by name or synonym (case-insensitive); see [`shapes::all`].
     pub fn builtin(name: &str, size: u32) -> Result<Mask, MaskError> {
         let shape = shapes::find(name)?;
-        Mask::from_bitmap(
-            shapes::rasterise(shape, (size * BUILTIN_OVERSAMPLE).clamp(256, 4096)),
-            size,
-        )
+        Mask::from_bitmap(shapes::rasterise(shape, (size * BUILTIN_OVERSAMPLE).clamp(256, 4096)), size)
     }
 
     fn from_bitmap(mut b: Bitmap, size: u32) -> Result<Mask, MaskError> {
@@ -127,12 +115,7 @@ impl Mask {
         if area == 0 {
             return Err(MaskError::TooSmall { percent });
         }
-        Ok(Mask {
-            size,
-            area,
-            frame: pca::frame(&c),
-            data: c.data,
-        })
+        Ok(Mask { size, area, frame: pca::frame(&c), data: c.data })
     }
 
     /// Whether pixel `(x, y)` is object; false outside the canvas.
@@ -147,15 +130,10 @@ impl Mask {
 
     /// Black object on white, 8-bit grey PNG (the `mask.png` artifact).
     pub fn to_png(&self) -> Vec<u8> {
-        let px: Vec<u8> = self
-            .data
-            .iter()
-            .map(|&v| if v != 0 { 0 } else { 255 })
-            .collect();
+        let px: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();
         let img = image::GrayImage::from_raw(self.size, self.size, px).expect("size² pixels");
         let mut out = std::io::Cursor::new(Vec::new());
-        img.write_to(&mut out, image::ImageFormat::Png)
-            .expect("PNG encoding to memory");
+        img.write_to(&mut out, image::ImageFormat::Png).expect("PNG encoding to memory");
         out.into_inner()
     }
 }

@@ -11,11 +11,7 @@ pub(crate) struct Bitmap {
 
 impl Bitmap {
     pub fn new(w: u32, h: u32) -> Bitmap {
-        Bitmap {
-            w,
-            h,
-            data: vec![0; (w * h) as usize],
-        }
+        Bitmap { w, h, data: vec![0; (w * h) as usize] }
     }
 
     pub fn get(&self, x: u32, y: u32) -> bool {
@@ -120,14 +116,7 @@ pub(crate) fn largest_component(b: &Bitmap) -> Bitmap {
             best = (next, size);
         }
     }
-    Bitmap {
-        w: b.w,
-        h: b.h,
-        data: label
-            .iter()
-            .map(|&l| (l != 0 && l == best.0) as u8)
-            .collect(),
-    }
+    Bitmap { w: b.w, h: b.h, data: label.iter().map(|&l| (l != 0 && l == best.0) as u8).collect() }
 }
 
 #[cfg(test)]

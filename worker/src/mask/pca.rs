@@ -49,10 +49,7 @@ pub(crate) fn frame(b: &Bitmap) -> PcaFrame {
     let direction = Vec2::new(theta.cos() as f32, theta.sin() as f32);
     let normal = Vec2::new(-direction.y, direction.x);
     let centre = Vec2::new(c[0] as f32, c[1] as f32);
-    let (mut along, mut across) = (
-        (f32::INFINITY, f32::NEG_INFINITY),
-        (f32::INFINITY, f32::NEG_INFINITY),
-    );
+    let (mut along, mut across) = ((f32::INFINITY, f32::NEG_INFINITY), (f32::INFINITY, f32::NEG_INFINITY));
     for p in points() {
         let (a, b) = ((p - centre).dot(direction), (p - centre).dot(normal));
         along = (along.0.min(a), along.1.max(a));
@@ -61,13 +58,7 @@ pub(crate) fn frame(b: &Bitmap) -> PcaFrame {
     if along.0 > along.1 {
         (along, across) = ((0.0, 0.0), (0.0, 0.0));
     }
-    PcaFrame {
-        centre,
-        direction,
-        normal,
-        along,
-        across,
-    }
+    PcaFrame { centre, direction, normal, along, across }
 }
 
 #[cfg(test)]
@@ -85,20 +76,9 @@ mod tests {
         }
         let f = frame(&b);
         let s = std::f32::consts::FRAC_1_SQRT_2;
-        assert!(
-            (f.direction - Vec2::new(s, s)).length() < 0.02,
-            "{:?}",
-            f.direction
-        );
+        assert!((f.direction - Vec2::new(s, s)).length() < 0.02, "{:?}", f.direction);
         assert!(f.normal.y >= 0.0 && f.direction.dot(f.normal).abs() < 1e-6);
-        assert!(
-            f.along.1 - f.along.0 > 60.0 && f.across.1 - f.across.0 < 4.0,
-            "{f:?}"
-        );
-        assert!(
-            (f.centre - Vec2::new(33.0, 32.0)).length() < 0.1,
-            "{:?}",
-            f.centre
-        );
+        assert!(f.along.1 - f.along.0 > 60.0 && f.across.1 - f.across.0 < 4.0, "{f:?}");
+        assert!((f.centre - Vec2::new(33.0, 32.0)).length() < 0.1, "{:?}", f.centre);
     }
 }

@@ -14,11 +14,7 @@ pub struct Shape {
 }
 
 const fn s(name: &'static str, synonyms: &'static [&'static str], emoji: char) -> Shape {
-    Shape {
-        name,
-        synonyms,
-        emoji,
-    }
+    Shape { name, synonyms, emoji }
 }
 
 /// deploy/assets/make-silhouettes.py reads this table to subset the font.
@@ -53,11 +49,7 @@ static SHAPES: &[Shape] = &[
     s("tree", &["oak"], '🌳'),
     s("palm tree", &["palm", "coconut tree"], '🌴'),
     s("cactus", &[], '🌵'),
-    s(
-        "pine tree",
-        &["pine", "fir", "christmas tree", "evergreen"],
-        '🌲',
-    ),
+    s("pine tree", &["pine", "fir", "christmas tree", "evergreen"], '🌲'),
     s("mountain", &["hill"], '⛰'),
     s("cup", &["coffee", "tea", "hot drink", "coffee cup"], '☕'),
     s("apple", &[], '🍎'),
@@ -145,12 +137,8 @@ pub fn all() -> &'static [Shape] {
 }
 
 fn normalise(name: &str) -> String {
-    let spaced: String = name
-        .trim()
-        .to_lowercase()
-        .chars()
-        .map(|c| if c == '_' || c == '-' { ' ' } else { c })
-        .collect();
+    let spaced: String =
+        name.trim().to_lowercase().chars().map(|c| if c == '_' || c == '-' { ' ' } else { c }).collect();
     spaced.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
@@ -168,18 +156,13 @@ pub fn find(name: &str) -> Result<&'static Shape, MaskError> {
     let want = normalise(name);
     let matches = |w: &str| {
         SHAPES.iter().find(|s| {
-            normalise(s.name) == w
-                || s.synonyms.iter().any(|y| normalise(y) == w)
-                || s.emoji.to_string() == w
+            normalise(s.name) == w || s.synonyms.iter().any(|y| normalise(y) == w) || s.emoji.to_string() == w
         })
     };
     if let Some(s) = matches(&want).or_else(|| want.strip_suffix('s').and_then(matches)) {
         return Ok(s);
     }
-    Err(MaskError::UnknownShape {
-        name: name.trim().to_string(),
-        closest: closest(&want),
-    })
+    Err(MaskError::UnknownShape { name: name.trim().to_string(), closest: closest(&want) })
 }
 
 /// Up to five shape names nearest to `want`: names it contains as a word
@@ -192,11 +175,7 @@ fn closest(want: &str) -> Vec<String> {
             let best = words
                 .map(|w| {
                     let w = normalise(w);
-                    if want.split(' ').any(|x| x == w) {
-                        2.0
-                    } else {
-                        strsim::jaro_winkler(want, &w)
-                    }
+                    if want.split(' ').any(|x| x == w) { 2.0 } else { strsim::jaro_winkler(want, &w) }
                 })
                 .fold(0.0, f64::max);
             (best, s.name)
@@ -204,11 +183,7 @@ fn closest(want: &str) -> Vec<String> {
         .filter(|(score, _)| *score >= 0.75)
         .collect();
     scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-    scored
-        .into_iter()
-        .take(5)
-        .map(|(_, n)| n.to_string())
-        .collect()
+    scored.into_iter().take(5).map(|(_, n)| n.to_string()).collect()
 }
 
 /// A shape's silhouette as a black-on-white PNG (`size` × `size`).
@@ -220,35 +195,19 @@ pub fn thumbnail_png(name: &str, size: u32) -> Result<Vec<u8>, MaskError> {
 pub(crate) fn rasterise(shape: &Shape, side: u32) -> Bitmap {
     let face = ttf_parser::Face::parse(FONT, 0).expect("the silhouette font parses");
     let mut path = PathSink(tiny_skia::PathBuilder::new());
-    let glyph = face
-        .glyph_index(shape.emoji)
-        .expect("every built-in shape's emoji is in the font");
+    let glyph = face.glyph_index(shape.emoji).expect("every built-in shape's emoji is in the font");
     face.outline_glyph(glyph, &mut path);
-    let path = path
-        .0
-        .finish()
-        .expect("every built-in shape's glyph has an outline");
+    let path = path.0.finish().expect("every built-in shape's glyph has an outline");
     let b = path.bounds();
     let scale = side as f32 * 0.9 / b.width().max(b.height());
-    let ts = tiny_skia::Transform::from_translate(
-        -b.left() - b.width() * 0.5,
-        -b.top() - b.height() * 0.5,
-    )
-    .post_scale(scale, scale)
-    .post_translate(side as f32 * 0.5, side as f32 * 0.5);
+    let ts = tiny_skia::Transform::from_translate(-b.left() - b.width() * 0.5, -b.top() - b.height() * 0.5)
+        .post_scale(scale, scale)
+        .post_translate(side as f32 * 0.5, side as f32 * 0.5);
     let mut pm = tiny_skia::Pixmap::new(side, side).expect("non-zero raster");
     let mut paint = tiny_skia::Paint::default();
     paint.set_color_rgba8(0, 0, 0, 255);
     pm.fill_path(&path, &paint, tiny_skia::FillRule::Winding, ts, None);
-    Bitmap {
-        w: side,
-        h: side,
-        data: pm
-            .pixels()
-            .iter()
-            .map(|p| (p.alpha() > 127) as u8)
-            .collect(),
-    }
+    Bitmap { w: side, h: side, data: pm.pixels().iter().map(|p| (p.alpha() > 127) as u8).collect() }
 }
 
 /// Turns ttf-parser's outline callbacks into a tiny-skia path, y flipped.

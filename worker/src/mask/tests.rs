@@ -15,16 +15,9 @@ fn png(img: &RgbaImage) -> Vec<u8> {
 fn ellipse(w: u32, h: u32, a: f32, b: f32, angle: f32, fg: Rgba<u8>, bg: Rgba<u8>) -> RgbaImage {
     let (c, s) = (angle.cos(), angle.sin());
     RgbaImage::from_fn(w, h, |x, y| {
-        let p = Vec2::new(
-            x as f32 + 0.5 - w as f32 / 2.0,
-            y as f32 + 0.5 - h as f32 / 2.0,
-        );
+        let p = Vec2::new(x as f32 + 0.5 - w as f32 / 2.0, y as f32 + 0.5 - h as f32 / 2.0);
         let (u, v) = (p.x * c + p.y * s, -p.x * s + p.y * c);
-        if (u / a).powi(2) + (v / b).powi(2) <= 1.0 {
-            fg
-        } else {
-            bg
-        }
+        if (u / a).powi(2) + (v / b).powi(2) <= 1.0 { fg } else { bg }
     })
 }
 
@@ -45,16 +38,8 @@ fn a_circle_fills_the_padded_canvas() {
         let m = Mask::from_bytes(&png(img), 128).unwrap();
         assert_eq!(m.size, 128);
         assert_eq!(m.data.len(), 128 * 128);
-        assert!(
-            (m.fraction() - want).abs() < 0.02,
-            "case {k}: fraction {}",
-            m.fraction()
-        );
-        assert!(
-            (m.frame.centre - Vec2::splat(64.0)).length() < 1.0,
-            "case {k}: {:?}",
-            m.frame.centre
-        );
+        assert!((m.fraction() - want).abs() < 0.02, "case {k}: fraction {}", m.fraction());
+        assert!((m.frame.centre - Vec2::splat(64.0)).length() < 1.0, "case {k}: {:?}", m.frame.centre);
         assert!(m.get(64, 64) && !m.get(2, 2) && !m.get(500, 0));
     }
 }
@@ -65,31 +50,18 @@ fn an_ellipse_gives_its_major_axis() {
     let img = ellipse(400, 400, 150.0, 50.0, angle, BLACK, WHITE);
     let m = Mask::from_bytes(&png(&img), 200).unwrap();
     let f = m.frame;
-    assert!(
-        f.direction
-            .angle_to(Vec2::new(angle.cos(), angle.sin()))
-            .abs()
-            < 0.02,
-        "{:?}",
-        f.direction
-    );
+    assert!(f.direction.angle_to(Vec2::new(angle.cos(), angle.sin())).abs() < 0.02, "{:?}", f.direction);
     assert!(f.direction.x >= 0.0 && (f.direction.length() - 1.0).abs() < 1e-5);
     assert!(f.normal.dot(f.direction).abs() < 1e-5);
     let (along, across) = (f.along.1 - f.along.0, f.across.1 - f.across.0);
-    assert!(
-        (along / across - 3.0).abs() < 0.15,
-        "along {along}, across {across}"
-    );
+    assert!((along / across - 3.0).abs() < 0.15, "along {along}, across {across}");
     // Steeper than 90°: the axis is flipped to point right.
     let img = ellipse(400, 400, 150.0, 50.0, 2.5, BLACK, WHITE);
     let f = Mask::from_bytes(&png(&img), 200).unwrap().frame;
     assert!(f.direction.x >= 0.0);
     assert!(
         f.direction
-            .angle_to(Vec2::new(
-                (2.5f32 - std::f32::consts::PI).cos(),
-                (2.5f32 - std::f32::consts::PI).sin()
-            ))
+            .angle_to(Vec2::new((2.5f32 - std::f32::consts::PI).cos(), (2.5f32 - std::f32::consts::PI).sin()))
             .abs()
             < 0.02
     );
@@ -101,36 +73,23 @@ fn holes_are_filled_and_the_largest_component_wins() {
     let img = RgbaImage::from_fn(200, 200, |x, y| {
         let d = Vec2::new(x as f32 - 80.0, y as f32 - 100.0).length();
         let blob = Vec2::new(x as f32 - 175.0, y as f32 - 30.0).length() < 10.0;
-        if (30.0..=60.0).contains(&d) || blob {
-            BLACK
-        } else {
-            WHITE
-        }
+        if (30.0..=60.0).contains(&d) || blob { BLACK } else { WHITE }
     });
     let m = Mask::from_bytes(&png(&img), 100).unwrap();
     assert!(m.get(50, 50), "the ring's hole is filled");
     let want = std::f32::consts::FRAC_PI_4 * (1.0 - 2.0 * DEFAULT_PADDING).powi(2);
-    assert!(
-        (m.fraction() - want).abs() < 0.02,
-        "the blob is dropped: {}",
-        m.fraction()
-    );
+    assert!((m.fraction() - want).abs() < 0.02, "the blob is dropped: {}", m.fraction());
     assert!((m.frame.centre - Vec2::splat(50.0)).length() < 1.0);
 }
 
 #[test]
 fn jpeg_and_webp_are_read() {
-    let img =
-        image::DynamicImage::ImageRgba8(ellipse(120, 120, 40.0, 20.0, 0.0, BLACK, WHITE)).to_rgb8();
+    let img = image::DynamicImage::ImageRgba8(ellipse(120, 120, 40.0, 20.0, 0.0, BLACK, WHITE)).to_rgb8();
     for fmt in [image::ImageFormat::Jpeg, image::ImageFormat::WebP] {
         let mut out = std::io::Cursor::new(Vec::new());
         img.write_to(&mut out, fmt).unwrap();
         let m = Mask::from_bytes(&out.into_inner(), 64).unwrap();
-        assert!(
-            m.frame.direction.x > 0.99,
-            "{fmt:?}: {:?}",
-            m.frame.direction
-        );
+        assert!(m.frame.direction.x > 0.99, "{fmt:?}: {:?}", m.frame.direction);
     }
 }
 
@@ -138,71 +97,36 @@ fn jpeg_and_webp_are_read() {
 fn bad_images_are_refused_with_reasons() {
     let flat = RgbaImage::from_pixel(50, 50, WHITE);
     assert_eq!(Mask::from_bytes(&png(&flat), 64), Err(MaskError::Empty));
-    assert_eq!(
-        Mask::from_bytes(&png(&RgbaImage::from_pixel(50, 50, CLEAR)), 64),
-        Err(MaskError::Empty)
-    );
+    assert_eq!(Mask::from_bytes(&png(&RgbaImage::from_pixel(50, 50, CLEAR)), 64), Err(MaskError::Empty));
 
     let tiny = ellipse(400, 400, 10.0, 10.0, 0.0, BLACK, WHITE); // 0.2% of the image
     let err = Mask::from_bytes(&png(&tiny), 64).unwrap_err();
-    let MaskError::TooSmall { percent } = err else {
-        panic!("{err}")
-    };
+    let MaskError::TooSmall { percent } = err else { panic!("{err}") };
     assert!((percent - 0.196).abs() < 0.02, "{percent}");
-    assert!(
-        err.to_string().starts_with("the object covers only 0.2"),
-        "{err}"
-    );
+    assert!(err.to_string().starts_with("the object covers only 0.2"), "{err}");
 
-    let full = RgbaImage::from_fn(100, 100, |x, y| {
-        if x == 0 || y == 0 {
-            CLEAR
-        } else {
-            Rgba([0, 0, 0, 200])
-        }
-    });
+    let full = RgbaImage::from_fn(100, 100, |x, y| if x == 0 || y == 0 { CLEAR } else { Rgba([0, 0, 0, 200]) });
     let err = Mask::from_bytes(&png(&full), 64).unwrap_err();
-    assert!(
-        matches!(err, MaskError::TooLarge { percent } if percent > 97.0),
-        "{err}"
-    );
+    assert!(matches!(err, MaskError::TooLarge { percent } if percent > 97.0), "{err}");
     let framed = RgbaImage::from_fn(100, 100, |x, y| if x < 1 || y < 1 { WHITE } else { BLACK });
-    assert!(matches!(
-        Mask::from_bytes(&png(&framed), 64),
-        Err(MaskError::TooLarge { .. })
-    ));
+    assert!(matches!(Mask::from_bytes(&png(&framed), 64), Err(MaskError::TooLarge { .. })));
 
     let err = Mask::from_bytes(b"hello, I am text", 64).unwrap_err();
     assert!(matches!(err, MaskError::NotAnImage { .. }));
-    assert!(
-        err.to_string()
-            .starts_with("the mask is not an image that can be read"),
-        "{err}"
-    );
+    assert!(err.to_string().starts_with("the mask is not an image that can be read"), "{err}");
     let mut truncated = png(&tiny);
     truncated.truncate(60);
-    assert!(matches!(
-        Mask::from_bytes(&truncated, 64),
-        Err(MaskError::NotAnImage { .. })
-    ));
+    assert!(matches!(Mask::from_bytes(&truncated, 64), Err(MaskError::NotAnImage { .. })));
 
     let err = Mask::from_path(Path::new("/no/such/mask.png"), 64).unwrap_err();
-    assert!(
-        matches!(err, MaskError::Io { .. }) && err.to_string().contains("/no/such/mask.png"),
-        "{err}"
-    );
+    assert!(matches!(err, MaskError::Io { .. }) && err.to_string().contains("/no/such/mask.png"), "{err}");
 }
 
 #[test]
 fn png_round_trip() {
     let m = Mask::builtin("shark", 96).unwrap();
     let back = Mask::from_bytes(&m.to_png(), 96).unwrap();
-    let same = m
-        .data
-        .iter()
-        .zip(&back.data)
-        .filter(|(a, b)| a == b)
-        .count();
+    let same = m.data.iter().zip(&back.data).filter(|(a, b)| a == b).count();
     assert!(same as f32 > 0.98 * m.data.len() as f32);
 }
 
@@ -211,18 +135,9 @@ fn every_builtin_shape_loads() {
     use rayon::prelude::*;
     shapes::all().par_iter().for_each(|s| {
         let m = Mask::builtin(s.name, 256).unwrap_or_else(|e| panic!("{}: {e}", s.name));
-        assert!(
-            (0.10..=0.80).contains(&m.fraction()),
-            "{}: fraction {}",
-            s.name,
-            m.fraction()
-        );
+        assert!((0.10..=0.80).contains(&m.fraction()), "{}: fraction {}", s.name, m.fraction());
         for syn in s.synonyms {
-            assert_eq!(
-                shapes::find(syn).unwrap().name,
-                s.name,
-                "synonym {syn} is ambiguous"
-            );
+            assert_eq!(shapes::find(syn).unwrap().name, s.name, "synonym {syn} is ambiguous");
         }
     });
     assert!(shapes::all().len() >= 40);
@@ -235,33 +150,18 @@ fn shape_names_are_forgiving_and_unknown_ones_get_suggestions() {
     assert_eq!(shapes::find("🐈").unwrap().name, "cat");
     assert_eq!(shapes::find("Palm-Tree").unwrap().name, "palm tree");
     let err = Mask::builtin("sharc", 64).unwrap_err();
-    let MaskError::UnknownShape { name, closest } = &err else {
-        panic!("{err}")
-    };
+    let MaskError::UnknownShape { name, closest } = &err else { panic!("{err}") };
     assert_eq!(name, "sharc");
     assert_eq!(closest[0], "shark");
     assert!(closest.len() <= 5);
     assert_eq!(
-        shapes::find("elefant")
-            .unwrap_err()
-            .to_string()
-            .split(": ")
-            .nth(1)
-            .unwrap()
-            .split(", ")
-            .next(),
+        shapes::find("elefant").unwrap_err().to_string().split(": ").nth(1).unwrap().split(", ").next(),
         Some("elephant")
     );
-    let MaskError::UnknownShape { closest, .. } = shapes::find("great white shark").unwrap_err()
-    else {
-        panic!()
-    };
+    let MaskError::UnknownShape { closest, .. } = shapes::find("great white shark").unwrap_err() else { panic!() };
     assert_eq!(closest[0], "shark");
     let err = shapes::find("qqqqzzzz").unwrap_err();
-    assert!(
-        err.to_string().contains("none of the built-in shapes"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("none of the built-in shapes"), "{err}");
 }
 
 /// Draws every built-in shape into one contact sheet, for a person to look at:
@@ -270,17 +170,10 @@ fn shape_names_are_forgiving_and_unknown_ones_get_suggestions() {
 #[ignore]
 fn contact_sheet() {
     // MST_SHAPES=name,name… draws only those, larger.
-    let only: Option<Vec<&shapes::Shape>> = std::env::var("MST_SHAPES")
-        .ok()
-        .map(|v| v.split(',').map(|n| shapes::find(n).unwrap()).collect());
-    let all: Vec<&shapes::Shape> = only
-        .clone()
-        .unwrap_or_else(|| shapes::all().iter().collect());
-    let (cell, cols) = if only.is_some() {
-        (256u32, 4u32)
-    } else {
-        (128, 10)
-    };
+    let only: Option<Vec<&shapes::Shape>> =
+        std::env::var("MST_SHAPES").ok().map(|v| v.split(',').map(|n| shapes::find(n).unwrap()).collect());
+    let all: Vec<&shapes::Shape> = only.clone().unwrap_or_else(|| shapes::all().iter().collect());
+    let (cell, cols) = if only.is_some() { (256u32, 4u32) } else { (128, 10) };
     let rows = (all.len() as u32).div_ceil(cols);
     let mut sheet = image::GrayImage::from_pixel(cols * cell, rows * cell, image::Luma([255]));
     for (i, s) in all.iter().enumerate() {
@@ -297,12 +190,6 @@ fn contact_sheet() {
     }
     sheet.save("/tmp/shapes.png").unwrap();
     for (i, s) in all.iter().enumerate() {
-        eprintln!(
-            "{:2} row {} col {}: {}",
-            i,
-            i as u32 / cols,
-            i as u32 % cols,
-            s.name
-        );
+        eprintln!("{:2} row {} col {}: {}", i, i as u32 / cols, i as u32 % cols, s.name);
     }
 }

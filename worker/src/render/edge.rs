@@ -14,7 +14,12 @@ pub type SegmentGrad = [Vec2; 4];
 ///
 /// The outward normal is `(p'.y, −p'.x)`: outlines keep outer contours at
 /// positive area (see [`Cubic::area_term`]), holes negative.
-pub fn edge_gradient(outline: &Outline, spacing: f32, grad: &mut [SegmentGrad], mut field: impl FnMut(u32, u32) -> f32) {
+pub fn edge_gradient(
+    outline: &Outline,
+    spacing: f32,
+    grad: &mut [SegmentGrad],
+    mut field: impl FnMut(u32, u32) -> f32,
+) {
     let mut idx = 0;
     for contour in &outline.contours {
         for seg in &contour.segments {

@@ -70,17 +70,13 @@ impl LoadedFont {
     /// Whether the face has a glyph for every visible character of `word`.
     pub(crate) fn first_missing(&self, word: &str) -> Option<char> {
         let face = self.face();
-        word.chars()
-            .filter(|&c| !is_invisible(c))
-            .find(|&c| face.glyph_index(c).is_none())
+        word.chars().filter(|&c| !is_invisible(c)).find(|&c| face.glyph_index(c).is_none())
     }
 }
 
 /// Characters that need no glyph of their own (spaces, joiners, selectors).
 pub(crate) fn is_invisible(c: char) -> bool {
-    c.is_whitespace()
-        || c.is_control()
-        || matches!(c, '\u{200B}'..='\u{200F}' | '\u{2060}' | '\u{FE00}'..='\u{FE0F}')
+    c.is_whitespace() || c.is_control() || matches!(c, '\u{200B}'..='\u{200F}' | '\u{2060}' | '\u{FE00}'..='\u{FE0F}')
 }
 
 /// A font compiled into the binary, so the engine works with no fonts installed.
@@ -119,14 +115,7 @@ const EMBEDDED: &[Embedded] = &[
 ];
 
 fn embedded(e: &Embedded) -> LoadedFont {
-    LoadedFont {
-        font: FontRef {
-            name: e.name.to_string(),
-            path: None,
-            face_index: 0,
-        },
-        bytes: Bytes::Static(e.bytes),
-    }
+    LoadedFont { font: FontRef { name: e.name.to_string(), path: None, face_index: 0 }, bytes: Bytes::Static(e.bytes) }
 }
 
 fn embedded_for(script: Script) -> impl Iterator<Item = &'static Embedded> {
@@ -146,21 +135,12 @@ fn defaults(script: Script) -> &'static [Fallback] {
     use Fallback::*;
     match script {
         Script::Latin | Script::Other => &[Embedded(Script::Latin), System("NotoSans-Bold.ttf", 0)],
-        Script::Arabic => &[
-            Embedded(Script::Arabic),
-            System("NotoSansArabic-Bold.ttf", 0),
-            System("NotoKufiArabic-Bold.ttf", 0),
-        ],
+        Script::Arabic => {
+            &[Embedded(Script::Arabic), System("NotoSansArabic-Bold.ttf", 0), System("NotoKufiArabic-Bold.ttf", 0)]
+        }
         Script::Chinese => &[System("NotoSansCJK-Bold.ttc", 2), Embedded(Script::Chinese)],
-        Script::Japanese => &[
-            System("NotoSansCJK-Bold.ttc", 0),
-            Embedded(Script::Japanese),
-        ],
-        Script::Korean => &[
-            System("NotoSansCJK-Bold.ttc", 1),
-            System("NanumSquareB.ttf", 0),
-            Embedded(Script::Korean),
-        ],
+        Script::Japanese => &[System("NotoSansCJK-Bold.ttc", 0), Embedded(Script::Japanese)],
+        Script::Korean => &[System("NotoSansCJK-Bold.ttc", 1), System("NanumSquareB.ttf", 0), Embedded(Script::Korean)],
     }
 }
 
@@ -168,10 +148,7 @@ fn defaults(script: Script) -> &'static [Fallback] {
 /// those listed in `MST_FONT_DIRS` (separated like `PATH`). They are walked
 /// once per process, at the first lookup, so set the variable before that.
 pub fn font_dirs() -> Vec<PathBuf> {
-    let mut dirs = vec![
-        PathBuf::from("/usr/share/fonts"),
-        PathBuf::from("/usr/local/share/fonts"),
-    ];
+    let mut dirs = vec![PathBuf::from("/usr/share/fonts"), PathBuf::from("/usr/local/share/fonts")];
     if let Some(home) = std::env::var_os("HOME") {
         let home = PathBuf::from(home);
         dirs.push(home.join(".fonts"));
@@ -215,22 +192,14 @@ fn walk(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
 }
 
 fn is_font_file(p: &Path) -> bool {
-    let ext = p
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
+    let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     matches!(ext.as_str(), "ttf" | "otf" | "ttc" | "otc")
 }
 
 fn find_file(file_name: &str) -> Option<&'static Path> {
     font_files()
         .iter()
-        .find(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.eq_ignore_ascii_case(file_name))
-        })
+        .find(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.eq_ignore_ascii_case(file_name)))
         .map(PathBuf::as_path)
 }
 
@@ -238,30 +207,14 @@ fn find_file(file_name: &str) -> Option<&'static Path> {
 /// that the face parses.
 fn load_file(path: &Path, face_index: u32, cache: bool) -> Result<LoadedFont, TextError> {
     static CACHE: OnceLock<Mutex<HashMap<PathBuf, Arc<[u8]>>>> = OnceLock::new();
-    let err = |reason: String| TextError::Font {
-        path: path.display().to_string(),
-        reason,
-    };
-    let cached = if cache {
-        CACHE
-            .get_or_init(Default::default)
-            .lock()
-            .unwrap()
-            .get(path)
-            .cloned()
-    } else {
-        None
-    };
+    let err = |reason: String| TextError::Font { path: path.display().to_string(), reason };
+    let cached = if cache { CACHE.get_or_init(Default::default).lock().unwrap().get(path).cloned() } else { None };
     let bytes: Arc<[u8]> = match cached {
         Some(b) => b,
         None => {
             let b: Arc<[u8]> = std::fs::read(path).map_err(|e| err(e.to_string()))?.into();
             if cache {
-                CACHE
-                    .get_or_init(Default::default)
-                    .lock()
-                    .unwrap()
-                    .insert(path.to_path_buf(), b.clone());
+                CACHE.get_or_init(Default::default).lock().unwrap().insert(path.to_path_buf(), b.clone());
             }
             b
         }
@@ -269,36 +222,21 @@ fn load_file(path: &Path, face_index: u32, cache: bool) -> Result<LoadedFont, Te
     let face = ttf_parser::Face::parse(&bytes, face_index).map_err(|e| {
         let faces = ttf_parser::fonts_in_collection(&bytes).unwrap_or(1);
         if face_index >= faces {
-            err(format!(
-                "it has {faces} face(s), so there is no face {face_index}"
-            ))
+            err(format!("it has {faces} face(s), so there is no face {face_index}"))
         } else {
             err(format!("it is not a usable TrueType/OpenType font ({e})"))
         }
     })?;
     let name = face_name(&face).unwrap_or_else(|| file_stem(path));
-    Ok(LoadedFont {
-        font: FontRef {
-            name,
-            path: Some(path.to_path_buf()),
-            face_index,
-        },
-        bytes: Bytes::Shared(bytes),
-    })
+    Ok(LoadedFont { font: FontRef { name, path: Some(path.to_path_buf()), face_index }, bytes: Bytes::Shared(bytes) })
 }
 
 fn file_stem(p: &Path) -> String {
-    p.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default()
+    p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
 fn name_of(face: &ttf_parser::Face<'_>, id: u16) -> Option<String> {
-    face.names()
-        .into_iter()
-        .filter(|n| n.name_id == id)
-        .find_map(|n| n.to_string())
-        .filter(|s| !s.is_empty())
+    face.names().into_iter().filter(|n| n.name_id == id).find_map(|n| n.to_string()).filter(|s| !s.is_empty())
 }
 
 /// The PostScript name: unique per face, even inside a collection.
@@ -372,16 +310,11 @@ fn index() -> &'static [Indexed] {
 
 fn indexed(face: &ttf_parser::Face<'_>, path: &Path, face_index: u32) -> Indexed {
     use ttf_parser::name_id;
-    let names = [
-        name_id::FAMILY,
-        name_id::TYPOGRAPHIC_FAMILY,
-        name_id::FULL_NAME,
-        name_id::POST_SCRIPT_NAME,
-    ]
-    .into_iter()
-    .filter_map(|id| name_of(face, id))
-    .map(|n| n.to_lowercase())
-    .collect();
+    let names = [name_id::FAMILY, name_id::TYPOGRAPHIC_FAMILY, name_id::FULL_NAME, name_id::POST_SCRIPT_NAME]
+        .into_iter()
+        .filter_map(|id| name_of(face, id))
+        .map(|n| n.to_lowercase())
+        .collect();
     Indexed {
         info: FontInfo {
             name: face_name(face).unwrap_or_else(|| file_stem(path)),
@@ -398,9 +331,7 @@ fn indexed(face: &ttf_parser::Face<'_>, path: &Path, face_index: u32) -> Indexed
 fn scripts_of(face: &ttf_parser::Face<'_>) -> Vec<Script> {
     Script::ALL
         .into_iter()
-        .filter(|s| {
-            !s.samples().is_empty() && s.samples().chars().all(|c| face.glyph_index(c).is_some())
-        })
+        .filter(|s| !s.samples().is_empty() && s.samples().chars().all(|c| face.glyph_index(c).is_some()))
         .collect()
 }
 
@@ -413,12 +344,7 @@ pub fn available_fonts() -> Vec<FontInfo> {
         .iter()
         .map(|e| {
             let face = ttf_parser::Face::parse(e.bytes, 0).expect("embedded fonts parse");
-            FontInfo {
-                name: e.name.to_string(),
-                path: None,
-                face_index: 0,
-                scripts: scripts_of(&face),
-            }
+            FontInfo { name: e.name.to_string(), path: None, face_index: 0, scripts: scripts_of(&face) }
         })
         .collect();
     out.extend(index().iter().map(|i| i.info.clone()));
@@ -426,10 +352,7 @@ pub fn available_fonts() -> Vec<FontInfo> {
 }
 
 fn squash(s: &str) -> String {
-    s.chars()
-        .filter(|c| !matches!(c, ' ' | '-' | '_'))
-        .flat_map(char::to_lowercase)
-        .collect()
+    s.chars().filter(|c| !matches!(c, ' ' | '-' | '_')).flat_map(char::to_lowercase).collect()
 }
 
 /// Resolves `FontRequest::Named`: an embedded font's name, a file name (with
@@ -452,11 +375,7 @@ fn named(name: &str) -> Result<LoadedFont, TextError> {
         .filter(|i| i.names.iter().any(|n| squash(n) == want))
         .min_by_key(|i| (i.weight as i32 - 700).abs());
     match best {
-        Some(i) => load_file(
-            i.info.path.as_deref().expect("system fonts have paths"),
-            i.info.face_index,
-            true,
-        ),
+        Some(i) => load_file(i.info.path.as_deref().expect("system fonts have paths"), i.info.face_index, true),
         None => Err(TextError::Font {
             path: name.to_string(),
             reason: "no available font has this name or file name (see the list of fonts)".into(),
@@ -478,24 +397,17 @@ pub(crate) enum Choice {
 /// requested one, then the script's defaults, then any installed face that
 /// covers the script. A requested font that cannot be loaded is an error,
 /// never silently replaced.
-pub(crate) fn choose(
-    word: &str,
-    script: Script,
-    request: &FontRequest,
-) -> Result<Choice, TextError> {
+pub(crate) fn choose(word: &str, script: Script, request: &FontRequest) -> Result<Choice, TextError> {
     let mut tried: Vec<LoadedFont> = Vec::new();
     let requested = match request {
         FontRequest::Default => None,
         FontRequest::Path(p, i) => Some(load_file(p, *i, false)?),
         FontRequest::Named(n) => Some(named(n)?),
     };
-    let chain = requested
-        .into_iter()
-        .map(Ok)
-        .chain(defaults(script).iter().filter_map(|d| match d {
-            Fallback::Embedded(s) => embedded_for(*s).next().map(embedded).map(Ok),
-            Fallback::System(file, i) => find_file(file).map(|p| load_file(p, *i, true)),
-        }));
+    let chain = requested.into_iter().map(Ok).chain(defaults(script).iter().filter_map(|d| match d {
+        Fallback::Embedded(s) => embedded_for(*s).next().map(embedded).map(Ok),
+        Fallback::System(file, i) => find_file(file).map(|p| load_file(p, *i, true)),
+    }));
     for f in chain {
         // A missing or broken system default is skipped: the next one stands in.
         let Ok(f) = f else { continue };
@@ -511,16 +423,8 @@ pub(crate) fn choose(
     let mut others = 0;
     let mut candidates: Vec<&Indexed> = index()
         .iter()
-        .filter(|i| {
-            script == Script::Other
-                || script.samples().is_empty()
-                || i.info.scripts.contains(&script)
-        })
-        .filter(|i| {
-            !tried
-                .iter()
-                .any(|t| t.font.path == i.info.path && t.font.face_index == i.info.face_index)
-        })
+        .filter(|i| script == Script::Other || script.samples().is_empty() || i.info.scripts.contains(&script))
+        .filter(|i| !tried.iter().any(|t| t.font.path == i.info.path && t.font.face_index == i.info.face_index))
         .collect();
     candidates.sort_by_key(|i| (i.weight as i32 - 700).abs());
     for i in candidates {
@@ -541,13 +445,7 @@ pub(crate) fn choose(
         .unwrap_or(visible[0]);
     let mut fonts_tried: Vec<String> = tried.iter().map(|t| t.font.name.clone()).collect();
     if others > 0 {
-        fonts_tried.push(format!(
-            "{others} other installed font{}",
-            if others == 1 { "" } else { "s" }
-        ));
+        fonts_tried.push(format!("{others} other installed font{}", if others == 1 { "" } else { "s" }));
     }
-    Ok(Choice::Uncovered {
-        character,
-        fonts_tried,
-    })
+    Ok(Choice::Uncovered { character, fonts_tried })
 }

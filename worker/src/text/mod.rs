@@ -56,10 +56,7 @@ pub enum TextError {
         *character as u32,
         fonts_tried.join(", ")
     )]
-    Uncovered {
-        character: char,
-        fonts_tried: Vec<String>,
-    },
+    Uncovered { character: char, fonts_tried: Vec<String> },
     #[error("the font '{path}' cannot be used: {reason}")]
     Font { path: String, reason: String },
 }

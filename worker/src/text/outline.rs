@@ -59,9 +59,7 @@ impl Builder {
             // Snap the seam so the contour closes exactly.
             let start = self.current[0].start();
             self.current.last_mut().expect("non-empty").0[3] = start;
-            let c = Contour {
-                segments: std::mem::take(&mut self.current),
-            };
+            let c = Contour { segments: std::mem::take(&mut self.current) };
             if c.area().abs() > 1e-9 {
                 self.contours.push(c);
             }
@@ -117,11 +115,7 @@ pub(crate) fn reversed(c: &Contour) -> Contour {
 /// contours are positive and holes negative.
 pub(crate) fn normalise_orientation(contours: Vec<Contour>) -> Outline {
     let total: f32 = contours.iter().map(Contour::area).sum();
-    let contours = if total < 0.0 {
-        contours.iter().map(reversed).collect()
-    } else {
-        contours
-    };
+    let contours = if total < 0.0 { contours.iter().map(reversed).collect() } else { contours };
     Outline { contours }
 }
 
@@ -148,10 +142,7 @@ mod tests {
         let o = normalise_orientation(contours);
         assert!((o.area() - 1.0).abs() < 1e-5, "area {}", o.area());
         let bb = o.bbox();
-        assert_eq!(
-            (bb.min, bb.max),
-            (Vec2::new(1.0, -1.0), Vec2::new(2.0, 0.0))
-        );
+        assert_eq!((bb.min, bb.max), (Vec2::new(1.0, -1.0), Vec2::new(2.0, 0.0)));
         let flipped = normalise_orientation(vec![reversed(&o.contours[0])]);
         assert!(flipped.area() > 0.0);
     }

@@ -20,14 +20,8 @@ pub enum Script {
 }
 
 impl Script {
-    pub const ALL: [Script; 6] = [
-        Script::Latin,
-        Script::Chinese,
-        Script::Japanese,
-        Script::Korean,
-        Script::Arabic,
-        Script::Other,
-    ];
+    pub const ALL: [Script; 6] =
+        [Script::Latin, Script::Chinese, Script::Japanese, Script::Korean, Script::Arabic, Script::Other];
 
     /// The lowercase name used in the API and on the command line.
     pub fn name(self) -> &'static str {
@@ -84,10 +78,9 @@ impl std::str::FromStr for Script {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Script::ALL
-            .into_iter()
-            .find(|k| k.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| format!("unknown script '{s}'; expected one of latin, chinese, japanese, korean, arabic, other"))
+        Script::ALL.into_iter().find(|k| k.name().eq_ignore_ascii_case(s.trim())).ok_or_else(|| {
+            format!("unknown script '{s}'; expected one of latin, chinese, japanese, korean, arabic, other")
+        })
     }
 }
 
@@ -107,8 +100,7 @@ impl std::str::FromStr for Script {
 /// assert_eq!(detect_script("КОТ"), Script::Other);
 /// ```
 pub fn detect_script(word: &str) -> Script {
-    let (mut kana, mut hangul, mut han, mut arabic, mut other) =
-        (false, false, false, false, false);
+    let (mut kana, mut hangul, mut han, mut arabic, mut other) = (false, false, false, false, false);
     for c in word.chars() {
         match c.script() {
             Us::Hiragana | Us::Katakana => kana = true,
@@ -144,9 +136,6 @@ mod tests {
         assert_eq!(detect_script("한국漢字"), Script::Korean);
         assert_eq!(detect_script("2024"), Script::Latin);
         assert_eq!("Arabic".parse::<Script>(), Ok(Script::Arabic));
-        assert_eq!(
-            serde_json::to_string(&Script::Korean).unwrap(),
-            "\"korean\""
-        );
+        assert_eq!(serde_json::to_string(&Script::Korean).unwrap(), "\"korean\"");
     }
 }

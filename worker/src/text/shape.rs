@@ -21,59 +21,30 @@ use unicode_normalization::UnicodeNormalization;
 /// assert_eq!(w.glyphs.len(), 5);
 /// assert_eq!(w.glyphs[0].text, "S");
 /// ```
-pub fn shape_word(
-    word: &str,
-    script: Option<Script>,
-    font: &FontRequest,
-) -> Result<ShapedWord, TextError> {
+pub fn shape_word(word: &str, script: Option<Script>, font: &FontRequest) -> Result<ShapedWord, TextError> {
     let word: String = word.trim().nfc().collect();
     let chars = word.chars().count();
     if chars == 0 {
         return Err(TextError::Empty);
     }
     if chars > MAX_CHARS {
-        return Err(TextError::TooLong {
-            chars,
-            max: MAX_CHARS,
-        });
+        return Err(TextError::TooLong { chars, max: MAX_CHARS });
     }
     let script = script.unwrap_or_else(|| detect_script(&word));
     let font = match choose(&word, script, font)? {
         Choice::Found(f) => f,
-        Choice::Uncovered {
-            character,
-            fonts_tried,
-        } => {
-            return Err(TextError::Uncovered {
-                character,
-                fonts_tried,
-            });
+        Choice::Uncovered { character, fonts_tried } => {
+            return Err(TextError::Uncovered { character, fonts_tried });
         }
     };
     let (glyphs, rtl) = shape_with(&font, &word, script)?;
-    Ok(ShapedWord {
-        word,
-        script,
-        rtl,
-        glyphs,
-        font: font.font,
-    })
+    Ok(ShapedWord { word, script, rtl, glyphs, font: font.font })
 }
 
-fn shape_with(
-    font: &LoadedFont,
-    word: &str,
-    script: Script,
-) -> Result<(Vec<Glyph>, bool), TextError> {
-    let face = rustybuzz::Face::from_slice(font.data(), font.font.face_index).ok_or_else(|| {
-        TextError::Font {
-            path: font
-                .font
-                .path
-                .as_ref()
-                .map_or(font.font.name.clone(), |p| p.display().to_string()),
-            reason: "the shaper cannot read it".into(),
-        }
+fn shape_with(font: &LoadedFont, word: &str, script: Script) -> Result<(Vec<Glyph>, bool), TextError> {
+    let face = rustybuzz::Face::from_slice(font.data(), font.font.face_index).ok_or_else(|| TextError::Font {
+        path: font.font.path.as_ref().map_or(font.font.name.clone(), |p| p.display().to_string()),
+        reason: "the shaper cannot read it".into(),
     })?;
     let mut buffer = UnicodeBuffer::new();
     buffer.push_str(word);
@@ -81,11 +52,7 @@ fn shape_with(
         Some((tag, lang)) => {
             buffer.set_script(tag);
             buffer.set_language(lang.parse().expect("valid BCP 47 tag"));
-            buffer.set_direction(if script.is_rtl() {
-                Direction::RightToLeft
-            } else {
-                Direction::LeftToRight
-            });
+            buffer.set_direction(if script.is_rtl() { Direction::RightToLeft } else { Direction::LeftToRight });
         }
         None => buffer.guess_segment_properties(),
     }
@@ -95,10 +62,7 @@ fn shape_with(
     let features: Vec<Feature> = if script == Script::Arabic {
         Vec::new()
     } else {
-        ["-liga", "-clig", "-dlig"]
-            .iter()
-            .map(|f| f.parse().expect("valid feature"))
-            .collect()
+        ["-liga", "-clig", "-dlig"].iter().map(|f| f.parse().expect("valid feature")).collect()
     };
     let shaped = rustybuzz::shape(&face, &features, buffer);
     let upem = face.units_per_em() as f32;
@@ -133,10 +97,7 @@ fn shape_with(
             continue;
         }
         let outline = resolve_overlaps(normalise_orientation(contours.clone()));
-        glyphs.push(Glyph {
-            text: word[*start..end].to_string(),
-            outline,
-        });
+        glyphs.push(Glyph { text: word[*start..end].to_string(), outline });
     }
     Ok((glyphs, rtl))
 }

@@ -22,31 +22,17 @@ fn assert_well_formed(w: &ShapedWord) {
         assert!(!rings.is_empty(), "{}: empty glyph", g.text);
         for (i, ring) in rings.iter().enumerate() {
             // Positive contours wind +1 around their inside, holes −1.
-            let depth: i32 = rings
-                .iter()
-                .enumerate()
-                .filter(|(j, _)| *j != i)
-                .map(|(_, r)| winding(r, ring[0]))
-                .sum();
+            let depth: i32 = rings.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, r)| winding(r, ring[0])).sum();
             let area = g.outline.contours[i].area();
             assert!(
-                if depth == 0 {
-                    area > 0.0
-                } else {
-                    depth == 1 && area < 0.0
-                },
+                if depth == 0 { area > 0.0 } else { depth == 1 && area < 0.0 },
                 "{} contour {i}: winding of the rest {depth}, area {area}",
                 g.text
             );
             for other in &rings[i + 1..] {
                 let touch = (0..ring.len()).any(|a| {
                     (0..other.len()).any(|b| {
-                        segments_touch(
-                            ring[a],
-                            ring[(a + 1) % ring.len()],
-                            other[b],
-                            other[(b + 1) % other.len()],
-                        )
+                        segments_touch(ring[a], ring[(a + 1) % ring.len()], other[b], other[(b + 1) % other.len()])
                     })
                 });
                 assert!(!touch, "{}: contours overlap", g.text);
@@ -65,26 +51,12 @@ fn latin_word_has_one_glyph_per_letter() {
     assert_eq!(w.script, Script::Latin);
     assert!(!w.rtl);
     assert_eq!(texts(&w), ["S", "H", "A", "R", "K"]);
-    assert_eq!(
-        w.font,
-        FontRef {
-            name: "LeagueSpartan-Black".into(),
-            path: None,
-            face_index: 0
-        }
-    );
+    assert_eq!(w.font, FontRef { name: "LeagueSpartan-Black".into(), path: None, face_index: 0 });
     assert_well_formed(&w);
     // Typeset on one line, left to right, in em units above the baseline.
-    assert!(
-        w.glyphs
-            .windows(2)
-            .all(|p| centre_x(&p[0]) < centre_x(&p[1]))
-    );
+    assert!(w.glyphs.windows(2).all(|p| centre_x(&p[0]) < centre_x(&p[1])));
     let bb = w.glyphs[1].outline.bbox();
-    assert!(
-        bb.max.y.abs() < 0.01 && (0.5..1.0).contains(&-bb.min.y),
-        "H box {bb:?}"
-    );
+    assert!(bb.max.y.abs() < 0.01 && (0.5..1.0).contains(&-bb.min.y), "H box {bb:?}");
     // 'A' and 'R' have holes, kept as the font's own curves.
     assert!(w.glyphs[2].outline.contours.iter().any(|c| c.area() < 0.0));
 }
@@ -143,10 +115,7 @@ fn arabic_joins_and_reads_right_to_left() {
     let isolated = shape_word("ج", None, &FontRequest::Default).unwrap();
     assert_ne!(isolated.glyphs[0].outline.segment_count(), 0);
     let jeem = |o: &crate::geom::Outline| o.bbox().size();
-    assert_ne!(
-        jeem(&isolated.glyphs[0].outline),
-        jeem(&w.glyphs[0].outline)
-    );
+    assert_ne!(jeem(&isolated.glyphs[0].outline), jeem(&w.glyphs[0].outline));
 }
 
 #[test]
@@ -172,28 +141,12 @@ fn union_of_a_real_glyph_keeps_its_filled_area() {
     let w = shape_word("م", None, &FontRequest::Default).unwrap();
     let base = &w.glyphs[0].outline;
     let shifted = base.map(|p| p + Vec2::new(0.12, 0.05));
-    let raw = crate::geom::Outline {
-        contours: base
-            .contours
-            .iter()
-            .chain(&shifted.contours)
-            .cloned()
-            .collect(),
-    };
+    let raw = crate::geom::Outline { contours: base.contours.iter().chain(&shifted.contours).cloned().collect() };
     let merged = super::union::resolve_overlaps(raw.clone());
     assert_ne!(merged, raw, "the overlapping copies are merged");
     let (a, b) = (raster_area(&raw), raster_area(&merged));
-    assert!(
-        (a - b).abs() < 0.02 * a,
-        "filled area {a} before, {b} after"
-    );
-    assert_well_formed(&ShapedWord {
-        glyphs: vec![Glyph {
-            text: "م".into(),
-            outline: merged,
-        }],
-        ..w
-    });
+    assert!((a - b).abs() < 0.02 * a, "filled area {a} before, {b} after");
+    assert_well_formed(&ShapedWord { glyphs: vec![Glyph { text: "م".into(), outline: merged }], ..w });
 }
 
 #[test]
@@ -212,10 +165,7 @@ fn a_font_glyph_with_overlapping_contours_is_united() {
     let united = &w.glyphs[0].outline;
     assert_ne!(&raw, united, "the union ran");
     let (a, b) = (raster_area(&raw), raster_area(united));
-    assert!(
-        (a - b).abs() < 0.02 * a,
-        "filled area {a} before, {b} after"
-    );
+    assert!((a - b).abs() < 0.02 * a, "filled area {a} before, {b} after");
     assert_well_formed(&w);
 }
 
@@ -234,27 +184,20 @@ fn raster_area(o: &crate::geom::Outline) -> f32 {
         tiny_skia::Transform::identity(),
         None,
     );
-    pm.pixels()
-        .iter()
-        .map(|p| p.alpha() as f32 / 255.0)
-        .sum::<f32>()
-        / (s * s)
+    pm.pixels().iter().map(|p| p.alpha() as f32 / 255.0).sum::<f32>() / (s * s)
 }
 
 #[test]
 fn uncovered_character_is_named() {
     let err = shape_word("AB\u{F0000}", None, &FontRequest::Default).unwrap_err();
-    let TextError::Uncovered {
-        character,
-        fonts_tried,
-    } = &err
-    else {
-        panic!("{err}")
-    };
+    let TextError::Uncovered { character, fonts_tried } = &err else { panic!("{err}") };
     assert_eq!(*character, '\u{F0000}');
     assert_eq!(fonts_tried[0], "LeagueSpartan-Black");
     let msg = err.to_string();
-    assert!(msg.starts_with("the character '\u{F0000}' (U+F0000) is not covered by any font tried: LeagueSpartan-Black"), "{msg}");
+    assert!(
+        msg.starts_with("the character '\u{F0000}' (U+F0000) is not covered by any font tried: LeagueSpartan-Black"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -271,10 +214,7 @@ fn requested_font_falls_back_when_it_lacks_a_character() {
     // League Spartan has no Cyrillic: the default chain takes over (or names it).
     match shape_word("ЖУК", None, &embedded("LeagueSpartan-Black")) {
         Ok(w) => assert_ne!(w.font.name, "LeagueSpartan-Black"),
-        Err(TextError::Uncovered {
-            character,
-            fonts_tried,
-        }) => {
+        Err(TextError::Uncovered { character, fonts_tried }) => {
             assert_eq!(character, 'Ж');
             assert_eq!(fonts_tried[0], "LeagueSpartan-Black");
         }
@@ -284,51 +224,21 @@ fn requested_font_falls_back_when_it_lacks_a_character() {
 
 #[test]
 fn word_length_limits() {
-    assert_eq!(
-        shape_word(" \t ", None, &FontRequest::Default),
-        Err(TextError::Empty)
-    );
-    assert_eq!(
-        shape_word("", None, &FontRequest::Default),
-        Err(TextError::Empty)
-    );
+    assert_eq!(shape_word(" \t ", None, &FontRequest::Default), Err(TextError::Empty));
+    assert_eq!(shape_word("", None, &FontRequest::Default), Err(TextError::Empty));
     let err = shape_word("ABCDEFGHIJKLM", None, &FontRequest::Default).unwrap_err();
     assert_eq!(err, TextError::TooLong { chars: 13, max: 12 });
-    assert_eq!(
-        err.to_string(),
-        "the word has 13 characters, more than the 12 allowed"
-    );
-    assert_eq!(
-        shape_word("ABCDEFGHIJKL", None, &FontRequest::Default)
-            .unwrap()
-            .glyphs
-            .len(),
-        12
-    );
+    assert_eq!(err.to_string(), "the word has 13 characters, more than the 12 allowed");
+    assert_eq!(shape_word("ABCDEFGHIJKL", None, &FontRequest::Default).unwrap().glyphs.len(), 12);
     // Spaces count as characters but draw no glyph.
-    assert_eq!(
-        shape_word("ICE CREAM", None, &FontRequest::Default)
-            .unwrap()
-            .glyphs
-            .len(),
-        8
-    );
+    assert_eq!(shape_word("ICE CREAM", None, &FontRequest::Default).unwrap().glyphs.len(), 8);
 }
 
 #[test]
 fn bad_font_requests_are_errors() {
-    let err = shape_word(
-        "CAT",
-        None,
-        &FontRequest::Path("/no/such/font.ttf".into(), 0),
-    )
-    .unwrap_err();
+    let err = shape_word("CAT", None, &FontRequest::Path("/no/such/font.ttf".into(), 0)).unwrap_err();
     assert!(matches!(err, TextError::Font { .. }), "{err}");
-    assert!(
-        err.to_string()
-            .starts_with("the font '/no/such/font.ttf' cannot be used: "),
-        "{err}"
-    );
+    assert!(err.to_string().starts_with("the font '/no/such/font.ttf' cannot be used: "), "{err}");
     let err = shape_word("CAT", None, &FontRequest::Named("No Such Font 123".into())).unwrap_err();
     assert!(matches!(err, TextError::Font { .. }), "{err}");
     let dir = std::env::temp_dir().join(format!("mst-text-{}", std::process::id()));
@@ -336,11 +246,7 @@ fn bad_font_requests_are_errors() {
     let junk = dir.join("junk.ttf");
     std::fs::write(&junk, b"not a font").unwrap();
     let err = shape_word("CAT", None, &FontRequest::Path(junk, 0)).unwrap_err();
-    assert!(
-        err.to_string()
-            .contains("not a usable TrueType/OpenType font"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("not a usable TrueType/OpenType font"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -360,52 +266,20 @@ fn font_from_a_path_and_a_collection_face() {
 #[test]
 fn embedded_fonts_are_listed_with_their_scripts() {
     let fonts = available_fonts();
-    let find = |n: &str| {
-        fonts
-            .iter()
-            .find(|f| f.name == n && f.path.is_none())
-            .unwrap()
-    };
+    let find = |n: &str| fonts.iter().find(|f| f.name == n && f.path.is_none()).unwrap();
     assert_eq!(find("LeagueSpartan-Black").scripts, [Script::Latin]);
-    assert!(
-        find("NotoSansArabic-Bold-subset")
-            .scripts
-            .contains(&Script::Arabic)
-    );
-    assert!(
-        find("NotoSansCJKKR-Bold-subset")
-            .scripts
-            .contains(&Script::Korean)
-    );
-    assert!(
-        find("NotoSansCJKSC-Bold-subset")
-            .scripts
-            .contains(&Script::Chinese)
-    );
-    assert!(
-        find("NotoSansCJKJP-Bold-subset")
-            .scripts
-            .contains(&Script::Japanese)
-    );
+    assert!(find("NotoSansArabic-Bold-subset").scripts.contains(&Script::Arabic));
+    assert!(find("NotoSansCJKKR-Bold-subset").scripts.contains(&Script::Korean));
+    assert!(find("NotoSansCJKSC-Bold-subset").scripts.contains(&Script::Chinese));
+    assert!(find("NotoSansCJKJP-Bold-subset").scripts.contains(&Script::Japanese));
     // With the Debian CJK font installed: its faces are listed and found by family.
     let ttc = std::path::Path::new("/usr/share/fonts/opentype/noto/NotoSansCJK-Bold.ttc");
     if ttc.exists() {
-        let sc = fonts
-            .iter()
-            .find(|f| f.path.as_deref() == Some(ttc) && f.face_index == 2)
-            .unwrap();
+        let sc = fonts.iter().find(|f| f.path.as_deref() == Some(ttc) && f.face_index == 2).unwrap();
         assert!(sc.scripts.contains(&Script::Chinese), "{sc:?}");
         let w = shape_word("鱼", None, &FontRequest::Named("noto sans cjk sc".into())).unwrap();
-        assert_eq!(
-            w.font.name, "NotoSansCJKsc-Bold",
-            "the bold face of the family"
-        );
-        let w = shape_word(
-            "鱼",
-            None,
-            &FontRequest::Named("NotoSansCJK-Bold.ttc".into()),
-        )
-        .unwrap();
+        assert_eq!(w.font.name, "NotoSansCJKsc-Bold", "the bold face of the family");
+        let w = shape_word("鱼", None, &FontRequest::Named("NotoSansCJK-Bold.ttc".into())).unwrap();
         assert_eq!((w.font.path.as_deref(), w.font.face_index), (Some(ttc), 0));
     }
 }
@@ -437,43 +311,22 @@ fn word_sheet() {
     pm.fill(tiny_skia::Color::WHITE);
     for (i, word) in words.iter().enumerate() {
         let shaped = shape_word(word, None, &FontRequest::Default).unwrap();
-        let segments: Vec<usize> = shaped
-            .glyphs
-            .iter()
-            .map(|g| g.outline.segment_count())
-            .collect();
-        eprintln!(
-            "{word}: font {}, texts {:?}, segments {segments:?}",
-            shaped.font.name,
-            texts(&shaped)
-        );
+        let segments: Vec<usize> = shaped.glyphs.iter().map(|g| g.outline.segment_count()).collect();
+        eprintln!("{word}: font {}, texts {:?}, segments {segments:?}", shaped.font.name, texts(&shaped));
         let place = |p: Vec2| p * em + Vec2::new(20.0, em * 1.08 + (i as u32 * row) as f32);
         for (k, g) in shaped.glyphs.iter().enumerate() {
             let o = g.outline.map(place);
             let mut fill = tiny_skia::Paint::default();
             fill.set_color_rgba8(200, 200, 200, 255);
             let path = o.to_path().unwrap();
-            pm.fill_path(
-                &path,
-                &fill,
-                tiny_skia::FillRule::Winding,
-                tiny_skia::Transform::identity(),
-                None,
-            );
+            pm.fill_path(&path, &fill, tiny_skia::FillRule::Winding, tiny_skia::Transform::identity(), None);
             let mut stroke = tiny_skia::Paint::default();
             let c = [(200, 30, 30), (30, 120, 30), (30, 30, 200), (180, 120, 0)][k % 4];
             stroke.set_color_rgba8(c.0, c.1, c.2, 255);
-            let st = tiny_skia::Stroke {
-                width: 1.5,
-                ..Default::default()
-            };
+            let st = tiny_skia::Stroke { width: 1.5, ..Default::default() };
             pm.stroke_path(&path, &stroke, &st, tiny_skia::Transform::identity(), None);
             // Segment ends as dots: shows where the union replaced curves by polylines.
-            for p in o
-                .contours
-                .iter()
-                .flat_map(|c| c.segments.iter().map(|s| s.start()))
-            {
+            for p in o.contours.iter().flat_map(|c| c.segments.iter().map(|s| s.start())) {
                 let r = tiny_skia::Rect::from_xywh(p.x - 1.5, p.y - 1.5, 3.0, 3.0).unwrap();
                 pm.fill_rect(r, &stroke, tiny_skia::Transform::identity(), None);
             }
@@ -510,27 +363,17 @@ fn union_survey() {
             if out != raw {
                 united += 1;
                 if united <= 12 {
-                    eprint!(
-                        "{} ",
-                        face.glyph_name(ttf_parser::GlyphId(id)).unwrap_or("?")
-                    );
+                    eprint!("{} ", face.glyph_name(ttf_parser::GlyphId(id)).unwrap_or("?"));
                 }
                 let (a, b) = (raster_area(&raw), raster_area(&out));
                 worst = worst.max((a - b).abs() / a);
-                let g = Glyph {
-                    text: format!("#{id}"),
-                    outline: out,
-                };
+                let g = Glyph { text: format!("#{id}"), outline: out };
                 let w = ShapedWord {
                     word: String::new(),
                     script: Script::Other,
                     rtl: false,
                     glyphs: vec![g],
-                    font: FontRef {
-                        name: String::new(),
-                        path: None,
-                        face_index: 0,
-                    },
+                    font: FontRef { name: String::new(), path: None, face_index: 0 },
                 };
                 assert_well_formed(&w);
             }

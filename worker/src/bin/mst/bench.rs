@@ -60,7 +60,12 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         cull.push(tm.cull_ms);
     }
     let t = median(total.clone());
-    println!("one candidate, one core: median {:.1} ms (min {:.1}, max {:.1})", t, total.iter().cloned().fold(f64::MAX, f64::min), total.iter().cloned().fold(0.0, f64::max));
+    println!(
+        "one candidate, one core: median {:.1} ms (min {:.1}, max {:.1})",
+        t,
+        total.iter().cloned().fold(f64::MAX, f64::min),
+        total.iter().cloned().fold(0.0, f64::max)
+    );
     let (r, b, l) = (median(render), median(backward), median(losses));
     println!("  render   {:>7.1} ms  {:>4.0}%", r, 100.0 * r / t);
     println!("  backward {:>7.1} ms  {:>4.0}%", b, 100.0 * b / t);
@@ -73,7 +78,9 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         let t = Instant::now();
         let _: Vec<_> = (0..a.candidates)
             .into_par_iter()
-            .map(|s| global::run(&word, &mask, &settings, s, &mut |_| ControlFlow::Continue(())).map(|c| c.report.hull_iou))
+            .map(|s| {
+                global::run(&word, &mask, &settings, s, &mut |_| ControlFlow::Continue(())).map(|c| c.report.hull_iou)
+            })
             .collect();
         walls.push(t.elapsed().as_secs_f64() * 1e3);
     }

@@ -96,7 +96,10 @@ pub fn run(a: RunArgs) -> Result<()> {
     settings.resolution = a.resolution;
 
     let bar = ProgressBar::new(a.candidates as u64 * a.iterations as u64);
-    bar.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {percent}% {elapsed}/{duration}").unwrap_or(ProgressStyle::default_bar()));
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% {elapsed}/{duration}")
+            .unwrap_or(ProgressStyle::default_bar()),
+    );
     bar.set_message(format!("{} candidates", a.candidates));
     let started = Instant::now();
     let mut candidates: Vec<Candidate> = (0..a.candidates as u64)
@@ -145,7 +148,11 @@ pub fn run(a: RunArgs) -> Result<()> {
     let sheet: Vec<SheetEntry> = ranked
         .iter()
         .enumerate()
-        .map(|(r, c)| SheetEntry { candidate: c, label: format!("#{} IoU {:.3}", r + 1, c.report.hull_iou), highlight: r < a.top as usize })
+        .map(|(r, c)| SheetEntry {
+            candidate: c,
+            label: format!("#{} IoU {:.3}", r + 1, c.report.hull_iou),
+            highlight: r < a.top as usize,
+        })
         .collect();
     std::fs::write(a.out.join("sheet.png"), contact_sheet(&sheet, &mask.data, 192, 8))?;
     if let Some(best) = ranked.first() {
