@@ -36,9 +36,9 @@ pub struct RunArgs {
     pub script: Option<Script>,
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=256))]
     pub candidates: u32,
-    /// How many of the best candidates to keep.
-    #[arg(long, default_value_t = 4)]
-    pub top: u32,
+    /// How many of the best candidates to keep (default: 4, or all when fewer).
+    #[arg(long)]
+    pub top: Option<u32>,
     /// First seed; candidate i uses seed + i.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -83,7 +83,8 @@ pub fn prepare(a: &RunArgs) -> Result<(ShapedWord, Mask)> {
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
-    if a.top == 0 || a.top > a.candidates {
+    let top = a.top.unwrap_or(a.candidates.min(4));
+    if top == 0 || top > a.candidates {
         bail!("--top must be between 1 and --candidates ({})", a.candidates);
     }
     let (word, mask) = prepare(&a)?;
@@ -134,7 +135,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         entries.push(json!({
             "rank": rank + 1,
             "seed": c.seed,
-            "top": rank < a.top as usize,
+            "top": rank < top as usize,
             "svg": format!("{stem}.svg"),
             "png": format!("{stem}.png"),
             "hull_iou": c.report.hull_iou,
@@ -151,7 +152,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         .map(|(r, c)| SheetEntry {
             candidate: c,
             label: format!("#{} IoU {:.3}", r + 1, c.report.hull_iou),
-            highlight: r < a.top as usize,
+            highlight: r < top as usize,
         })
         .collect();
     std::fs::write(a.out.join("sheet.png"), contact_sheet(&sheet, &mask.data, 192, 8))?;
