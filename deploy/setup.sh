@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs what the engine needs from the system and is idempotent: fonts for
+# CJK and Arabic words (the repo embeds Latin, Arabic and small CJK subsets;
+# the full CJK fonts come from Debian). Nothing is fetched at run time.
+set -euo pipefail
+
+need=()
+[ -f /usr/share/fonts/opentype/noto/NotoSansCJK-Bold.ttc ] || need+=(fonts-noto-cjk)
+[ -f /usr/share/fonts/truetype/noto/NotoSansArabic-Bold.ttf ] || need+=(fonts-noto-core)
+[ -d /usr/share/fonts/truetype/nanum ] || need+=(fonts-nanum)
+command -v fc-list >/dev/null || need+=(fontconfig)
+
+if [ ${#need[@]} -gt 0 ]; then
+  echo "setup: installing ${need[*]}"
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+fi
+echo "setup: system fonts ready"
