@@ -3,6 +3,7 @@
 //! contour, so the hull, not the ink, is what is compared.
 
 use crate::candidate::Candidate;
+use crate::geom::Outline;
 use crate::mask::Mask;
 use geo::{ConcaveHull, Coord, MultiPoint, Point, concave_hull::ConcaveHullOptions};
 use tiny_skia::{FillRule, PathBuilder, Transform};
@@ -18,9 +19,12 @@ const MIN_EDGE: f64 = 0.04;
 /// The concave hull of the candidate's outline samples as a filled coverage
 /// mask (0/1) on the candidate's canvas.
 pub fn hull_mask(c: &Candidate) -> Vec<u8> {
-    let size = c.canvas;
-    let pts: Vec<Point<f64>> = c
-        .outlines()
+    hull_mask_of(c.outlines(), c.canvas)
+}
+
+/// The filled concave hull of `outlines` on a `size`×`size` canvas.
+pub fn hull_mask_of<'a>(outlines: impl Iterator<Item = &'a Outline>, size: u32) -> Vec<u8> {
+    let pts: Vec<Point<f64>> = outlines
         .flat_map(|o| o.contours.iter().flat_map(|ct| ct.sample(HULL_SAMPLES)))
         .map(|p| Point(Coord { x: p.x as f64, y: p.y as f64 }))
         .collect();
@@ -51,8 +55,12 @@ pub fn hull_mask(c: &Candidate) -> Vec<u8> {
 
 /// IoU of the candidate's filled concave hull with the mask.
 pub fn hull_iou(c: &Candidate, mask: &Mask) -> f32 {
-    let hull = hull_mask(c);
-    binary_iou(&hull, &mask.data)
+    binary_iou(&hull_mask(c), &mask.data)
+}
+
+/// [`hull_iou`] of bare outlines drawn on the mask's canvas.
+pub fn hull_iou_of<'a>(outlines: impl Iterator<Item = &'a Outline>, mask: &Mask) -> f32 {
+    binary_iou(&hull_mask_of(outlines, mask.size), &mask.data)
 }
 
 fn binary_iou(a: &[u8], b: &[u8]) -> f32 {

@@ -29,7 +29,21 @@ fn png(path: &Path, size: u32, draw: impl Fn(u32, u32) -> bool) {
 fn run_writes_candidates_sheet_and_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = mst(&["run", "--word", "SHARK", "--shape", "shark", "--candidates", "4", "--top", "2", "--iterations", "60", "--out", out.to_str().unwrap()]);
+    let o = mst(&[
+        "run",
+        "--word",
+        "SHARK",
+        "--shape",
+        "shark",
+        "--candidates",
+        "4",
+        "--top",
+        "2",
+        "--iterations",
+        "60",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in ["mask.png", "sheet.png", "best.svg", "best.png", "report.json"] {
         assert!(out.join(f).is_file(), "{f} written");
@@ -107,10 +121,23 @@ fn an_uploaded_mask_the_engine_has_never_seen_works() {
     // A lens shape: the intersection of two discs.
     png(&mask, 300, |x, y| {
         let (x, y) = (x as f32, y as f32);
-        (x - 110.0).powi(2) + (y - 150.0).powi(2) < 120.0f32.powi(2) && (x - 190.0).powi(2) + (y - 150.0).powi(2) < 120.0f32.powi(2)
+        (x - 110.0).powi(2) + (y - 150.0).powi(2) < 120.0f32.powi(2)
+            && (x - 190.0).powi(2) + (y - 150.0).powi(2) < 120.0f32.powi(2)
     });
     let out = dir.path().join("out");
-    let o = mst(&["run", "--word", "EYE", "--mask", mask.to_str().unwrap(), "--candidates", "2", "--iterations", "80", "--out", out.to_str().unwrap()]);
+    let o = mst(&[
+        "run",
+        "--word",
+        "EYE",
+        "--mask",
+        mask.to_str().unwrap(),
+        "--candidates",
+        "2",
+        "--iterations",
+        "80",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("mask.png").is_file());
 }

@@ -5,10 +5,23 @@
 use crate::geom::{Outline, Rect, Vec2};
 use crate::mask::Mask;
 
-/// Gap between neighbouring glyphs, in em.
-const GAP_EM: f32 = 0.06;
-/// Share of the object's length the row spans.
-const SPAN: f32 = 0.9;
+/// How the initial layout fills the row.
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct LayoutSettings {
+    /// Gap between neighbouring glyphs, in em.
+    pub gap_em: f32,
+    /// Share of the object's length the row spans.
+    pub span: f32,
+    /// Bound on how much a glyph is stretched across the row.
+    pub max_stretch: f32,
+}
+
+impl Default for LayoutSettings {
+    fn default() -> Self {
+        LayoutSettings { gap_em: 0.02, span: 1.0, max_stretch: 2.0 }
+    }
+}
 
 /// The row the word is laid along: its reading direction and the object's
 /// extents along it and across it (relative to the object's centre).
@@ -19,23 +32,30 @@ pub struct Row {
     pub across: (f32, f32),
 }
 
-/// The row for a word: the mask's principal axis, unless that axis is
-/// steep while a horizontal row would be nearly as long (a camel's neck
-/// tilts its axis, yet its body reads left to right). Rows read left to
-/// right (right to left for RTL scripts), top to bottom when upright.
-pub fn reading_row(mask: &Mask, rtl: bool) -> Row {
-    let pca = mask.frame.direction;
-    let horizontal = Vec2::X;
-    let steep = pca.x.abs() < (20f32).to_radians().cos();
-    let d = if steep && extents(mask, horizontal).0 >= 0.8 * extents(mask, pca).0 { horizontal } else { pca };
-    let d = if d.y.abs() > 1.5 * d.x.abs() {
-        if d.y < 0.0 { -d } else { d }
-    } else {
-        let d = if d.x < 0.0 { -d } else { d };
-        if rtl { -d } else { d }
+/// The rows a word may follow: the mask's principal axis, the horizontal
+/// and the vertical (a camel's neck tilts its axis, yet its body reads left
+/// to right). Each reads left to right (right to left for RTL scripts), or
+/// top to bottom when upright. [`super::Problem`] keeps the one whose
+/// initial layout fits the object best.
+pub fn candidate_rows(mask: &Mask, rtl: bool) -> Vec<Row> {
+    let orient = |d: Vec2| {
+        if d.y.abs() > 1.5 * d.x.abs() {
+            if d.y < 0.0 { -d } else { d }
+        } else {
+            let d = if d.x < 0.0 { -d } else { d };
+            if rtl { -d } else { d }
+        }
     };
-    let (_, along, across) = extents(mask, d);
-    Row { dir: d, along, across }
+    let mut rows: Vec<Row> = Vec::new();
+    for d in [mask.frame.direction, Vec2::X, Vec2::Y] {
+        let d = orient(d);
+        if rows.iter().any(|r| r.dir.dot(d) > (10f32).to_radians().cos()) {
+            continue;
+        }
+        let (_, along, across) = extents(mask, d);
+        rows.push(Row { dir: d, along, across });
+    }
+    rows
 }
 
 /// Length of the object along `d`, and its extents along and across `d`.
@@ -61,13 +81,14 @@ fn extents(mask: &Mask, d: Vec2) -> (f32, (f32, f32), (f32, f32)) {
 
 /// Places `glyphs` (em units) into the canvas. The row spans the object's
 /// length; each glyph is then stretched across the row towards the object's
-/// local thickness in its own cell (anisotropy bounded by [`MAX_STRETCH`]),
+/// local thickness in its own cell (anisotropy bounded by [`LayoutSettings::max_stretch`]),
 /// so the start already follows the silhouette without any collision.
 /// `jitter` (per glyph, in [-1, 1]²) and `scale_jitter` vary it per candidate.
 pub fn initial_layout(
     glyphs: &[&Outline],
     mask: &Mask,
     row: &Row,
+    ls: &LayoutSettings,
     jitter: &[[f32; 2]],
     scale_jitter: f32,
 ) -> Vec<Outline> {
@@ -77,11 +98,11 @@ pub fn initial_layout(
     let boxes: Vec<Rect> = glyphs.iter().map(|g| g.bbox()).collect();
     let along = |r: &Rect| dir.x.abs() * r.size().x + dir.y.abs() * r.size().y;
     let across = |r: &Rect| normal.x.abs() * r.size().x + normal.y.abs() * r.size().y;
-    let length_em: f32 = boxes.iter().map(along).sum::<f32>() + GAP_EM * (n.saturating_sub(1)) as f32;
+    let length_em: f32 = boxes.iter().map(along).sum::<f32>() + ls.gap_em * (n.saturating_sub(1)) as f32;
     let (lo, hi) = row.along;
     let (clo, chi) = row.across;
     let tallest = boxes.iter().map(across).fold(0.0, f32::max);
-    let scale = (SPAN * (hi - lo) / length_em.max(1e-3)).min(0.95 * (chi - clo) / tallest.max(1e-3))
+    let scale = (ls.span * (hi - lo) / length_em.max(1e-3)).min(0.95 * (chi - clo) / tallest.max(1e-3))
         * (1.0 + 0.08 * scale_jitter);
     let centre = mask.frame.centre;
     let mut pos = 0.5 * (lo + hi) - 0.5 * length_em * scale;
@@ -89,7 +110,7 @@ pub fn initial_layout(
     for (i, (g, b)) in glyphs.iter().zip(&boxes).enumerate() {
         let half = 0.5 * along(b) * scale;
         let (cell_lo, cell_hi) = (pos, pos + 2.0 * half);
-        pos += 2.0 * half + GAP_EM * scale;
+        pos += 2.0 * half + ls.gap_em * scale;
         // The object's thickness and middle across the row, over this cell.
         let runs: Vec<(f32, f32)> = (0..5)
             .map(|k| cell_lo + (cell_hi - cell_lo) * (0.1 + 0.2 * k as f32))
@@ -102,7 +123,7 @@ pub fn initial_layout(
             / runs.iter().filter(|r| r.1 > r.0).count().max(1) as f32;
         let height = across(b) * scale;
         let stretch =
-            if height > 0.0 { (0.85 * thickness / height).clamp(1.0 / MAX_STRETCH, MAX_STRETCH) } else { 1.0 };
+            if height > 0.0 { (0.85 * thickness / height).clamp(1.0 / ls.max_stretch, ls.max_stretch) } else { 1.0 };
         let [ja, jc] = jitter.get(i).copied().unwrap_or([0.0, 0.0]);
         let at = centre
             + dir * (0.5 * (cell_lo + cell_hi) + ja * 0.2 * half)
@@ -115,9 +136,6 @@ pub fn initial_layout(
     }
     out
 }
-
-/// Bound on how much the initial layout stretches a glyph across the row.
-pub const MAX_STRETCH: f32 = 2.0;
 
 /// The longest run of object pixels on the line `p + t·normal`, as `(t0, t1)`
 /// (empty when the line misses the object).

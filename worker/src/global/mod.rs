@@ -7,7 +7,7 @@ mod layout;
 mod problem;
 
 pub use deform::{Bound, Deformation, LearningRates};
-pub use layout::{Row, initial_layout, reading_row};
+pub use layout::{LayoutSettings, Row, candidate_rows, initial_layout};
 pub use problem::Problem;
 
 use crate::candidate::Candidate;
@@ -26,6 +26,7 @@ pub struct GlobalSettings {
     pub resolution: u32,
     pub weights: GlobalWeights,
     pub rates: LearningRates,
+    pub layout: LayoutSettings,
     /// Words longer than this bind adjacent glyphs into shared lattices.
     pub group_above: usize,
     /// Record the loss terms every this many iterations.
@@ -41,6 +42,7 @@ impl Default for GlobalSettings {
             resolution: 256,
             weights: GlobalWeights::default(),
             rates: LearningRates::default(),
+            layout: LayoutSettings::default(),
             group_above: 6,
             record_every: 5,
             mesh_gaps: true,

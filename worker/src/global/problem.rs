@@ -3,7 +3,7 @@
 
 use super::GlobalSettings;
 use super::deform::{Bound, Deformation};
-use super::layout::{initial_layout, reading_row};
+use super::layout::{candidate_rows, initial_layout};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
 use crate::cull;
 use crate::geom::{Mesh, Outline, Rect, Vec2};
@@ -58,15 +58,20 @@ impl<'a> Problem<'a> {
     pub fn new(word: &ShapedWord, mask: &'a Mask, settings: &GlobalSettings, seed: u64) -> Problem<'a> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = word.glyphs.len();
-        let row = reading_row(mask, word.rtl);
-        let dir = row.dir;
-        // Seed 0 is the plain layout; others jitter it.
         let amp = if seed == 0 { 0.0 } else { 1.0 };
         let jitter: Vec<[f32; 2]> =
             (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
         let scale_jitter = amp * rng.random_range(-1.0..1.0);
         let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
-        let placed = initial_layout(&em, mask, &row, &jitter, scale_jitter);
+        // The row whose plain layout's hull fits the object best.
+        let (_, dir, placed) = candidate_rows(mask, word.rtl)
+            .iter()
+            .map(|row| {
+                let placed = initial_layout(&em, mask, row, &settings.layout, &jitter, scale_jitter);
+                (cull::hull_iou_of(placed.iter(), mask), row.dir, placed)
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("at least one row");
         let units = group(n, settings.group_above, &mut rng, seed);
 
         let boxes: Vec<Rect> = units
