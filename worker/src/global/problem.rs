@@ -154,6 +154,22 @@ impl<'a> Problem<'a> {
 
     /// One iteration; returns the weighted total loss before the step.
     pub fn step(&mut self, it: u32) -> f32 {
+        let sample = self.evaluate(it);
+        let t3 = Instant::now();
+        let progress = it as f32 / self.settings.iterations.max(1) as f32;
+        let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
+        self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);
+        self.deform.clamp(0.3, 3.0);
+        self.timings.backward_ms += t3.elapsed().as_secs_f64() * 1e3;
+        if it % self.settings.record_every.max(1) == 0 || it + 1 == self.settings.iterations {
+            self.losses.push(sample);
+        }
+        sample.total
+    }
+
+    /// The loss terms at the current parameters, with `∂L_glob/∂params`
+    /// left in `self.param_grad`.
+    fn evaluate(&mut self, it: u32) -> LossSample {
         let w = self.settings.weights;
         let size = self.mask.size;
         let t0 = Instant::now();
@@ -244,19 +260,10 @@ impl<'a> Problem<'a> {
             + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
             + w.jacobian * jacobian
             + bounds;
-        let progress = it as f32 / self.settings.iterations.max(1) as f32;
-        let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
-        self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);
-        self.deform.clamp(0.3, 3.0);
-        let t4 = Instant::now();
-
         self.timings.render_ms += (t1 - t0).as_secs_f64() * 1e3;
         self.timings.losses_ms += (t2 - t1).as_secs_f64() * 1e3;
-        self.timings.backward_ms += (t3 - t2).as_secs_f64() * 1e3 + (t4 - t3).as_secs_f64() * 1e3;
-        if it % self.settings.record_every.max(1) == 0 || it + 1 == self.settings.iterations {
-            self.losses.push(LossSample { iteration: it, total, fill, order, uniformity, overlap, jacobian });
-        }
-        total
+        self.timings.backward_ms += (t3 - t2).as_secs_f64() * 1e3;
+        LossSample { iteration: it, total, fill, order, uniformity, overlap, jacobian }
     }
 
     pub fn finish(mut self) -> Candidate {
@@ -324,4 +331,53 @@ fn group(n: usize, group_above: usize, rng: &mut ChaCha8Rng, seed: u64) -> Vec<s
         i += len;
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::text::{FontRequest, shape_word};
+
+    /// The whole chain — rasters, losses, edge sampling, lattice, Jacobian —
+    /// against central differences of `L_glob` on a sample of parameters of
+    /// a jittered start (seed 3: lattice noise, so nothing sits at the
+    /// identity). Glyph edges are away from the mask's edges there; at
+    /// convergence they lie on them, where the fill loss's per-pixel
+    /// derivative jumps within a pixel and half-pixel differences no longer
+    /// measure the derivative at a point.
+    #[test]
+    fn global_gradient_matches_finite_differences() {
+        let word = shape_word("SHARK", None, &FontRequest::Default).unwrap();
+        let mask = Mask::builtin("shark", 256).unwrap();
+        let mut p = Problem::new(&word, &mask, &GlobalSettings::default(), 3);
+        p.evaluate(0);
+        let analytic = p.param_grad.clone();
+        let base = p.deform.params.clone();
+        let per_unit = super::super::deform::UNIT_PARAMS;
+        // Per unit: translation x and y, scale, and two lattice coordinates.
+        let picks: Vec<usize> = (0..p.deform.units())
+            .flat_map(|u| {
+                let o = u * per_unit;
+                [o, o + 1, o + 2, o + 3 + 2 * (u % 12), o + 4 + 2 * ((u + 5) % 12)]
+            })
+            .collect();
+        let mut a = Vec::new();
+        let mut n = Vec::new();
+        for &k in &picks {
+            let h = if k % per_unit == 2 { 0.01 } else { 0.5 };
+            let mut at = |v: f32| {
+                p.deform.params.copy_from_slice(&base);
+                p.deform.params[k] = v;
+                p.evaluate(0).total as f64
+            };
+            n.push((at(base[k] + h) - at(base[k] - h)) / (2.0 * h as f64));
+            a.push(analytic[k] as f64);
+        }
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let diff: Vec<f64> = a.iter().zip(&n).map(|(x, y)| x - y).collect();
+        let rel = norm(&diff) / norm(&n);
+        assert!(rel < 1e-2, "relative error of the sampled gradient {rel:.3e}");
+        let floor = 0.02 * a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        crate::loss::fd::assert_close(&a, &n, 5e-2, floor);
+    }
 }
