@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The run command: set-up, then the server with embedded workers on the
+# single-machine default (SQLite and files under ./data, loopback only).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+deploy/setup.sh
+workers=$(( $(nproc) > 1 ? $(nproc) : 1 ))
+exec cargo run --release --locked -p mst-server -- --embedded-workers "$workers" "$@"
