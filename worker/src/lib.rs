@@ -7,7 +7,7 @@
 //! - [`geom`]: the vocabulary: cubic Béziers, contours, the Coons lattice, the glyph mesh;
 //! - [`render`]: anti-aliased coverage forward, edge-sampled gradients backward;
 //! - [`loss`]: one file per loss term, each with its analytic gradient;
-//! - [`optim`]: Adam;
+//! - [`optim`]: Adam, with a learning rate per parameter;
 //! - [`global`]: the global level (layout, lattice deformation) producing candidates;
 //! - [`cull`]: concave-hull IoU ranking of candidates;
 //! - [`export`]: SVG, PNG and contact sheets.

@@ -13,10 +13,10 @@ pub fn render(c: &Candidate, size: u32, mask: Option<&[u8]>) -> Pixmap {
         paint.set_color_rgba8(255, 205, 160, 255);
         for y in 0..c.canvas {
             for x in 0..c.canvas {
-                if m[(y * c.canvas + x) as usize] != 0 {
-                    if let Some(r) = tiny_skia::Rect::from_xywh(x as f32 * k, y as f32 * k, k, k) {
-                        pm.fill_rect(r, &paint, Transform::identity(), None);
-                    }
+                if m[(y * c.canvas + x) as usize] != 0
+                    && let Some(r) = tiny_skia::Rect::from_xywh(x as f32 * k, y as f32 * k, k, k)
+                {
+                    pm.fill_rect(r, &paint, Transform::identity(), None);
                 }
             }
         }

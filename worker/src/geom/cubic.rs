@@ -148,6 +148,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // k and axis index three arrays at once
     fn area_gradient_matches_finite_differences() {
         let c = Cubic([Vec2::new(0.3, 1.0), Vec2::new(2.0, -1.0), Vec2::new(3.5, 2.0), Vec2::new(1.0, 4.0)]);
         let g = c.area_term_grad();

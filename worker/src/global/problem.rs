@@ -161,7 +161,7 @@ impl<'a> Problem<'a> {
         self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);
         self.deform.clamp(0.3, 3.0);
         self.timings.backward_ms += t3.elapsed().as_secs_f64() * 1e3;
-        if it % self.settings.record_every.max(1) == 0 || it + 1 == self.settings.iterations {
+        if it.is_multiple_of(self.settings.record_every.max(1)) || it + 1 == self.settings.iterations {
             self.losses.push(sample);
         }
         sample.total

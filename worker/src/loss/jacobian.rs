@@ -75,7 +75,7 @@ mod tests {
         let mut g = vec![Vec2::ZERO; 4];
         let v = jacobian(&faces, &def, 100.0, &mut g);
         assert!(v > 1.0, "a flipped face is penalised");
-        let num = fd::gradient(&x, 1e-3, |x| jacobian(&faces, &to_pts(x), 100.0, &mut vec![Vec2::ZERO; 4]) as f64);
+        let num = fd::gradient(&x, 1e-3, |x| jacobian(&faces, &to_pts(x), 100.0, &mut [Vec2::ZERO; 4]) as f64);
         let g: Vec<f64> = g.iter().flat_map(|p| [p.x as f64, p.y as f64]).collect();
         fd::assert_close(&g, &num, 1e-2, 1e-2);
     }
@@ -86,6 +86,6 @@ mod tests {
         let faces = vec![FaceRest::new([0, 1, 2], &rest).unwrap()];
         let rot = glam::Mat2::from_angle(0.7) * 2.5;
         let def: Vec<Vec2> = rest.iter().map(|&p| rot * p + Vec2::new(3.0, 1.0)).collect();
-        assert!(jacobian(&faces, &def, 100.0, &mut vec![Vec2::ZERO; 3]) < 1e-8);
+        assert!(jacobian(&faces, &def, 100.0, &mut [Vec2::ZERO; 3]) < 1e-8);
     }
 }

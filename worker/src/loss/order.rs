@@ -64,7 +64,7 @@ mod tests {
         let to_pts = |x: &[f64]| x.chunks(2).map(|p| Vec2::new(p[0] as f32, p[1] as f32)).collect::<Vec<_>>();
         let mut g = vec![Vec2::ZERO; c.len()];
         order(&c, d, &mut g);
-        let num = fd::gradient(&x, 1e-2, |x| order(&to_pts(x), d, &mut vec![Vec2::ZERO; 5]) as f64);
+        let num = fd::gradient(&x, 1e-2, |x| order(&to_pts(x), d, &mut [Vec2::ZERO; 5]) as f64);
         let g: Vec<f64> = g.iter().flat_map(|p| [p.x as f64, p.y as f64]).collect();
         fd::assert_close(&g, &num, 1e-2, 1e-3);
     }
@@ -72,6 +72,6 @@ mod tests {
     #[test]
     fn straight_row_costs_nothing() {
         let c: Vec<Vec2> = (0..4).map(|i| Vec2::new(i as f32 * 5.0, 0.0)).collect();
-        assert!(order(&c, Vec2::X, &mut vec![Vec2::ZERO; 4]) < 1e-10);
+        assert!(order(&c, Vec2::X, &mut [Vec2::ZERO; 4]) < 1e-10);
     }
 }
