@@ -15,11 +15,23 @@ pub struct LayoutSettings {
     pub span: f32,
     /// Bound on how much a glyph is stretched across the row.
     pub max_stretch: f32,
+    /// Per-candidate jitter: of a glyph's position along the row (share of
+    /// its half-length), across it (share of its height), and of the scale.
+    pub jitter_along: f32,
+    pub jitter_across: f32,
+    pub jitter_scale: f32,
 }
 
 impl Default for LayoutSettings {
     fn default() -> Self {
-        LayoutSettings { gap_em: 0.02, span: 1.0, max_stretch: 2.0 }
+        LayoutSettings {
+            gap_em: 0.02,
+            span: 1.0,
+            max_stretch: 2.0,
+            jitter_along: 0.5,
+            jitter_across: 0.3,
+            jitter_scale: 0.15,
+        }
     }
 }
 
@@ -103,7 +115,7 @@ pub fn initial_layout(
     let (clo, chi) = row.across;
     let tallest = boxes.iter().map(across).fold(0.0, f32::max);
     let scale = (ls.span * (hi - lo) / length_em.max(1e-3)).min(0.95 * (chi - clo) / tallest.max(1e-3))
-        * (1.0 + 0.08 * scale_jitter);
+        * (1.0 + ls.jitter_scale * scale_jitter);
     let centre = mask.frame.centre;
     let mut pos = 0.5 * (lo + hi) - 0.5 * length_em * scale;
     let mut out = Vec::with_capacity(n);
@@ -126,8 +138,8 @@ pub fn initial_layout(
             if height > 0.0 { (0.85 * thickness / height).clamp(1.0 / ls.max_stretch, ls.max_stretch) } else { 1.0 };
         let [ja, jc] = jitter.get(i).copied().unwrap_or([0.0, 0.0]);
         let at = centre
-            + dir * (0.5 * (cell_lo + cell_hi) + ja * 0.2 * half)
-            + normal * (middle + jc * 0.1 * height * stretch);
+            + dir * (0.5 * (cell_lo + cell_hi) + ja * ls.jitter_along * half)
+            + normal * (middle + jc * ls.jitter_across * height * stretch);
         let c = b.center();
         out.push(g.map(|p| {
             let q = p - c;

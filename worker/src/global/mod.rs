@@ -31,6 +31,8 @@ pub struct GlobalSettings {
     pub group_above: usize,
     /// Record the loss terms every this many iterations.
     pub record_every: u32,
+    /// Per-candidate noise on the lattice control points, in pixels at 256².
+    pub lattice_noise: f32,
     /// Measure the Jacobian over counters and gaps too, not only the ink.
     pub mesh_gaps: bool,
 }
@@ -46,6 +48,7 @@ impl Default for GlobalSettings {
             group_above: 6,
             record_every: 5,
             mesh_gaps: true,
+            lattice_noise: 4.0,
         }
     }
 }

@@ -107,7 +107,7 @@ impl<'a> Problem<'a> {
 
         // Lattice noise: a few pixels on every control point but the seed-0 one.
         if seed != 0 {
-            let noise = 0.03 * mask.size as f32 / 256.0 * 40.0;
+            let noise = settings.lattice_noise * mask.size as f32 / 256.0;
             for u in 0..deform.units() {
                 for k in 0..24 {
                     deform.params[u * super::deform::UNIT_PARAMS + 3 + k] += noise * rng.random_range(-1.0..1.0);
