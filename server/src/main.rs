@@ -1,1 +1,110 @@
-fn main() {}
+//! `mst-server`: see the crate docs in lib.rs for the layout.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use clap::Parser;
+use tokio::sync::{Notify, watch};
+
+use mst_server::config::Config;
+use mst_server::store::{Store, users::Role};
+use mst_server::{App, api, auth, embedded, engine, metrics, scheduler};
+
+fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    let cfg = Config::parse();
+    tokio::runtime::Builder::new_multi_thread().enable_all().build()?.block_on(serve(cfg))
+}
+
+async fn serve(cfg: Config) -> anyhow::Result<()> {
+    let store = Store::open(&cfg.data).await?;
+    bootstrap_admin(&store, &cfg).await?;
+
+    let listener = tokio::net::TcpListener::bind(cfg.bind).await?;
+    let addr = listener.local_addr()?;
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let app = Arc::new(App {
+        store: store.clone(),
+        metrics: metrics::Metrics::default(),
+        engine: engine::Engine::new(),
+        auth: auth::KeyCache::default(),
+        work: Notify::new(),
+        events: Notify::new(),
+        draining: AtomicBool::new(false),
+        shutdown: stop_rx.clone(),
+        cfg: cfg.clone(),
+    });
+    let sched = tokio::spawn(scheduler::run(app.clone()));
+
+    // Workers stop before the HTTP server does: they need it to hand back their leases.
+    let (workers_stop_tx, workers_stop_rx) = watch::channel(false);
+    let workers = if cfg.embedded_workers > 0 {
+        Some(embedded::start(&app, addr, cfg.embedded_workers, workers_stop_rx).await?)
+    } else {
+        None
+    };
+    println!("mst-server listening on http://{addr}");
+
+    let app2 = app.clone();
+    let shutdown = async move {
+        wait_for_signal().await;
+        tracing::info!("shutting down: no new leases; handing back embedded leases");
+        app2.draining.store(true, Ordering::Relaxed);
+        let _ = workers_stop_tx.send(true);
+        if let Some(w) = workers {
+            let _ = tokio::time::timeout(Duration::from_secs(10), w).await;
+        }
+        let _ = stop_tx.send(true);
+        app2.work.notify_waiters();
+    };
+    axum::serve(listener, api::router(app.clone())).with_graceful_shutdown(shutdown).await?;
+    let _ = sched.await;
+    store.close().await;
+    tracing::info!("stopped");
+    Ok(())
+}
+
+async fn wait_for_signal() {
+    let ctrl_c = tokio::signal::ctrl_c();
+    #[cfg(unix)]
+    {
+        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).expect("SIGTERM handler");
+        tokio::select! {
+            _ = ctrl_c => {}
+            _ = term.recv() => {}
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = ctrl_c.await;
+}
+
+/// First start on an empty store: create the local admin, print its key once and
+/// write it to DATA_DIR/admin.key (mode 0600).
+async fn bootstrap_admin(store: &Store, cfg: &Config) -> anyhow::Result<()> {
+    if store.user_count().await? > 0 {
+        return Ok(());
+    }
+    let Some((_, key)) = store.create_user("admin", Role::Admin).await? else { return Ok(()) };
+    let path = cfg.data.join("admin.key");
+    write_private(&path, &key)?;
+    println!("mst-server: first start; local admin key (also in {}): {key}", path.display());
+    Ok(())
+}
+
+fn write_private(path: &std::path::Path, text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut opts = std::fs::OpenOptions::new();
+    opts.write(true).create(true).truncate(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        opts.mode(0o600);
+    }
+    let mut f = opts.open(path)?;
+    f.write_all(text.as_bytes())?;
+    f.write_all(b"\n")
+}

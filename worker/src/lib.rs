@@ -13,3 +13,7 @@
 //! - [`export`]: SVG, PNG and contact sheets.
 
 pub mod geom;
+
+/// The worker process loop (lease, heartbeat, run, report); off in a lean engine build.
+#[cfg(feature = "service")]
+pub mod service;

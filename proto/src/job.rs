@@ -1,0 +1,241 @@
+//! Jobs as clients see them: the spec they submit and the view they poll.
+
+use serde::{Deserialize, Serialize};
+
+/// Bounds on a [`JobSpec`], enforced by the server at submit time.
+pub mod bounds {
+    /// Candidates (K) per job.
+    pub const CANDIDATES: std::ops::RangeInclusive<u32> = 1..=64;
+    /// Global iterations per candidate, when a job overrides the engine default.
+    pub const ITERATIONS: std::ops::RangeInclusive<u32> = 10..=2000;
+    /// Default K and N.
+    pub const DEFAULT_CANDIDATES: u32 = 16;
+    pub const DEFAULT_TOP: u32 = 4;
+}
+
+/// What a client submits (`POST /v1/jobs`, JSON body or the `spec` part of a multipart
+/// body whose `mask` part is the image). Unknown fields are refused so typos surface.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct JobSpec {
+    /// The word to deform (1..=12 characters).
+    pub word: String,
+    /// A built-in shape name (`GET /v1/shapes`). Exactly one of `shape` and an uploaded
+    /// mask must be given.
+    #[serde(default)]
+    pub shape: Option<String>,
+    /// The word's script (latin, chinese, japanese, korean, arabic, other); detected
+    /// when absent.
+    #[serde(default)]
+    pub script: Option<String>,
+    /// An installed font's name (`GET /v1/fonts`); the script's default when absent.
+    #[serde(default)]
+    pub font: Option<String>,
+    /// K: global candidates (seeds 0..K).
+    #[serde(default = "default_candidates")]
+    pub candidates: u32,
+    /// N: how many of the best candidates go on to local refinement and are returned.
+    #[serde(default = "default_top")]
+    pub top: u32,
+    /// Global iterations per candidate (engine default when absent).
+    #[serde(default)]
+    pub iterations: Option<u32>,
+    /// Run the local level on the top N (when the engine has it).
+    #[serde(default = "default_true")]
+    pub refine: bool,
+}
+
+fn default_candidates() -> u32 {
+    bounds::DEFAULT_CANDIDATES
+}
+fn default_top() -> u32 {
+    bounds::DEFAULT_TOP
+}
+fn default_true() -> bool {
+    true
+}
+
+/// The lifecycle: `queued → global → culling → local → succeeded | failed | cancelled`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum JobState {
+    Queued,
+    Global,
+    Culling,
+    Local,
+    Succeeded,
+    Failed,
+    Cancelled,
+}
+
+impl JobState {
+    pub const ALL: [JobState; 7] = [
+        JobState::Queued,
+        JobState::Global,
+        JobState::Culling,
+        JobState::Local,
+        JobState::Succeeded,
+        JobState::Failed,
+        JobState::Cancelled,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobState::Queued => "queued",
+            JobState::Global => "global",
+            JobState::Culling => "culling",
+            JobState::Local => "local",
+            JobState::Succeeded => "succeeded",
+            JobState::Failed => "failed",
+            JobState::Cancelled => "cancelled",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+
+    /// Finished: nothing will change any more.
+    pub fn is_terminal(self) -> bool {
+        matches!(self, JobState::Succeeded | JobState::Failed | JobState::Cancelled)
+    }
+}
+
+/// Whether the local level ran, and if not, why: said explicitly, never pretended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum LocalStatus {
+    /// Local tasks will run (or are running) after culling.
+    Pending,
+    /// The results are locally refined.
+    Done,
+    /// The job asked for no refinement (`refine: false`).
+    Skipped,
+    /// This build's engine has no local level: results are the culled global candidates.
+    Unavailable,
+}
+
+/// Task counts of one kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Counts {
+    pub total: u32,
+    pub queued: u32,
+    pub running: u32,
+    pub done: u32,
+    pub failed: u32,
+}
+
+/// Progress of a job, per task kind, plus the iteration fraction of running work.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Progress {
+    pub global: Counts,
+    pub local: Counts,
+    /// 0..=1 over all of the job's tasks, counting running ones by iterations done.
+    pub fraction: f32,
+}
+
+/// Where to fetch one result or candidate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Links {
+    pub svg: String,
+    pub png: String,
+    pub json: String,
+}
+
+/// What a candidate scored: enough to rank and display without its geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct CandidateSummary {
+    pub seed: u64,
+    /// Concave-hull IoU with the mask (the culling score).
+    pub hull_iou: f32,
+    /// The final score results are ranked by (higher is better).
+    pub score: f32,
+    /// The last total loss of the stage that produced it, when known.
+    #[serde(default)]
+    pub loss: Option<f32>,
+    /// Wall time the worker spent, in milliseconds.
+    #[serde(default)]
+    pub elapsed_ms: u64,
+}
+
+/// One ranked result (after local refinement, or the culled global candidate).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ResultView {
+    /// 1 = best.
+    pub rank: u32,
+    /// `global` or `local`: which level produced this geometry.
+    pub level: String,
+    #[serde(flatten)]
+    pub summary: CandidateSummary,
+    pub links: Links,
+}
+
+/// A global candidate as it arrived, before culling.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct CandidateView {
+    #[serde(flatten)]
+    pub summary: CandidateSummary,
+    pub links: Links,
+}
+
+/// The job as a client sees it (`GET /v1/jobs/{id}`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct JobView {
+    pub id: String,
+    pub state: JobState,
+    pub word: String,
+    /// `shape:NAME` or `upload`.
+    pub mask: String,
+    pub candidates: u32,
+    pub top: u32,
+    pub local: LocalStatus,
+    pub progress: Progress,
+    /// Ranked results, once the job has succeeded.
+    pub results: Vec<ResultView>,
+    /// Global candidates as they arrive.
+    pub global_candidates: Vec<CandidateView>,
+    /// Why it failed, when it did.
+    #[serde(default)]
+    pub error: Option<crate::ErrorDetail>,
+    /// Unix milliseconds.
+    pub created_at: i64,
+    pub updated_at: i64,
+    #[serde(default)]
+    pub finished_at: Option<i64>,
+    /// The mask as used, as PNG.
+    pub mask_url: String,
+    /// The SSE stream of this job's events.
+    pub events_url: String,
+}
+
+/// One page of `GET /v1/jobs`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct JobList {
+    pub jobs: Vec<JobView>,
+    /// Pass as `cursor` for the next page; absent on the last.
+    #[serde(default)]
+    pub next_cursor: Option<String>,
+}
+
+/// One server-sent event's data (`GET /v1/jobs/{id}/events`); the SSE event name is
+/// the variant's `type`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum JobEvent {
+    State { state: JobState, #[serde(default)] message: Option<String> },
+    Progress { progress: Progress },
+    Candidate { candidate: CandidateView },
+    Result { result: ResultView },
+}

@@ -1,0 +1,59 @@
+//! Admin: create users (their key is shown once) and audit a job's tasks.
+
+use axum::Json;
+use axum::extract::{Path, Request, State};
+use axum::http::StatusCode;
+use mst_proto::ErrorCode;
+use serde::{Deserialize, Serialize};
+
+use super::error::{ApiError, json_body};
+use super::job_id;
+use crate::SharedApp;
+use crate::auth::Caller;
+use crate::store::users::Role;
+
+#[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NewUser {
+    pub name: String,
+    /// user | admin | worker
+    pub role: String,
+}
+
+#[derive(Serialize, utoipa::ToSchema)]
+pub struct CreatedUser {
+    pub id: String,
+    pub name: String,
+    pub role: String,
+    /// The bearer key: shown once, stored only as a hash.
+    pub key: String,
+}
+
+/// Create a user with an API key (admin only).
+#[utoipa::path(post, path = "/v1/admin/users", tag = "admin", request_body = NewUser,
+    responses((status = 201, body = CreatedUser), (status = 409, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
+pub async fn create_user(State(app): State<SharedApp>, caller: Caller, req: Request) -> Result<(StatusCode, Json<CreatedUser>), ApiError> {
+    caller.require(&[Role::Admin])?;
+    let body: NewUser = json_body(req, app.cfg.max_json).await?;
+    if body.name.is_empty()
+        || body.name.len() > 64
+        || !body.name.bytes().all(|b| b.is_ascii_alphanumeric() || b"-_.@".contains(&b))
+    {
+        return Err(ApiError::field("'name' must be 1 to 64 letters, digits or - _ . @."));
+    }
+    let role = Role::parse(&body.role).ok_or_else(|| ApiError::field("'role' must be user, admin or worker."))?;
+    match app.store.create_user(&body.name, role).await? {
+        Some((u, key)) => Ok((StatusCode::CREATED, Json(CreatedUser { id: u.id, name: u.name, role: role.as_str().into(), key }))),
+        None => Err(ApiError::new(ErrorCode::NameTaken, "A user with that name exists already.")),
+    }
+}
+
+/// Every task of a job, with attempts and accepted completions (admin only).
+pub async fn job_tasks(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Json<serde_json::Value>, ApiError> {
+    caller.require(&[Role::Admin])?;
+    let id = job_id(&id)?;
+    if app.store.job_spec(id).await?.is_none() {
+        return Err(ApiError::not_found("job"));
+    }
+    Ok(Json(serde_json::json!({ "tasks": app.store.job_tasks(id).await? })))
+}

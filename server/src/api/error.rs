@@ -1,0 +1,79 @@
+//! The API's error type: every failure is `{ "error": { "code", "message" } }` with the
+//! status its code implies. Nothing a client sends reaches a panic.
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use mst_proto::{ErrorBody, ErrorCode};
+
+#[derive(Debug, Clone)]
+pub struct ApiError {
+    pub code: ErrorCode,
+    pub message: String,
+    /// Seconds, for 429 and 503.
+    pub retry_after: Option<u64>,
+}
+
+impl ApiError {
+    pub fn new(code: ErrorCode, message: impl Into<String>) -> Self {
+        ApiError { code, message: message.into(), retry_after: None }
+    }
+    pub fn not_found(what: &str) -> Self {
+        ApiError::new(ErrorCode::NotFound, format!("No {what} with that id exists."))
+    }
+    pub fn field(message: impl Into<String>) -> Self {
+        ApiError::new(ErrorCode::InvalidField, message)
+    }
+}
+
+impl From<sqlx::Error> for ApiError {
+    fn from(e: sqlx::Error) -> Self {
+        tracing::error!("store error: {e}");
+        ApiError::new(ErrorCode::Internal, "The store failed; please retry.")
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let status = StatusCode::from_u16(self.code.status()).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+        let mut res = (status, axum::Json(ErrorBody::new(self.code, self.message))).into_response();
+        if let Some(s) = self.retry_after {
+            res.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from(s));
+        }
+        res
+    }
+}
+
+/// Parses a JSON body, telling syntax errors (400) from wrong fields (422).
+pub fn parse_json<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ApiError> {
+    serde_json::from_slice(body).map_err(|e| {
+        use serde_json::error::Category;
+        match e.classify() {
+            Category::Data => ApiError::field(format!("The body's fields are not valid: {e}.")),
+            _ => ApiError::new(ErrorCode::InvalidJson, format!("The body is not valid JSON: {e}.")),
+        }
+    })
+}
+
+/// Reads a whole body up to `limit` bytes (413 beyond).
+pub async fn read_body(body: axum::body::Body, limit: usize) -> Result<bytes::Bytes, ApiError> {
+    axum::body::to_bytes(body, limit).await.map_err(|_| {
+        ApiError::new(ErrorCode::PayloadTooLarge, format!("The body is larger than the {limit}-byte limit."))
+    })
+}
+
+/// Requires `Content-Type: application/json` (415 otherwise).
+pub fn require_json(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
+    let ct = headers.get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("");
+    if ct.split(';').next().is_some_and(|m| m.trim().eq_ignore_ascii_case("application/json")) {
+        Ok(())
+    } else {
+        Err(ApiError::new(ErrorCode::UnsupportedMediaType, "Send the body as 'Content-Type: application/json'."))
+    }
+}
+
+/// Reads and parses a JSON request body with the configured limit.
+pub async fn json_body<T: serde::de::DeserializeOwned>(req: axum::extract::Request, limit: usize) -> Result<T, ApiError> {
+    require_json(req.headers())?;
+    let bytes = read_body(req.into_body(), limit).await?;
+    parse_json(&bytes)
+}

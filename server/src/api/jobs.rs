@@ -1,0 +1,330 @@
+//! Jobs: submit (JSON or multipart with an uploaded mask), get, list, cancel.
+//!
+//! Everything is validated before anything is written — the word is shaped, the shape
+//! looked up, the upload decoded — so bad input is a 4xx at once, never a failed job.
+
+use axum::Json;
+use axum::extract::{FromRequest, Multipart, Path, Query, Request, State};
+use axum::http::{HeaderMap, StatusCode, header};
+use mst_proto::{Counts, ErrorCode, JobList, JobSpec, JobState, JobView, LocalStatus, Progress, bounds};
+use serde::Deserialize;
+use sha2::{Digest, Sha256};
+
+use super::error::{ApiError, parse_json, read_body};
+use super::job_id;
+use crate::SharedApp;
+use crate::auth::Caller;
+use crate::store::jobs::{Cancelled, NewJob, Submitted};
+use crate::store::users::Role;
+use crate::store::{new_id, now_ms};
+
+const CALLERS: &[Role] = &[Role::User, Role::Admin];
+
+/// Submit a job. `201` with the new job, `200` with the earlier one when the
+/// `Idempotency-Key` was seen with the same body.
+#[utoipa::path(post, path = "/v1/jobs", tag = "jobs",
+    request_body(content = JobSpec, description = "JSON, or multipart/form-data with parts `spec` (JSON) and `mask` (PNG/JPEG/WebP)"),
+    params(("Idempotency-Key" = Option<String>, Header, description = "Resubmitting with the same key returns the same job")),
+    responses((status = 201, body = JobView), (status = 200, body = JobView), (status = 400, body = mst_proto::ErrorBody),
+        (status = 413, body = mst_proto::ErrorBody), (status = 422, body = mst_proto::ErrorBody), (status = 429, body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
+pub async fn submit(State(app): State<SharedApp>, caller: Caller, req: Request) -> Result<(StatusCode, Json<JobView>), ApiError> {
+    let user = caller.require(CALLERS)?.clone();
+    let idem_key = idempotency_key(req.headers())?;
+    let ct = req.headers().get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("").to_ascii_lowercase();
+    let (spec, upload) = if ct.starts_with("application/json") {
+        let bytes = read_body(req.into_body(), app.cfg.max_json).await?;
+        (parse_json::<JobSpec>(&bytes)?, None)
+    } else if ct.starts_with("multipart/form-data") {
+        read_multipart(&app, req).await?
+    } else {
+        return Err(ApiError::new(
+            ErrorCode::UnsupportedMediaType,
+            "Send the job as application/json, or as multipart/form-data with a 'spec' part and a 'mask' image.",
+        ));
+    };
+    let spec = validate(&app, spec, upload.as_deref()).await?;
+
+    let mut hasher = Sha256::new();
+    hasher.update(serde_json::to_vec(&spec).unwrap_or_default());
+    if let Some(bytes) = &upload {
+        hasher.update(bytes);
+    }
+    let spec_hash = crate::store::hex(&hasher.finalize());
+    let id = new_id('j');
+    let upload_path = app.cfg.data.join("uploads").join(&id);
+    if let Some(bytes) = &upload {
+        write_upload(&upload_path, bytes).map_err(|e| {
+            tracing::error!("writing upload: {e}");
+            ApiError::new(ErrorCode::Internal, "The upload could not be stored; please retry.")
+        })?;
+    }
+    let local = if !spec.refine {
+        LocalStatus::Skipped
+    } else if mst::service::LOCAL_AVAILABLE {
+        LocalStatus::Pending
+    } else {
+        LocalStatus::Pending // culling will say "unavailable" explicitly; see store::tasks::advance
+    };
+    let mask = match &spec.shape {
+        Some(name) => format!("shape:{name}"),
+        None => "upload".to_string(),
+    };
+    let job = NewJob {
+        id: id.clone(),
+        user_id: user.id.clone(),
+        spec: spec.clone(),
+        mask: mask.clone(),
+        local,
+        idem_key,
+        spec_hash,
+        inflight_cap: app.cfg.max_inflight as i64,
+    };
+    let outcome = app.store.submit(job).await;
+    if !matches!(outcome, Ok(Submitted::Created(_))) && upload.is_some() {
+        let _ = std::fs::remove_file(&upload_path);
+    }
+    match outcome? {
+        Submitted::Created(id) => {
+            app.metrics.jobs_submitted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            app.work.notify_waiters();
+            Ok((StatusCode::CREATED, Json(fresh_view(id, &spec, mask, local))))
+        }
+        Submitted::Existing(id) => {
+            let view = app.store.job_view(&id, Some(&user.id)).await?.ok_or_else(|| ApiError::not_found("job"))?;
+            Ok((StatusCode::OK, Json(view)))
+        }
+        Submitted::Conflict => Err(ApiError::new(
+            ErrorCode::IdempotencyConflict,
+            "This Idempotency-Key was already used with a different request.",
+        )),
+        Submitted::TooMany => Err(ApiError {
+            retry_after: Some(5),
+            ..ApiError::new(
+                ErrorCode::TooManyRequests,
+                format!("You have {} jobs in flight, the most allowed; retry when one finishes.", app.cfg.max_inflight),
+            )
+        }),
+    }
+}
+
+/// The view of a job just inserted (no need to read it back).
+fn fresh_view(id: String, spec: &JobSpec, mask: String, local: LocalStatus) -> JobView {
+    let now = now_ms();
+    JobView {
+        state: JobState::Queued,
+        word: spec.word.clone(),
+        mask,
+        candidates: spec.candidates,
+        top: spec.top,
+        local,
+        progress: Progress {
+            global: Counts { total: spec.candidates, queued: spec.candidates, ..Counts::default() },
+            ..Progress::default()
+        },
+        results: vec![],
+        global_candidates: vec![],
+        error: None,
+        created_at: now,
+        updated_at: now,
+        finished_at: None,
+        mask_url: format!("/v1/jobs/{id}/mask.png"),
+        events_url: format!("/v1/jobs/{id}/events"),
+        id,
+    }
+}
+
+fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
+    let Some(v) = headers.get("idempotency-key") else { return Ok(None) };
+    match v.to_str() {
+        Ok(s) if !s.is_empty() && s.len() <= 200 && s.bytes().all(|b| b.is_ascii_graphic()) => Ok(Some(s.to_string())),
+        _ => Err(ApiError::new(
+            ErrorCode::InvalidField,
+            "The Idempotency-Key header must be 1 to 200 visible ASCII characters.",
+        )),
+    }
+}
+
+async fn read_multipart(app: &SharedApp, req: Request) -> Result<(JobSpec, Option<Vec<u8>>), ApiError> {
+    let bad = |m: String| ApiError::new(ErrorCode::InvalidMultipart, m);
+    let mut form = Multipart::from_request(req, app)
+        .await
+        .map_err(|e| bad(format!("The multipart body is malformed: {}.", e.body_text())))?;
+    let (mut spec, mut mask) = (None, None);
+    loop {
+        let field = match form.next_field().await {
+            Ok(Some(f)) => f,
+            Ok(None) => break,
+            Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
+                return Err(ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit."));
+            }
+            Err(e) => return Err(bad(format!("The multipart body is malformed: {}.", e.body_text()))),
+        };
+        let name = field.name().unwrap_or("").to_string();
+        let limit = if name == "mask" { app.cfg.max_upload } else { app.cfg.max_json };
+        let mut buf = Vec::new();
+        let mut field = field;
+        loop {
+            match field.chunk().await {
+                Ok(Some(chunk)) => {
+                    if buf.len() + chunk.len() > limit {
+                        return Err(ApiError::new(
+                            ErrorCode::PayloadTooLarge,
+                            format!("The '{name}' part is larger than the {limit}-byte limit."),
+                        ));
+                    }
+                    buf.extend_from_slice(&chunk);
+                }
+                Ok(None) => break,
+                Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
+                    return Err(ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit."));
+                }
+                Err(e) => return Err(bad(format!("The multipart body is malformed: {}.", e.body_text()))),
+            }
+        }
+        match name.as_str() {
+            "spec" => spec = Some(parse_json::<JobSpec>(&buf)?),
+            "mask" => mask = Some(buf),
+            other => return Err(bad(format!("Unexpected part '{other}': send only 'spec' and 'mask'."))),
+        }
+    }
+    let spec = spec.ok_or_else(|| bad("The multipart body needs a 'spec' part holding the job as JSON.".into()))?;
+    Ok((spec, mask))
+}
+
+/// Every check a job must pass before it is stored.
+async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> Result<JobSpec, ApiError> {
+    if !bounds::CANDIDATES.contains(&spec.candidates) {
+        return Err(ApiError::field(format!(
+            "'candidates' must be between {} and {}.",
+            bounds::CANDIDATES.start(),
+            bounds::CANDIDATES.end()
+        )));
+    }
+    if spec.top < 1 || spec.top > spec.candidates {
+        return Err(ApiError::field("'top' must be between 1 and 'candidates'."));
+    }
+    if let Some(it) = spec.iterations {
+        if !bounds::ITERATIONS.contains(&it) {
+            return Err(ApiError::field(format!(
+                "'iterations' must be between {} and {}.",
+                bounds::ITERATIONS.start(),
+                bounds::ITERATIONS.end()
+            )));
+        }
+    }
+    match (&spec.shape, upload) {
+        (Some(_), Some(_)) => {
+            return Err(ApiError::new(ErrorCode::MaskMissing, "Give either 'shape' or an uploaded mask, not both."));
+        }
+        (None, None) => {
+            return Err(ApiError::new(
+                ErrorCode::MaskMissing,
+                "Give a built-in 'shape' (see /v1/shapes) or upload a mask image.",
+            ));
+        }
+        _ => {}
+    }
+    if let Some(shape) = &spec.shape {
+        spec.shape = Some(app.engine.check_shape(shape)?);
+    }
+    let engine = app.engine.clone();
+    let (word, script, font) = (spec.word.clone(), spec.script.clone(), spec.font.clone());
+    let upload = upload.map(|b| b.to_vec());
+    let canvas = app.cfg.canvas;
+    tokio::task::spawn_blocking(move || {
+        engine.check_word(&word, script.as_deref(), font.as_deref())?;
+        if let Some(bytes) = upload {
+            engine.check_upload(&bytes, canvas)?;
+        }
+        Ok::<_, ApiError>(())
+    })
+    .await
+    .map_err(|_| ApiError::new(ErrorCode::Internal, "Validation failed unexpectedly."))??;
+    Ok(spec)
+}
+
+fn write_upload(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}
+
+/// Get one of your jobs.
+#[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = String, Path)),
+    responses((status = 200, body = JobView), (status = 404, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
+pub async fn get(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Json<JobView>, ApiError> {
+    let user = caller.require(CALLERS)?;
+    let id = job_id(&id)?;
+    let owner = if user.role == Role::Admin { None } else { Some(user.id.as_str()) };
+    let view = app.store.job_view(id, owner).await?.ok_or_else(|| ApiError::not_found("job"))?;
+    Ok(Json(view))
+}
+
+#[derive(Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct ListParams {
+    /// Only jobs in this state.
+    state: Option<String>,
+    /// From a previous page's `next_cursor`.
+    cursor: Option<String>,
+    /// Page size, 1..=100 (default 20).
+    limit: Option<String>,
+}
+
+/// List your jobs, newest first.
+#[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(ListParams),
+    responses((status = 200, body = JobList), (status = 400, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
+pub async fn list(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    params: Result<Query<ListParams>, axum::extract::rejection::QueryRejection>,
+) -> Result<Json<JobList>, ApiError> {
+    let user = caller.require(CALLERS)?;
+    let Query(p) = params.map_err(|e| ApiError::new(ErrorCode::InvalidQuery, format!("The query string is not valid: {}.", e.body_text())))?;
+    let state = match p.state.as_deref() {
+        None => None,
+        Some(s) => Some(JobState::parse(s).ok_or_else(|| {
+            ApiError::new(ErrorCode::InvalidQuery, "'state' must be one of queued, global, culling, local, succeeded, failed, cancelled.")
+        })?),
+    };
+    if let Some(c) = &p.cursor {
+        if !crate::store::is_id('j', c) {
+            return Err(ApiError::new(ErrorCode::InvalidCursor, "That cursor is not one this server issued."));
+        }
+    }
+    let limit = match p.limit.as_deref() {
+        None => 20,
+        Some(s) => match s.parse::<u32>() {
+            Ok(n) if (1..=100).contains(&n) => n,
+            _ => return Err(ApiError::new(ErrorCode::InvalidQuery, "'limit' must be a number from 1 to 100.")),
+        },
+    };
+    let (jobs, next_cursor) = app.store.list_jobs(&user.id, state, p.cursor.as_deref(), limit).await?;
+    Ok(Json(JobList { jobs, next_cursor }))
+}
+
+/// Cancel one of your jobs: its tasks are revoked; running workers stop within a heartbeat.
+#[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs", params(("id" = String, Path)),
+    responses((status = 200, body = JobView), (status = 404, body = mst_proto::ErrorBody), (status = 409, body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
+pub async fn cancel(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Json<JobView>, ApiError> {
+    let user = caller.require(CALLERS)?;
+    let id = job_id(&id)?;
+    match app.store.cancel(id, &user.id).await? {
+        (Cancelled::Done, ms) => {
+            app.metrics.job_finished(JobState::Cancelled, ms.unwrap_or(0));
+            app.events.notify_waiters();
+        }
+        (Cancelled::NotFound, _) => return Err(ApiError::not_found("job")),
+        (Cancelled::AlreadyFinished(JobState::Cancelled), _) => {}
+        (Cancelled::AlreadyFinished(s), _) => {
+            return Err(ApiError::new(ErrorCode::JobFinished, format!("The job already {}; there is nothing to cancel.", s.as_str())));
+        }
+    }
+    let view = app.store.job_view(id, Some(&user.id)).await?.ok_or_else(|| ApiError::not_found("job"))?;
+    Ok(Json(view))
+}

@@ -1,0 +1,37 @@
+//! The OpenAPI document, generated from the handlers' annotations and proto's schemas.
+
+use axum::Json;
+use utoipa::OpenApi;
+use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
+
+#[derive(OpenApi)]
+#[openapi(
+    info(title = "MSTypography", description = "Semantic typography: a word deformed into the shape of its meaning."),
+    paths(
+        super::jobs::submit, super::jobs::get, super::jobs::list, super::jobs::cancel,
+        super::catalog::shapes, super::catalog::fonts, super::worker::lease, super::admin::create_user,
+    ),
+    components(schemas(
+        mst_proto::JobSpec, mst_proto::JobView, mst_proto::JobList, mst_proto::JobState, mst_proto::JobEvent,
+        mst_proto::ErrorBody, mst_proto::ErrorCode, mst_proto::Lease, mst_proto::LeaseRequest,
+        mst_proto::Heartbeat, mst_proto::HeartbeatReply, mst_proto::TaskResult, mst_proto::TaskFailure,
+        mst_proto::Release, mst_proto::Ack,
+    )),
+    modifiers(&Bearer),
+)]
+struct Doc;
+
+struct Bearer;
+
+impl utoipa::Modify for Bearer {
+    fn modify(&self, doc: &mut utoipa::openapi::OpenApi) {
+        if let Some(c) = doc.components.as_mut() {
+            c.add_security_scheme("bearer", SecurityScheme::Http(Http::new(HttpAuthScheme::Bearer)));
+        }
+    }
+}
+
+/// `GET /v1/openapi.json`
+pub async fn document() -> Json<utoipa::openapi::OpenApi> {
+    Json(Doc::openapi())
+}

@@ -1,0 +1,145 @@
+//! The worker protocol (role `worker` or `admin`): lease (long poll), heartbeat,
+//! complete, fail, release, and the uploaded mask of a job.
+
+use std::sync::atomic::Ordering::Relaxed;
+use std::time::Duration;
+
+use axum::Json;
+use axum::body::Body;
+use axum::extract::{Path, Request, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use mst_proto::{Ack, Directive, ErrorCode, Heartbeat, HeartbeatReply, Lease, LeaseRequest, LeaseResponse, PROTOCOL_VERSION, Release, TaskFailure, TaskResult};
+
+use super::error::{ApiError, json_body};
+use super::job_id;
+use crate::SharedApp;
+use crate::auth::Caller;
+use crate::store::tasks::Under;
+use crate::store::users::Role;
+
+const WORKERS: &[Role] = &[Role::Worker, Role::Admin];
+/// Longest long poll.
+const MAX_WAIT: Duration = Duration::from_secs(20);
+
+/// Lease one task this worker can run; waits up to `wait_ms` for one.
+#[utoipa::path(post, path = "/v1/worker/lease", tag = "worker", request_body = LeaseRequest,
+    responses((status = 200, body = LeaseResponse)), security(("bearer" = [])))]
+pub async fn lease(State(app): State<SharedApp>, caller: Caller, req: Request) -> Result<Json<LeaseResponse>, ApiError> {
+    caller.require(WORKERS)?;
+    let body: LeaseRequest = json_body(req, app.cfg.max_json).await?;
+    if body.protocol != PROTOCOL_VERSION {
+        return Err(ApiError::field(format!("This server speaks worker protocol {PROTOCOL_VERSION}, not {}.", body.protocol)));
+    }
+    if body.worker.len() > 200 {
+        return Err(ApiError::field("'worker' must be at most 200 characters."));
+    }
+    let deadline = tokio::time::Instant::now() + Duration::from_millis(body.wait_ms).min(MAX_WAIT);
+    let mut shutdown = app.shutdown.clone();
+    loop {
+        if app.draining.load(Relaxed) {
+            return Ok(Json(LeaseResponse { task: None }));
+        }
+        let woken = app.work.notified();
+        tokio::pin!(woken);
+        woken.as_mut().enable();
+        if let Some(t) = app.store.lease(&body.capabilities.kinds, &body.worker, app.policy()).await? {
+            app.metrics.tasks_leased.fetch_add(1, Relaxed);
+            app.events.notify_waiters();
+            return Ok(Json(LeaseResponse {
+                task: Some(Lease {
+                    task_id: t.task_id,
+                    lease_id: t.lease_id,
+                    job_id: t.job_id,
+                    kind: t.kind,
+                    attempt: t.attempt,
+                    ttl_ms: app.cfg.lease_ttl_ms,
+                    heartbeat_ms: app.cfg.heartbeat_ms,
+                    payload: t.payload,
+                }),
+            }));
+        }
+        tokio::select! {
+            _ = woken => {}
+            _ = tokio::time::sleep_until(deadline) => return Ok(Json(LeaseResponse { task: None })),
+            // A missed wake-up (another replica queued work) is caught by this re-check.
+            _ = tokio::time::sleep(Duration::from_secs(2)) => {}
+            _ = shutdown.changed() => return Ok(Json(LeaseResponse { task: None })),
+        }
+    }
+}
+
+/// `POST /v1/worker/tasks/{id}/{heartbeat|complete|fail|release}`
+pub async fn task_call(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path((id, action)): Path<(String, String)>,
+    req: Request,
+) -> Result<Response, ApiError> {
+    caller.require(WORKERS)?;
+    if !crate::store::is_task_id(&id) {
+        return Err(ApiError::new(ErrorCode::InvalidId, "That is not a task id."));
+    }
+    let limit = app.cfg.max_upload.max(app.cfg.max_json);
+    let p = app.policy();
+    match action.as_str() {
+        "heartbeat" => {
+            let hb: Heartbeat = json_body(req, app.cfg.max_json).await?;
+            let (iter, total) = hb.progress.map_or((0, 0), |p| (p.iteration, p.total));
+            let under = app.store.heartbeat(&id, &hb.lease_id, iter, total, p).await?;
+            let reply = match under {
+                Under::Ok => HeartbeatReply { directive: Directive::Continue, reason: None },
+                Under::Cancelled => HeartbeatReply { directive: Directive::Stop, reason: Some("cancelled".into()) },
+                Under::Stale => HeartbeatReply { directive: Directive::Stop, reason: Some("lease_lost".into()) },
+            };
+            Ok(Json(reply).into_response())
+        }
+        "complete" => {
+            let r: TaskResult = json_body(req, limit).await?;
+            let (under, fx) = app.store.complete(&id, &r.lease_id, &r.summary, &r.candidate, p).await?;
+            app.effects(&fx);
+            ack(&app, under, || app.metrics.tasks_completed.fetch_add(1, Relaxed))
+        }
+        "fail" => {
+            let f: TaskFailure = json_body(req, app.cfg.max_json).await?;
+            let msg: String = f.message.chars().take(500).collect();
+            let (under, fx) = app.store.fail(&id, &f.lease_id, &msg, f.retryable, p).await?;
+            app.effects(&fx);
+            ack(&app, under, || app.metrics.tasks_failed.fetch_add(1, Relaxed))
+        }
+        "release" => {
+            let r: Release = json_body(req, app.cfg.max_json).await?;
+            let under = app.store.release(&id, &r.lease_id).await?;
+            if under == Under::Ok {
+                app.work.notify_waiters();
+            }
+            ack(&app, under, || app.metrics.tasks_released.fetch_add(1, Relaxed))
+        }
+        _ => Err(ApiError::new(ErrorCode::NotFound, "Task actions are heartbeat, complete, fail and release.")),
+    }
+}
+
+fn ack(app: &SharedApp, under: Under, count: impl FnOnce() -> u64) -> Result<Response, ApiError> {
+    match under {
+        Under::Ok => {
+            count();
+            Ok(Json(Ack { accepted: true }).into_response())
+        }
+        Under::Cancelled | Under::Stale => {
+            app.metrics.stale_results.fetch_add(1, Relaxed);
+            let why = if under == Under::Cancelled { "the job was cancelled" } else { "the lease expired or was re-issued" };
+            Err(ApiError::new(ErrorCode::StaleLease, format!("That lease is no longer current ({why}); the call was ignored.")))
+        }
+    }
+}
+
+/// The uploaded mask image of a job, as uploaded.
+pub async fn mask(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Response, ApiError> {
+    caller.require(WORKERS)?;
+    let id = job_id(&id)?;
+    let bytes = std::fs::read(app.cfg.data.join("uploads").join(id)).map_err(|_| ApiError::not_found("uploaded mask"))?;
+    Ok(Response::builder()
+        .header(header::CONTENT_TYPE, "application/octet-stream")
+        .body(Body::from(bytes))
+        .unwrap_or_default())
+}

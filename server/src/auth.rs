@@ -1,0 +1,66 @@
+//! Bearer API keys and roles. The store keeps only sha256 hashes; a small in-memory
+//! cache (30 s) keeps key lookups off the hot path of GET/submit.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use axum::extract::FromRequestParts;
+use axum::http::request::Parts;
+use mst_proto::ErrorCode;
+
+use crate::SharedApp;
+use crate::api::error::ApiError;
+use crate::store::users::{Role, User};
+
+const TTL: Duration = Duration::from_secs(30);
+
+#[derive(Default)]
+pub struct KeyCache(Mutex<HashMap<String, (User, Instant)>>);
+
+/// The authenticated caller of a request.
+pub struct Caller(pub User);
+
+impl Caller {
+    /// Refuses callers whose role is not in `roles`.
+    pub fn require(&self, roles: &[Role]) -> Result<&User, ApiError> {
+        if roles.contains(&self.0.role) {
+            Ok(&self.0)
+        } else {
+            Err(ApiError::new(
+                ErrorCode::Forbidden,
+                format!("A {} key may not do this.", self.0.role.as_str()),
+            ))
+        }
+    }
+}
+
+impl FromRequestParts<SharedApp> for Caller {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, app: &SharedApp) -> Result<Self, ApiError> {
+        let header = parts.headers.get(axum::http::header::AUTHORIZATION).and_then(|v| v.to_str().ok());
+        let Some(key) = header.and_then(|h| h.strip_prefix("Bearer ")).map(str::trim) else {
+            return Err(ApiError::new(ErrorCode::Unauthorized, "Send your API key as 'Authorization: Bearer KEY'."));
+        };
+        if key.is_empty() || key.len() > 128 {
+            return Err(ApiError::new(ErrorCode::Unauthorized, "That API key is not valid."));
+        }
+        if let Some((user, at)) = app.auth.0.lock().unwrap().get(key) {
+            if at.elapsed() < TTL {
+                return Ok(Caller(user.clone()));
+            }
+        }
+        match app.store.user_by_key(key).await? {
+            Some(user) => {
+                let mut cache = app.auth.0.lock().unwrap();
+                if cache.len() > 10_000 {
+                    cache.clear();
+                }
+                cache.insert(key.to_string(), (user.clone(), Instant::now()));
+                Ok(Caller(user))
+            }
+            None => Err(ApiError::new(ErrorCode::Unauthorized, "That API key is not valid.")),
+        }
+    }
+}

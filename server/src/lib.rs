@@ -1,0 +1,67 @@
+//! `mst-server`: the MSTypography REST front end, store and scheduler.
+//!
+//! Layout, one concept per module:
+//! - [`config`]: command-line flags and limits;
+//! - [`store`]: SQLite (WAL) through sqlx — users, jobs, tasks, leases, events;
+//! - [`auth`]: bearer API keys (sha256 in the store) and roles;
+//! - [`api`]: the axum router: `/v1` for clients and workers, health, metrics, OpenAPI;
+//! - [`engine`]: the only place that calls the typography engine (validation at submit
+//!   time, rendering downloads, the shape and font catalogue);
+//! - [`scheduler`]: the background loop (lease expiry, job reconciliation);
+//! - [`metrics`]: Prometheus counters and histograms;
+//! - [`embedded`]: `--embedded-workers N`, the same worker loop as `mst-worker`,
+//!   talking HTTP to this server over loopback (so the lease rules are the same).
+
+pub mod api;
+pub mod auth;
+pub mod config;
+pub mod embedded;
+pub mod engine;
+pub mod metrics;
+pub mod scheduler;
+pub mod store;
+
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use tokio::sync::{Notify, watch};
+
+/// Everything a request handler needs, shared.
+pub struct App {
+    pub store: store::Store,
+    pub cfg: config::Config,
+    pub metrics: metrics::Metrics,
+    pub engine: engine::Engine,
+    pub auth: auth::KeyCache,
+    /// Woken when tasks are queued (long-polling lease requests wait on it).
+    pub work: Notify,
+    /// Woken when any job event is written (SSE streams wait on it).
+    pub events: Notify,
+    /// Set on shutdown: stop leasing, end streams.
+    pub draining: AtomicBool,
+    pub shutdown: watch::Receiver<bool>,
+}
+
+pub type SharedApp = Arc<App>;
+
+impl App {
+    pub fn policy(&self) -> store::tasks::Policy {
+        store::tasks::Policy {
+            ttl_ms: self.cfg.lease_ttl_ms as i64,
+            max_attempts: self.cfg.max_attempts as i64,
+            local_available: mst::service::LOCAL_AVAILABLE,
+            canvas: self.cfg.canvas,
+        }
+    }
+
+    /// Records what a store call did: metrics, and wake-ups for workers and streams.
+    pub fn effects(&self, fx: &store::tasks::Effects) {
+        for (state, ms) in &fx.finished {
+            self.metrics.job_finished(*state, *ms);
+        }
+        if fx.queued {
+            self.work.notify_waiters();
+        }
+        self.events.notify_waiters();
+    }
+}

@@ -1,0 +1,415 @@
+//! Jobs: submit in one transaction (job row, K task rows in one multi-row insert, the
+//! first event, the user's in-flight counter), views, listing, cancel.
+
+use mst_proto::{
+    CandidateSummary, CandidateView, Counts, ErrorCode, ErrorDetail, JobEvent, JobSpec, JobState, JobView,
+    Links, LocalStatus, Progress, ResultView,
+};
+use sqlx::Row;
+use sqlx::sqlite::SqliteRow;
+
+use super::{Store, Tx, events, now_ms};
+
+/// A validated submission, ready to insert.
+pub struct NewJob {
+    pub id: String,
+    pub user_id: String,
+    pub spec: JobSpec,
+    /// `shape:NAME` or `upload`.
+    pub mask: String,
+    pub local: LocalStatus,
+    pub idem_key: Option<String>,
+    pub spec_hash: String,
+    /// Per-user cap on jobs in flight.
+    pub inflight_cap: i64,
+}
+
+pub enum Submitted {
+    Created(String),
+    /// The same Idempotency-Key and body were seen before: this is that job.
+    Existing(String),
+    /// The same Idempotency-Key came with a different body.
+    Conflict,
+    /// The user has `inflight_cap` jobs in flight.
+    TooMany,
+}
+
+pub enum Cancelled {
+    Done,
+    NotFound,
+    AlreadyFinished(JobState),
+}
+
+macro_rules! job_cols {
+    () => {
+        "id, user_id, state, word, mask, candidates, top_n, local_status, results_level, \
+         error_code, error_message, created_at, updated_at, finished_at"
+    };
+}
+
+pub fn local_str(l: LocalStatus) -> &'static str {
+    match l {
+        LocalStatus::Pending => "pending",
+        LocalStatus::Done => "done",
+        LocalStatus::Skipped => "skipped",
+        LocalStatus::Unavailable => "unavailable",
+    }
+}
+
+fn parse_local(s: &str) -> LocalStatus {
+    match s {
+        "done" => LocalStatus::Done,
+        "skipped" => LocalStatus::Skipped,
+        "unavailable" => LocalStatus::Unavailable,
+        _ => LocalStatus::Pending,
+    }
+}
+
+fn links(kind: &str, job: &str, n: impl std::fmt::Display) -> Links {
+    Links {
+        svg: format!("/v1/jobs/{job}/{kind}/{n}.svg"),
+        png: format!("/v1/jobs/{job}/{kind}/{n}.png"),
+        json: format!("/v1/jobs/{job}/{kind}/{n}.json"),
+    }
+}
+
+/// The candidate view of a done global task (also used in events).
+pub fn candidate_view(job: &str, s: CandidateSummary) -> CandidateView {
+    CandidateView { links: links("candidates", job, s.seed), summary: s }
+}
+
+pub fn result_view(job: &str, rank: u32, level: &str, s: CandidateSummary) -> ResultView {
+    ResultView { rank, level: level.to_string(), links: links("results", job, rank), summary: s }
+}
+
+struct TaskBrief {
+    kind: String,
+    seed: i64,
+    state: String,
+    iter: i64,
+    total: i64,
+    summary: Option<CandidateSummary>,
+}
+
+fn summary_of(r: &SqliteRow) -> Option<CandidateSummary> {
+    let hull: Option<f64> = r.get("hull_iou");
+    let score: Option<f64> = r.get("score");
+    Some(CandidateSummary {
+        seed: r.get::<i64, _>("seed") as u64,
+        hull_iou: hull? as f32,
+        score: score? as f32,
+        loss: r.get::<Option<f64>, _>("loss").map(|l| l as f32),
+        elapsed_ms: r.get::<Option<i64>, _>("elapsed_ms").unwrap_or(0).max(0) as u64,
+    })
+}
+
+impl Store {
+    /// Inserts a job and its K global tasks atomically, honouring idempotency and the
+    /// per-user in-flight cap.
+    pub async fn submit(&self, job: NewJob) -> sqlx::Result<Submitted> {
+        if let Some(key) = &job.idem_key {
+            if let Some(found) = self.by_idem_key(&job.user_id, key, &job.spec_hash).await? {
+                return Ok(found);
+            }
+        }
+        let now = now_ms();
+        let mut tx = self.write.begin().await?;
+        let room = sqlx::query("UPDATE users SET inflight = inflight + 1 WHERE id = $1 AND inflight < $2")
+            .bind(&job.user_id)
+            .bind(job.inflight_cap)
+            .execute(&mut *tx)
+            .await?
+            .rows_affected();
+        if room == 0 {
+            return Ok(Submitted::TooMany);
+        }
+        let spec_json = serde_json::to_string(&job.spec).unwrap_or_default();
+        let inserted = sqlx::query(
+            "INSERT INTO jobs (id, user_id, state, word, mask, spec, candidates, top_n, local_status, idem_key, \
+             spec_hash, created_at, updated_at) VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9, $10, $11, $11) \
+             ON CONFLICT (user_id, idem_key) DO NOTHING",
+        )
+        .bind(&job.id)
+        .bind(&job.user_id)
+        .bind(&job.spec.word)
+        .bind(&job.mask)
+        .bind(&spec_json)
+        .bind(job.spec.candidates as i64)
+        .bind(job.spec.top as i64)
+        .bind(local_str(job.local))
+        .bind(&job.idem_key)
+        .bind(&job.spec_hash)
+        .bind(now)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected();
+        if inserted == 0 {
+            // Lost a race with the same Idempotency-Key: the other insert won.
+            drop(tx);
+            let key = job.idem_key.as_deref().unwrap_or_default();
+            return Ok(self.by_idem_key(&job.user_id, key, &job.spec_hash).await?.unwrap_or(Submitted::Conflict));
+        }
+        insert_tasks(&mut tx, &job, now).await?;
+        events::push(&mut tx, &job.id, &JobEvent::State { state: JobState::Queued, message: None }).await?;
+        tx.commit().await?;
+        Ok(Submitted::Created(job.id))
+    }
+
+    async fn by_idem_key(&self, user: &str, key: &str, hash: &str) -> sqlx::Result<Option<Submitted>> {
+        let row = sqlx::query("SELECT id, spec_hash FROM jobs WHERE user_id = $1 AND idem_key = $2")
+            .bind(user)
+            .bind(key)
+            .fetch_optional(&self.write)
+            .await?;
+        Ok(row.map(|r| {
+            if r.get::<Option<String>, _>("spec_hash").as_deref() == Some(hash) {
+                Submitted::Existing(r.get("id"))
+            } else {
+                Submitted::Conflict
+            }
+        }))
+    }
+
+    /// The job as its owner sees it; `None` if absent or not `user`'s (`None` user: any).
+    pub async fn job_view(&self, id: &str, user: Option<&str>) -> sqlx::Result<Option<JobView>> {
+        let row = sqlx::query(concat!("SELECT ", job_cols!(), " FROM jobs WHERE id = $1"))
+            .bind(id)
+            .fetch_optional(&self.read)
+            .await?;
+        let Some(row) = row else { return Ok(None) };
+        if user.is_some_and(|u| u != row.get::<&str, _>("user_id")) {
+            return Ok(None);
+        }
+        self.view_of(&row).await.map(Some)
+    }
+
+    async fn view_of(&self, row: &SqliteRow) -> sqlx::Result<JobView> {
+        let id: String = row.get("id");
+        let tasks: Vec<TaskBrief> = sqlx::query(
+            "SELECT kind, seed, state, progress_iter, progress_total, hull_iou, score, loss, elapsed_ms \
+             FROM tasks WHERE job_id = $1",
+        )
+        .bind(&id)
+        .fetch_all(&self.read)
+        .await?
+        .iter()
+        .map(|r| TaskBrief {
+            kind: r.get("kind"),
+            seed: r.get("seed"),
+            state: r.get("state"),
+            iter: r.get("progress_iter"),
+            total: r.get("progress_total"),
+            summary: if r.get::<&str, _>("state") == "done" { summary_of(r) } else { None },
+        })
+        .collect();
+        let state = JobState::parse(row.get("state")).unwrap_or(JobState::Failed);
+        let local = parse_local(row.get("local_status"));
+        let k = row.get::<i64, _>("candidates") as u32;
+        let top = row.get::<i64, _>("top_n") as u32;
+
+        let mut progress = Progress::default();
+        let mut units = 0.0f64;
+        for t in &tasks {
+            let c: &mut Counts = if t.kind == "local" { &mut progress.local } else { &mut progress.global };
+            c.total += 1;
+            match t.state.as_str() {
+                "queued" => c.queued += 1,
+                "leased" => {
+                    c.running += 1;
+                    if t.total > 0 {
+                        units += (t.iter as f64 / t.total as f64).min(1.0);
+                    }
+                }
+                "done" => {
+                    c.done += 1;
+                    units += 1.0
+                }
+                _ => {
+                    c.failed += 1;
+                    units += 1.0
+                }
+            }
+        }
+        let expected = k + if matches!(local, LocalStatus::Pending | LocalStatus::Done) { top.min(k) } else { 0 };
+        progress.fraction = if state == JobState::Succeeded { 1.0 } else { (units / expected.max(1) as f64).min(1.0) as f32 };
+
+        let mut globals: Vec<CandidateSummary> =
+            tasks.iter().filter(|t| t.kind == "global").filter_map(|t| t.summary.clone()).collect();
+        globals.sort_by_key(|s| s.seed);
+        let mut results = Vec::new();
+        if state == JobState::Succeeded {
+            let level: String = row.get::<Option<String>, _>("results_level").unwrap_or_else(|| "global".into());
+            let mut ranked: Vec<CandidateSummary> =
+                tasks.iter().filter(|t| t.kind == level).filter_map(|t| t.summary.clone()).collect();
+            ranked.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.seed.cmp(&b.seed)));
+            ranked.truncate(top as usize);
+            results = ranked.into_iter().enumerate().map(|(i, s)| result_view(&id, i as u32 + 1, &level, s)).collect();
+        }
+        let _ = tasks.iter().map(|t| t.seed).count();
+        let error = row.get::<Option<String>, _>("error_code").map(|code| ErrorDetail {
+            code: serde_json::from_value(serde_json::Value::String(code)).unwrap_or(ErrorCode::Internal),
+            message: row.get::<Option<String>, _>("error_message").unwrap_or_default(),
+        });
+        Ok(JobView {
+            state,
+            word: row.get("word"),
+            mask: row.get("mask"),
+            candidates: k,
+            top,
+            local,
+            progress,
+            results,
+            global_candidates: globals.into_iter().map(|s| candidate_view(&id, s)).collect(),
+            error,
+            created_at: row.get("created_at"),
+            updated_at: row.get("updated_at"),
+            finished_at: row.get("finished_at"),
+            mask_url: format!("/v1/jobs/{id}/mask.png"),
+            events_url: format!("/v1/jobs/{id}/events"),
+            id,
+        })
+    }
+
+    /// One page of `user`'s jobs, newest first; `before` is the cursor (a job id).
+    pub async fn list_jobs(
+        &self,
+        user: &str,
+        state: Option<JobState>,
+        before: Option<&str>,
+        limit: u32,
+    ) -> sqlx::Result<(Vec<JobView>, Option<String>)> {
+        let rows = sqlx::query(concat!(
+            "SELECT ",
+            job_cols!(),
+            " FROM jobs WHERE user_id = $1 AND ($2 IS NULL OR state = $2) \
+             AND ($3 IS NULL OR id < $3) ORDER BY id DESC LIMIT $4"
+        ))
+        .bind(user)
+        .bind(state.map(|s| s.as_str()))
+        .bind(before)
+        .bind(limit as i64 + 1)
+        .fetch_all(&self.read)
+        .await?;
+        let more = rows.len() > limit as usize;
+        let mut jobs = Vec::with_capacity(rows.len().min(limit as usize));
+        for row in rows.iter().take(limit as usize) {
+            jobs.push(self.view_of(row).await?);
+        }
+        let next = if more { jobs.last().map(|j| j.id.clone()) } else { None };
+        Ok((jobs, next))
+    }
+
+    /// The stored spec and owner of a job (for workers and downloads).
+    pub async fn job_spec(&self, id: &str) -> sqlx::Result<Option<(String, JobSpec, String)>> {
+        let row = sqlx::query("SELECT user_id, spec, mask FROM jobs WHERE id = $1")
+            .bind(id)
+            .fetch_optional(&self.read)
+            .await?;
+        Ok(row.and_then(|r| {
+            let spec: JobSpec = serde_json::from_str(r.get::<&str, _>("spec")).ok()?;
+            Some((r.get("user_id"), spec, r.get("mask")))
+        }))
+    }
+
+    /// Cancels `user`'s job: its queued and leased tasks are revoked (a worker holding one
+    /// learns on its next heartbeat).
+    pub async fn cancel(&self, id: &str, user: &str) -> sqlx::Result<(Cancelled, Option<i64>)> {
+        let mut tx = self.write.begin().await?;
+        let row = sqlx::query("SELECT state, user_id, created_at FROM jobs WHERE id = $1")
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?;
+        let Some(row) = row else { return Ok((Cancelled::NotFound, None)) };
+        if row.get::<&str, _>("user_id") != user {
+            return Ok((Cancelled::NotFound, None));
+        }
+        let state = JobState::parse(row.get("state")).unwrap_or(JobState::Failed);
+        if state.is_terminal() {
+            return Ok((Cancelled::AlreadyFinished(state), None));
+        }
+        let now = now_ms();
+        sqlx::query(
+            "UPDATE tasks SET state = 'cancelled', updated_at = $2 WHERE job_id = $1 AND state IN ('queued', 'leased')",
+        )
+        .bind(id)
+        .bind(now)
+        .execute(&mut *tx)
+        .await?;
+        finish_job(&mut tx, id, user, JobState::Cancelled, None, None).await?;
+        tx.commit().await?;
+        Ok((Cancelled::Done, Some(now - row.get::<i64, _>("created_at"))))
+    }
+}
+
+/// The K global task rows of a new job, in one statement.
+async fn insert_tasks(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<()> {
+    let k = job.spec.candidates as usize;
+    let mut sql = String::from(
+        "INSERT INTO tasks (id, job_id, user_id, kind, seed, state, created_at, updated_at) VALUES ",
+    );
+    for i in 0..k {
+        if i > 0 {
+            sql.push_str(", ");
+        }
+        let b = i * 2;
+        sql.push_str(&format!("(${}, $1, $2, 'global', ${}, 'queued', $3, $3)", b + 4, b + 5));
+    }
+    // Built from numbers only; one cached statement per distinct K.
+    let mut q = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(&job.id).bind(&job.user_id).bind(now);
+    for seed in 0..k {
+        q = q.bind(format!("{}.g{seed}", job.id)).bind(seed as i64);
+    }
+    q.execute(&mut **tx).await?;
+    Ok(())
+}
+
+/// Moves a job to a terminal state (inside the caller's transaction): the one place that
+/// frees the user's in-flight slot, so the counter can never drift.
+pub async fn finish_job(
+    tx: &mut Tx<'_>,
+    id: &str,
+    user: &str,
+    state: JobState,
+    error: Option<(ErrorCode, String)>,
+    results_level: Option<&str>,
+) -> sqlx::Result<()> {
+    let now = now_ms();
+    let code = error.as_ref().map(|(c, _)| serde_json::to_value(c).ok().and_then(|v| v.as_str().map(String::from)));
+    let changed = sqlx::query(
+        "UPDATE jobs SET state = $2, finished_at = $3, updated_at = $3, error_code = $4, error_message = $5, \
+         results_level = $6 WHERE id = $1 AND state NOT IN ('succeeded', 'failed', 'cancelled')",
+    )
+    .bind(id)
+    .bind(state.as_str())
+    .bind(now)
+    .bind(code.flatten())
+    .bind(error.as_ref().map(|(_, m)| m.clone()))
+    .bind(results_level)
+    .execute(&mut **tx)
+    .await?
+    .rows_affected();
+    if changed == 1 {
+        sqlx::query("UPDATE users SET inflight = inflight - 1 WHERE id = $1 AND inflight > 0")
+            .bind(user)
+            .execute(&mut **tx)
+            .await?;
+        let message = error.map(|(_, m)| m);
+        events::push(tx, id, &JobEvent::State { state, message }).await?;
+    }
+    Ok(())
+}
+
+/// Sets a non-terminal state and records it.
+pub async fn set_state(tx: &mut Tx<'_>, id: &str, state: JobState) -> sqlx::Result<()> {
+    let changed = sqlx::query("UPDATE jobs SET state = $2, updated_at = $3 WHERE id = $1 AND state <> $2")
+        .bind(id)
+        .bind(state.as_str())
+        .bind(now_ms())
+        .execute(&mut **tx)
+        .await?
+        .rows_affected();
+    if changed == 1 {
+        events::push(tx, id, &JobEvent::State { state, message: None }).await?;
+    }
+    Ok(())
+}

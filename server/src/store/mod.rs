@@ -1,0 +1,117 @@
+//! The store: every piece of service state lives here, so a restarted server resumes.
+//!
+//! SQLite in WAL mode by default. Writes go through a pool of one connection (SQLite
+//! has one writer anyway; queueing in the pool is cheaper than SQLITE_BUSY retries),
+//! reads through a pool of several (WAL readers never block the writer). Queries are
+//! plain runtime SQL with binds, written to run unchanged on PostgreSQL.
+//!
+//! - [`users`]: users, roles, hashed API keys;
+//! - [`jobs`]: submit (one transaction), get, list, cancel;
+//! - [`tasks`]: leases, heartbeats, completion, expiry, and job advancement;
+//! - [`events`]: the per-job event log behind the SSE stream.
+
+pub mod events;
+pub mod jobs;
+pub mod tasks;
+pub mod users;
+
+use std::path::Path;
+use std::str::FromStr;
+use std::time::Duration;
+
+use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous};
+
+pub type Db = sqlx::Sqlite;
+pub type Tx<'a> = sqlx::Transaction<'a, Db>;
+
+#[derive(Clone)]
+pub struct Store {
+    /// One connection: all writes.
+    pub write: SqlitePool,
+    /// Several connections: reads.
+    pub read: SqlitePool,
+}
+
+impl Store {
+    /// Opens (creating if needed) `DATA_DIR/mst.db` and applies the embedded migrations.
+    pub async fn open(data_dir: &Path) -> anyhow::Result<Store> {
+        std::fs::create_dir_all(data_dir)?;
+        let url = format!("sqlite://{}", data_dir.join("mst.db").display());
+        let opts = SqliteConnectOptions::from_str(&url)?
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            .synchronous(SqliteSynchronous::Normal)
+            .busy_timeout(Duration::from_secs(10))
+            .foreign_keys(true)
+            .pragma("cache_size", "-16000");
+        let write = SqlitePoolOptions::new()
+            .max_connections(1)
+            .min_connections(1)
+            .acquire_timeout(Duration::from_secs(30))
+            .connect_with(opts.clone())
+            .await?;
+        sqlx::migrate!("./migrations").run(&write).await?;
+        let read = SqlitePoolOptions::new()
+            .max_connections(8)
+            .min_connections(2)
+            .connect_with(opts.read_only(true))
+            .await?;
+        Ok(Store { write, read })
+    }
+
+    /// Flushes the WAL into the main file (on graceful shutdown).
+    pub async fn close(&self) {
+        let _ = sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)").execute(&self.write).await;
+        self.read.close().await;
+        self.write.close().await;
+    }
+}
+
+/// Unix milliseconds.
+pub fn now_ms() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_millis() as i64)
+        .unwrap_or(0)
+}
+
+/// Random lowercase hex of `bytes` bytes.
+pub fn random_hex(bytes: usize) -> String {
+    use rand::RngCore;
+    let mut buf = vec![0u8; bytes];
+    rand::rng().fill_bytes(&mut buf);
+    hex(&buf)
+}
+
+pub fn hex(bytes: &[u8]) -> String {
+    const D: &[u8; 16] = b"0123456789abcdef";
+    let mut s = String::with_capacity(bytes.len() * 2);
+    for b in bytes {
+        s.push(D[(b >> 4) as usize] as char);
+        s.push(D[(b & 15) as usize] as char);
+    }
+    s
+}
+
+/// A time-sortable id: prefix, 12 hex digits of milliseconds, 8 random hex digits.
+/// Sorting ids sorts by creation time, which gives cursors and FIFO order for free.
+pub fn new_id(prefix: char) -> String {
+    format!("{prefix}{:012x}{}", now_ms(), random_hex(4))
+}
+
+/// Whether `s` is shaped like an id [`new_id`] makes (so odd paths never reach SQL).
+pub fn is_id(prefix: char, s: &str) -> bool {
+    s.len() == 21
+        && s.starts_with(prefix)
+        && s[1..].bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+}
+
+/// Whether `s` is a task id: `JOB.gN` or `JOB.lN`.
+pub fn is_task_id(s: &str) -> bool {
+    let Some((job, rest)) = s.split_once('.') else { return false };
+    is_id('j', job)
+        && rest.len() >= 2
+        && rest.len() <= 4
+        && (rest.starts_with('g') || rest.starts_with('l'))
+        && rest[1..].bytes().all(|b| b.is_ascii_digit())
+}

@@ -1,0 +1,58 @@
+//! `mst-worker`: leases tasks from an MSTypography server over HTTP, runs the engine,
+//! heartbeats, reports. Stateless: kill it at any moment and its leases expire; on
+//! SIGTERM/SIGINT it stops its tasks, hands back its leases and exits 0.
+
+use clap::Parser;
+use mst::service::{WorkerConfig, run};
+use tokio::sync::watch;
+
+#[derive(Parser)]
+#[command(name = "mst-worker", about = "MSTypography worker: runs global and local tasks for a server")]
+struct Args {
+    /// Server base URL.
+    #[arg(long, default_value = "http://127.0.0.1:8080")]
+    server: String,
+    /// API key with role `worker` (or set MST_KEY, which keeps it out of `ps`).
+    #[arg(long)]
+    key: Option<String>,
+    /// Tasks at once (default: the number of cores).
+    #[arg(long)]
+    concurrency: Option<usize>,
+    /// Name shown in the server's task audit.
+    #[arg(long)]
+    name: Option<String>,
+}
+
+fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    let args = Args::parse();
+    let Some(key) = args.key.or_else(|| std::env::var("MST_KEY").ok()) else {
+        anyhow::bail!("give a worker key with --key KEY or MST_KEY");
+    };
+    let mut cfg = WorkerConfig { server: args.server, key, ..WorkerConfig::default() };
+    if let Some(n) = args.concurrency {
+        cfg.concurrency = n.max(1);
+    }
+    if let Some(n) = args.name {
+        cfg.name = n;
+    }
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
+    rt.block_on(async move {
+        let (tx, rx) = watch::channel(false);
+        tokio::spawn(async move {
+            let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).expect("SIGTERM handler");
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+            tracing::info!("stopping: handing back leases");
+            let _ = tx.send(true);
+        });
+        run(cfg, rx).await
+    })?;
+    tracing::info!("stopped");
+    Ok(())
+}

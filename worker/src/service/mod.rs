@@ -1,0 +1,74 @@
+//! The worker process loop: lease a task, run the engine on a blocking thread while
+//! heartbeating its progress, report the result; repeat, `concurrency` slots at once.
+//!
+//! - [`client`]: a small JSON-over-HTTP client with retries and backoff;
+//! - [`slot`]: one lease at a time: heartbeats, cancellation, hand-back on shutdown;
+//! - [`engine`]: the only place the worker calls the engine (global and local tasks).
+//!
+//! Stateless by design: kill a worker at any moment and its lease simply expires.
+
+pub mod client;
+pub mod engine;
+pub mod slot;
+
+use std::sync::Arc;
+
+use mst_proto::{Capabilities, TaskKind};
+use tokio::sync::watch;
+
+pub use engine::LOCAL_AVAILABLE;
+
+#[derive(Debug, Clone)]
+pub struct WorkerConfig {
+    /// Base URL of the server, e.g. `http://127.0.0.1:8080`.
+    pub server: String,
+    /// A key with role `worker`.
+    pub key: String,
+    /// Tasks run at once (each on its own blocking thread).
+    pub concurrency: usize,
+    /// A name for the server's logs; slot numbers are appended.
+    pub name: String,
+    /// Task kinds to lease.
+    pub kinds: Vec<TaskKind>,
+    pub gpu: bool,
+    pub models: Vec<String>,
+    /// Long-poll wait per lease request (also bounds how long a shutdown waits for one).
+    pub wait_ms: u64,
+}
+
+impl Default for WorkerConfig {
+    fn default() -> Self {
+        let mut kinds = vec![TaskKind::Global];
+        if LOCAL_AVAILABLE {
+            kinds.push(TaskKind::Local);
+        }
+        WorkerConfig {
+            server: "http://127.0.0.1:8080".into(),
+            key: String::new(),
+            concurrency: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            name: format!("worker-{}", std::process::id()),
+            kinds,
+            gpu: false,
+            models: vec![],
+            wait_ms: 5_000,
+        }
+    }
+}
+
+impl WorkerConfig {
+    pub fn capabilities(&self) -> Capabilities {
+        Capabilities { kinds: self.kinds.clone(), gpu: self.gpu, models: self.models.clone() }
+    }
+}
+
+/// Runs `concurrency` slots until `stop` turns true; each slot hands back its lease
+/// (if any) before returning.
+pub async fn run(cfg: WorkerConfig, stop: watch::Receiver<bool>) -> anyhow::Result<()> {
+    let api = Arc::new(client::Api::new(&cfg.server, &cfg.key)?);
+    let mut set = tokio::task::JoinSet::new();
+    for i in 0..cfg.concurrency.max(1) {
+        set.spawn(slot::run(api.clone(), cfg.clone(), format!("{}:{i}", cfg.name), stop.clone()));
+    }
+    while set.join_next().await.is_some() {}
+    Ok(())
+}
