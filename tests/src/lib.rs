@@ -1,1 +1,43 @@
-//! End-to-end tests live in tests/tests/.
+//! The end-to-end harness: starts the REAL `mst-server` and `mst-worker` binaries on
+//! loopback (free ports, temporary data directories) and talks plain HTTP/1.1 to them
+//! over `std::net::TcpStream` — no client library between the test and the wire, so
+//! tests can send exactly the malformed bytes they mean to.
+//!
+//! Build the binaries first: `cargo build -p mst-server -p mst-worker`
+//! (or point `MST_BIN_DIR` at a folder holding them).
+//!
+//! - [`http`]: the raw client;
+//! - [`procs`]: server and worker processes.
+
+pub mod http;
+pub mod procs;
+
+pub use http::{Response, multipart};
+pub use procs::{Server, ServerOpts, Worker};
+
+/// A PNG mask: a filled ellipse (the object) on black, `size`×`size`.
+pub fn ellipse_png(size: u32) -> Vec<u8> {
+    let mut img = image::GrayImage::new(size, size);
+    let c = size as f32 / 2.0;
+    for (x, y, p) in img.enumerate_pixels_mut() {
+        let (dx, dy) = ((x as f32 - c) / (0.45 * size as f32), (y as f32 - c) / (0.25 * size as f32));
+        p.0[0] = if dx * dx + dy * dy <= 1.0 { 255 } else { 0 };
+    }
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).expect("encode png");
+    out.into_inner()
+}
+
+/// Polls `f` every 100 ms until it returns `Some`, or panics after `secs`.
+pub fn wait_for<T>(secs: f64, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    let end = std::time::Instant::now() + std::time::Duration::from_secs_f64(secs);
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        if std::time::Instant::now() > end {
+            panic!("timed out after {secs}s waiting for {what}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+}

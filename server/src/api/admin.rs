@@ -57,3 +57,10 @@ pub async fn job_tasks(State(app): State<SharedApp>, caller: Caller, Path(id): P
     }
     Ok(Json(serde_json::json!({ "tasks": app.store.job_tasks(id).await? })))
 }
+
+/// Row counts of the store's tables (admin only).
+pub async fn stats(State(app): State<SharedApp>, caller: Caller) -> Result<Json<serde_json::Value>, ApiError> {
+    caller.require(&[Role::Admin])?;
+    let counts = app.store.table_counts().await?;
+    Ok(Json(serde_json::Value::Object(counts.into_iter().map(|(k, v)| (k.to_string(), v.into())).collect())))
+}

@@ -46,6 +46,7 @@ pub fn router(app: SharedApp) -> Router {
         .route("/v1/worker/jobs/{id}/mask", get(worker::mask))
         .route("/v1/admin/users", post(admin::create_user))
         .route("/v1/admin/jobs/{id}/tasks", get(admin::job_tasks))
+        .route("/v1/admin/stats", get(admin::stats))
         .fallback(|| async { ApiError::new(ErrorCode::NotFound, "There is nothing at this path.") })
         .method_not_allowed_fallback(|| async {
             ApiError::new(ErrorCode::MethodNotAllowed, "This path does not accept that method.")

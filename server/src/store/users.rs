@@ -123,3 +123,21 @@ impl Store {
         }))
     }
 }
+
+impl Store {
+    /// Row counts of every table (admin stats; tests use it to show nothing changed).
+    pub async fn table_counts(&self) -> sqlx::Result<Vec<(&'static str, i64)>> {
+        let mut out = Vec::new();
+        for (name, sql) in [
+            ("users", "SELECT COUNT(*) FROM users"),
+            ("api_keys", "SELECT COUNT(*) FROM api_keys"),
+            ("jobs", "SELECT COUNT(*) FROM jobs"),
+            ("tasks", "SELECT COUNT(*) FROM tasks"),
+            ("events", "SELECT COUNT(*) FROM events"),
+            ("inflight", "SELECT COALESCE(SUM(inflight), 0) FROM users"),
+        ] {
+            out.push((name, sqlx::query_scalar(sql).fetch_one(&self.read).await?));
+        }
+        Ok(out)
+    }
+}
