@@ -13,6 +13,15 @@
 //! - [`export`]: SVG, PNG and contact sheets.
 
 pub mod geom;
+pub mod candidate;
+pub mod cull;
+pub mod export;
+pub mod global;
+pub mod loss;
+pub mod mask;
+pub mod optim;
+pub mod render;
+pub mod text;
 
 /// The worker process loop (lease, heartbeat, run, report); off in a lean engine build.
 #[cfg(feature = "service")]
