@@ -1,68 +1,182 @@
-//! The one place the server calls the typography engine: validation at submit time,
-//! rendering downloads, and the shape and font catalogue.
+//! The one place the server calls the typography engine: validation at submit time
+//! (so bad input is a 4xx at once, never a failed job later), rendering downloads from
+//! stored candidates, and the shape and font catalogue.
 //!
-//! TEMPORARY STUB until `mst::text`/`mst::mask`/`mst::export` land on main.
+//! Validation results are cached per (word, script, font): shaping is cheap but not
+//! free, and a busy service sees the same words again and again.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 
+use mst::candidate::Candidate;
+use mst::mask::{Mask, MaskError, shapes};
+use mst::text::{FontRequest, Script, TextError};
 use mst_proto::{ErrorCode, FontView};
 
 use crate::api::error::ApiError;
 
+const CACHE_MAX: usize = 10_000;
+const THUMBNAIL: u32 = 128;
+
 #[derive(Clone, Default)]
-pub struct Engine(Arc<()>);
+pub struct Engine(Arc<Inner>);
+
+#[derive(Default)]
+struct Inner {
+    words: Mutex<HashMap<(String, Option<String>, Option<String>), Result<(), ApiError>>>,
+    thumbs: Mutex<HashMap<String, Vec<u8>>>,
+}
+
+/// The engine's messages are lowercase clauses; the API's are sentences.
+fn sentence(s: impl std::fmt::Display) -> String {
+    let s = s.to_string();
+    let mut c = s.chars();
+    let mut out: String = c.next().map(|f| f.to_uppercase().collect()).unwrap_or_default();
+    out.push_str(c.as_str());
+    if !out.ends_with('.') {
+        out.push('.');
+    }
+    out
+}
+
+fn text_error(e: TextError) -> ApiError {
+    let code = match &e {
+        TextError::Empty => ErrorCode::WordEmpty,
+        TextError::TooLong { .. } => ErrorCode::WordTooLong,
+        TextError::Uncovered { .. } => ErrorCode::UncoveredCharacter,
+        TextError::Font { .. } => ErrorCode::UnknownFont,
+    };
+    ApiError::new(code, sentence(e))
+}
+
+fn mask_error(e: MaskError) -> ApiError {
+    let code = match &e {
+        MaskError::NotAnImage { .. } | MaskError::Io { .. } => ErrorCode::MaskNotImage,
+        MaskError::Empty => ErrorCode::MaskEmpty,
+        MaskError::TooSmall { .. } => ErrorCode::MaskTooSmall,
+        MaskError::TooLarge { .. } => ErrorCode::MaskTooLarge,
+        MaskError::UnknownShape { .. } => ErrorCode::UnknownShape,
+    };
+    ApiError::new(code, sentence(e))
+}
+
+fn font_names() -> &'static [String] {
+    static NAMES: OnceLock<Vec<String>> = OnceLock::new();
+    NAMES.get_or_init(|| mst::text::available_fonts().into_iter().map(|f| f.name).collect())
+}
+
+pub fn parse_script(s: &str) -> Option<Script> {
+    Script::ALL.into_iter().find(|k| k.name() == s)
+}
 
 impl Engine {
     pub fn new() -> Self {
         Engine::default()
     }
 
+    /// The canonical name of a built-in shape (accepts synonyms, any case).
     pub fn check_shape(&self, name: &str) -> Result<String, ApiError> {
-        match name {
-            "shark" | "cat" => Ok(name.to_string()),
-            _ => Err(ApiError::new(ErrorCode::UnknownShape, format!("There is no built-in shape '{name}'."))),
+        shapes::find(name).map(|s| s.name.to_string()).map_err(mask_error)
+    }
+
+    /// Shapes the word exactly as a worker will, with the same font choice.
+    pub fn check_word(&self, word: &str, script: Option<&str>, font: Option<&str>) -> Result<(), ApiError> {
+        let cacheable = word.len() <= 64;
+        let key = (word.to_string(), script.map(String::from), font.map(String::from));
+        if cacheable {
+            if let Some(r) = self.0.words.lock().unwrap().get(&key) {
+                return r.clone();
+            }
         }
-    }
-
-    pub fn check_word(&self, word: &str, _script: Option<&str>, _font: Option<&str>) -> Result<(), ApiError> {
-        let n = word.chars().count();
-        if word.trim().is_empty() {
-            return Err(ApiError::new(ErrorCode::WordEmpty, "The word is empty."));
+        let r = self.shape(word, script, font);
+        if cacheable {
+            let mut cache = self.0.words.lock().unwrap();
+            if cache.len() >= CACHE_MAX {
+                cache.clear();
+            }
+            cache.insert(key, r.clone());
         }
-        if n > 12 {
-            return Err(ApiError::new(ErrorCode::WordTooLong, "The word has more than 12 characters."));
-        }
-        Ok(())
+        r
     }
 
-    pub fn check_upload(&self, bytes: &[u8], _canvas: u32) -> Result<(), ApiError> {
-        if !bytes.starts_with(b"\x89PNG") {
-            return Err(ApiError::new(ErrorCode::MaskNotImage, "The mask is not an image."));
-        }
-        Ok(())
+    fn shape(&self, word: &str, script: Option<&str>, font: Option<&str>) -> Result<(), ApiError> {
+        let script = match script {
+            None => None,
+            Some(s) => Some(parse_script(s).ok_or_else(|| {
+                ApiError::field("'script' must be one of latin, chinese, japanese, korean, arabic, other.")
+            })?),
+        };
+        let font = match font {
+            None => FontRequest::Default,
+            Some(name) => {
+                if !font_names().iter().any(|n| n == name) {
+                    let some: Vec<&str> = font_names().iter().take(6).map(String::as_str).collect();
+                    return Err(ApiError::new(
+                        ErrorCode::UnknownFont,
+                        format!("No installed font is named '{name}'; see /v1/fonts (for example: {}).", some.join(", ")),
+                    ));
+                }
+                FontRequest::Named(name.to_string())
+            }
+        };
+        mst::text::shape_word(word, script, &font).map(|_| ()).map_err(text_error)
     }
 
-    pub fn mask_png(&self, _shape: Option<&str>, upload: Option<&[u8]>, _canvas: u32) -> Result<Vec<u8>, ApiError> {
-        Ok(upload.map(|u| u.to_vec()).unwrap_or_default())
+    /// Decodes an upload as the worker will (same size, same thresholding).
+    pub fn check_upload(&self, bytes: &[u8], canvas: u32) -> Result<(), ApiError> {
+        Mask::from_bytes(bytes, canvas).map(|_| ()).map_err(mask_error)
     }
 
-    pub fn svg(&self, _candidate: &str) -> Result<String, ApiError> {
-        Ok("<svg xmlns=\"http://www.w3.org/2000/svg\"/>".into())
+    /// The mask as used, as PNG.
+    pub fn mask_png(&self, shape: Option<&str>, upload: Option<&[u8]>, canvas: u32) -> Result<Vec<u8>, ApiError> {
+        let mask = match (shape, upload) {
+            (Some(name), _) => Mask::builtin(name, canvas),
+            (None, Some(bytes)) => Mask::from_bytes(bytes, canvas),
+            (None, None) => return Err(ApiError::not_found("mask")),
+        };
+        Ok(mask.map_err(mask_error)?.to_png())
     }
 
-    pub fn png(&self, _candidate: &str, _size: u32) -> Result<Vec<u8>, ApiError> {
-        Ok(vec![])
+    fn candidate(json: &str) -> Result<Candidate, ApiError> {
+        serde_json::from_str(json).map_err(|e| {
+            tracing::error!("stored candidate unreadable: {e}");
+            ApiError::new(ErrorCode::Internal, "The stored candidate could not be read.")
+        })
+    }
+
+    pub fn svg(&self, candidate: &str) -> Result<String, ApiError> {
+        Ok(mst::export::svg(&Self::candidate(candidate)?))
+    }
+
+    pub fn png(&self, candidate: &str, size: u32) -> Result<Vec<u8>, ApiError> {
+        Ok(mst::export::png(&Self::candidate(candidate)?, size))
     }
 
     pub fn shapes(&self) -> Vec<(String, Vec<String>, Option<String>)> {
-        vec![("shark".into(), vec![], Some("🦈".into()))]
+        shapes::all()
+            .iter()
+            .map(|s| (s.name.to_string(), s.synonyms.iter().map(|x| x.to_string()).collect(), Some(s.emoji.to_string())))
+            .collect()
     }
 
-    pub fn thumbnail(&self, _name: &str) -> Result<Vec<u8>, ApiError> {
-        Ok(vec![])
+    pub fn thumbnail(&self, name: &str) -> Result<Vec<u8>, ApiError> {
+        if let Some(png) = self.0.thumbs.lock().unwrap().get(name) {
+            return Ok(png.clone());
+        }
+        let shape = shapes::find(name).map_err(|e| ApiError::new(ErrorCode::NotFound, sentence(e)))?;
+        let png = shapes::thumbnail_png(shape.name, THUMBNAIL).map_err(mask_error)?;
+        self.0.thumbs.lock().unwrap().insert(name.to_string(), png.clone());
+        Ok(png)
     }
 
     pub fn fonts(&self) -> Vec<FontView> {
-        vec![]
+        mst::text::available_fonts()
+            .into_iter()
+            .map(|f| FontView {
+                name: f.name,
+                face_index: f.face_index,
+                scripts: f.scripts.iter().map(|s| s.name().to_string()).collect(),
+            })
+            .collect()
     }
 }

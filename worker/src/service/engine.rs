@@ -1,11 +1,20 @@
 //! The worker's calls into the engine: one global candidate, or one local refinement.
-//!
-//! TEMPORARY STUB until `mst::global` lands on main: simulates iterations.
+//! Input errors here are not retryable (the server validated the same input at submit
+//! time, so they are rare); a stop request from the callback is [`Failure::Stopped`].
 
-use mst_proto::{CandidateSummary, TaskKind, TaskPayload, TaskProgress};
+use std::ops::ControlFlow;
+use std::time::Instant;
 
-/// Whether this build's engine has a local level (`mst::local::refine`).
-// TODO(local level): set true and fill `local()` when `mst::local` lands on main.
+use mst_proto::{CandidateSummary, MaskRef, TaskKind, TaskPayload, TaskProgress};
+
+use crate::global::GlobalSettings;
+use crate::mask::Mask;
+use crate::text::{FontRequest, Script, ShapedWord};
+
+/// Whether this build's engine has a local level.
+// TODO(local level): the one place to switch it on. When `mst::local` lands, set this to
+// true and call `mst::local::refine` in `local()` below; the scheduler then creates N
+// local tasks after culling instead of finishing with `"local": "unavailable"`.
 pub const LOCAL_AVAILABLE: bool = false;
 
 pub struct Outcome {
@@ -20,26 +29,73 @@ pub enum Failure {
     Error { message: String, retryable: bool },
 }
 
+fn input(e: impl std::fmt::Display) -> Failure {
+    Failure::Error { message: format!("Bad task input: {e}."), retryable: false }
+}
+
 /// Runs one task; `on_progress` returns false to stop.
 pub fn execute(
     kind: TaskKind,
     p: &TaskPayload,
-    _mask: Option<&[u8]>,
+    mask_bytes: Option<&[u8]>,
     on_progress: &mut dyn FnMut(TaskProgress) -> bool,
 ) -> Result<Outcome, Failure> {
-    let _ = kind;
-    let total = p.iterations.unwrap_or(500);
-    let t = std::time::Instant::now();
-    for i in 0..total {
-        std::thread::sleep(std::time::Duration::from_millis(5));
-        if !on_progress(TaskProgress { iteration: i + 1, total, loss: 1.0 / (i + 1) as f32 }) {
-            return Err(Failure::Stopped);
-        }
+    let script = match &p.script {
+        Some(s) => Some(Script::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| input(format!("unknown script '{s}'")))?),
+        None => None,
+    };
+    let font = p.font.clone().map(FontRequest::Named).unwrap_or_default();
+    let word = crate::text::shape_word(&p.word, script, &font).map_err(input)?;
+    let mut settings = GlobalSettings { resolution: p.canvas, ..GlobalSettings::default() };
+    if let Some(it) = p.iterations {
+        settings.iterations = it;
     }
-    let iou = 0.5 + (p.seed % 7) as f32 / 20.0;
+    let mask = match (&p.mask, mask_bytes) {
+        (MaskRef::Builtin { name }, _) => Mask::builtin(name, settings.resolution),
+        (MaskRef::Upload { .. }, Some(bytes)) => Mask::from_bytes(bytes, settings.resolution),
+        (MaskRef::Upload { .. }, None) => return Err(input("the uploaded mask is missing")),
+    }
+    .map_err(input)?;
+    match kind {
+        TaskKind::Global => global(&word, &mask, &settings, p.seed, on_progress),
+        TaskKind::Local => local(&word, &mask, p, on_progress),
+    }
+}
+
+fn global(
+    word: &ShapedWord,
+    mask: &Mask,
+    settings: &GlobalSettings,
+    seed: u64,
+    on_progress: &mut dyn FnMut(TaskProgress) -> bool,
+) -> Result<Outcome, Failure> {
+    let t = Instant::now();
+    let mut cb = |pr: crate::global::Progress| {
+        if on_progress(TaskProgress { iteration: pr.iteration, total: pr.total, loss: pr.loss }) {
+            ControlFlow::Continue(())
+        } else {
+            ControlFlow::Break(())
+        }
+    };
+    let cand = crate::global::run(word, mask, settings, seed, &mut cb).map_err(|_| Failure::Stopped)?;
+    let hull_iou = crate::cull::hull_iou(&cand, mask);
+    let loss = cand.report.losses.last().map(|l| l.total);
+    let candidate = serde_json::to_value(&cand)
+        .map_err(|e| Failure::Error { message: format!("The candidate could not be encoded: {e}."), retryable: false })?;
     Ok(Outcome {
-        summary: CandidateSummary { seed: p.seed, hull_iou: iou, score: iou, loss: Some(0.1), elapsed_ms: t.elapsed().as_millis() as u64 },
-        candidate: serde_json::json!({ "seed": p.seed, "stub": true }),
+        summary: CandidateSummary { seed, hull_iou, score: hull_iou, loss, elapsed_ms: t.elapsed().as_millis() as u64 },
+        candidate,
         notes: vec![],
     })
+}
+
+/// Local refinement of `p.candidate`. Until the engine has a local level this says so
+/// plainly (the scheduler never creates local tasks while [`LOCAL_AVAILABLE`] is false).
+fn local(
+    _word: &ShapedWord,
+    _mask: &Mask,
+    _p: &TaskPayload,
+    _on_progress: &mut dyn FnMut(TaskProgress) -> bool,
+) -> Result<Outcome, Failure> {
+    Err(Failure::Error { message: "This worker's engine has no local level yet.".into(), retryable: false })
 }
