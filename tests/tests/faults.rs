@@ -23,7 +23,7 @@ fn worker_killed_mid_task_the_job_still_succeeds() {
     let wkey = server.create_user("w", "worker");
     let key = server.create_user("alice", "user");
     let mut a = Worker::start(&server, &wkey, 1, "a");
-    let id = server.submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 2, "top": 1, "iterations": 300 }))
+    let id = server.submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 2, "top": 1, "iterations": 2000 }))
         ["id"]
         .as_str()
         .unwrap()
@@ -49,7 +49,7 @@ fn server_killed_mid_job_and_restarted_the_job_succeeds() {
     let wkey = server.create_user("w", "worker");
     let key = server.create_user("alice", "user");
     let _w = Worker::start(&server, &wkey, 1, "w");
-    let id = server.submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 3, "top": 1, "iterations": 150 }))
+    let id = server.submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 3, "top": 1, "iterations": 1500 }))
         ["id"]
         .as_str()
         .unwrap()

@@ -93,10 +93,21 @@ pub fn hex(bytes: &[u8]) -> String {
     s
 }
 
-/// A time-sortable id: prefix, 12 hex digits of milliseconds, 8 random hex digits.
+/// A time-sortable id: prefix, 12 hex digits of milliseconds, 4 of a per-millisecond
+/// sequence (so ids made by this process strictly increase), 4 random.
 /// Sorting ids sorts by creation time, which gives cursors and FIFO order for free.
 pub fn new_id(prefix: char) -> String {
-    format!("{prefix}{:012x}{}", now_ms(), random_hex(4))
+    static LAST: std::sync::Mutex<(i64, u32)> = std::sync::Mutex::new((0, 0));
+    let (ms, seq) = {
+        let mut last = LAST.lock().unwrap_or_else(|e| e.into_inner());
+        let now = now_ms().max(last.0);
+        *last = if now == last.0 { (now, last.1 + 1) } else { (now, 0) };
+        if last.1 > 0xffff {
+            *last = (now + 1, 0);
+        }
+        *last
+    };
+    format!("{prefix}{ms:012x}{seq:04x}{}", random_hex(2))
 }
 
 /// Whether `s` is shaped like an id [`new_id`] makes (so odd paths never reach SQL).
