@@ -26,6 +26,7 @@ CREATE TABLE jobs (
     spec          TEXT NOT NULL,            -- the JobSpec as JSON
     candidates    INTEGER NOT NULL,
     top_n         INTEGER NOT NULL,
+    local_tasks   INTEGER NOT NULL DEFAULT 0, -- local tasks created after culling
     local_status  TEXT NOT NULL,            -- pending | done | skipped | unavailable
     results_level TEXT,                     -- global | local, once succeeded
     idem_key      TEXT,
@@ -65,7 +66,9 @@ CREATE TABLE tasks (
     created_at     BIGINT NOT NULL,
     updated_at     BIGINT NOT NULL
 );
-CREATE INDEX tasks_by_job ON tasks (job_id, kind);
+-- (job_id, state, ...): a job view reads only its non-queued tasks, so a queued job's
+-- view touches no task row at all.
+CREATE INDEX tasks_by_job ON tasks (job_id, state, kind);
 CREATE INDEX tasks_queue ON tasks (state, kind, user_id, job_id);
 CREATE INDEX tasks_leases ON tasks (state, lease_deadline);
 

@@ -17,6 +17,7 @@ pub async fn start(app: &SharedApp, addr: SocketAddr, slots: u32, stop: watch::R
         key,
         concurrency: slots as usize,
         name: format!("embedded-{}", std::process::id()),
+        nice: Some(10),
         ..mst::service::WorkerConfig::default()
     };
     Ok(tokio::spawn(async move {

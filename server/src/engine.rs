@@ -79,6 +79,15 @@ impl Engine {
         shapes::find(name).map(|s| s.name.to_string()).map_err(mask_error)
     }
 
+    /// The cached verdict on a word, if it was checked before (no thread hop needed).
+    pub fn cached_word(&self, word: &str, script: Option<&str>, font: Option<&str>) -> Option<Result<(), ApiError>> {
+        if word.len() > 64 {
+            return None;
+        }
+        let key = (word.to_string(), script.map(String::from), font.map(String::from));
+        self.0.words.lock().unwrap().get(&key).cloned()
+    }
+
     /// Shapes the word exactly as a worker will, with the same font choice.
     pub fn check_word(&self, word: &str, script: Option<&str>, font: Option<&str>) -> Result<(), ApiError> {
         let cacheable = word.len() <= 64;

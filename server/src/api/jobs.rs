@@ -228,6 +228,12 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     if let Some(shape) = &spec.shape {
         spec.shape = Some(app.engine.check_shape(shape)?);
     }
+    if upload.is_none() {
+        if let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref()) {
+            return verdict.map(|_| spec);
+        }
+    }
+    // Shaping and decoding are CPU work: off the async threads.
     let engine = app.engine.clone();
     let (word, script, font) = (spec.word.clone(), spec.script.clone(), spec.font.clone());
     let upload = upload.map(|b| b.to_vec());

@@ -1,5 +1,4 @@
-//! Jobs: submit in one transaction (job row, K task rows in one multi-row insert, the
-//! first event, the user's in-flight counter), views, listing, cancel.
+//! Jobs: views, listing, cancel (submission is in [`super::submit`]).
 
 use mst_proto::{
     CandidateSummary, CandidateView, Counts, ErrorCode, ErrorDetail, JobEvent, JobSpec, JobState, JobView,
@@ -42,8 +41,8 @@ pub enum Cancelled {
 
 macro_rules! job_cols {
     () => {
-        "id, user_id, state, word, mask, candidates, top_n, local_status, results_level, \
-         error_code, error_message, created_at, updated_at, finished_at"
+        "j.id, j.user_id, j.state, j.word, j.mask, j.candidates, j.top_n, j.local_tasks, j.local_status, j.results_level, \
+         j.error_code, j.error_message, j.created_at, j.updated_at, j.finished_at"
     };
 }
 
@@ -84,78 +83,47 @@ pub fn result_view(job: &str, rank: u32, level: &str, s: CandidateSummary) -> Re
 
 struct TaskBrief {
     kind: String,
-    seed: i64,
     state: String,
     iter: i64,
     total: i64,
     summary: Option<CandidateSummary>,
 }
 
+/// Task columns of a job view, aliased so they can ride on a join with `jobs`.
+macro_rules! task_cols {
+    () => {
+        "t.kind AS t_kind, t.seed AS t_seed, t.state AS t_state, t.progress_iter AS t_iter, \
+         t.progress_total AS t_total, t.hull_iou AS t_hull, t.score AS t_score, t.loss AS t_loss, \
+         t.elapsed_ms AS t_elapsed"
+    };
+}
+
 fn summary_of(r: &SqliteRow) -> Option<CandidateSummary> {
-    let hull: Option<f64> = r.get("hull_iou");
-    let score: Option<f64> = r.get("score");
+    let hull: Option<f64> = r.get("t_hull");
+    let score: Option<f64> = r.get("t_score");
     Some(CandidateSummary {
-        seed: r.get::<i64, _>("seed") as u64,
+        seed: r.get::<i64, _>("t_seed") as u64,
         hull_iou: hull? as f32,
         score: score? as f32,
-        loss: r.get::<Option<f64>, _>("loss").map(|l| l as f32),
-        elapsed_ms: r.get::<Option<i64>, _>("elapsed_ms").unwrap_or(0).max(0) as u64,
+        loss: r.get::<Option<f64>, _>("t_loss").map(|l| l as f32),
+        elapsed_ms: r.get::<Option<i64>, _>("t_elapsed").unwrap_or(0).max(0) as u64,
+    })
+}
+
+/// A task brief from a row carrying [`task_cols`] (None for a job with no tasks).
+fn brief_of(r: &SqliteRow) -> Option<TaskBrief> {
+    let state: String = r.get::<Option<String>, _>("t_state")?;
+    Some(TaskBrief {
+        kind: r.get("t_kind"),
+        iter: r.get("t_iter"),
+        total: r.get("t_total"),
+        summary: if state == "done" { summary_of(r) } else { None },
+        state,
     })
 }
 
 impl Store {
-    /// Inserts a job and its K global tasks atomically, honouring idempotency and the
-    /// per-user in-flight cap.
-    pub async fn submit(&self, job: NewJob) -> sqlx::Result<Submitted> {
-        if let Some(key) = &job.idem_key {
-            if let Some(found) = self.by_idem_key(&job.user_id, key, &job.spec_hash).await? {
-                return Ok(found);
-            }
-        }
-        let now = now_ms();
-        let mut tx = self.write.begin().await?;
-        let room = sqlx::query("UPDATE users SET inflight = inflight + 1 WHERE id = $1 AND inflight < $2")
-            .bind(&job.user_id)
-            .bind(job.inflight_cap)
-            .execute(&mut *tx)
-            .await?
-            .rows_affected();
-        if room == 0 {
-            return Ok(Submitted::TooMany);
-        }
-        let spec_json = serde_json::to_string(&job.spec).unwrap_or_default();
-        let inserted = sqlx::query(
-            "INSERT INTO jobs (id, user_id, state, word, mask, spec, candidates, top_n, local_status, idem_key, \
-             spec_hash, created_at, updated_at) VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9, $10, $11, $11) \
-             ON CONFLICT (user_id, idem_key) DO NOTHING",
-        )
-        .bind(&job.id)
-        .bind(&job.user_id)
-        .bind(&job.spec.word)
-        .bind(&job.mask)
-        .bind(&spec_json)
-        .bind(job.spec.candidates as i64)
-        .bind(job.spec.top as i64)
-        .bind(local_str(job.local))
-        .bind(&job.idem_key)
-        .bind(&job.spec_hash)
-        .bind(now)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected();
-        if inserted == 0 {
-            // Lost a race with the same Idempotency-Key: the other insert won.
-            drop(tx);
-            let key = job.idem_key.as_deref().unwrap_or_default();
-            return Ok(self.by_idem_key(&job.user_id, key, &job.spec_hash).await?.unwrap_or(Submitted::Conflict));
-        }
-        insert_tasks(&mut tx, &job, now).await?;
-        events::push(&mut tx, &job.id, &JobEvent::State { state: JobState::Queued, message: None }).await?;
-        tx.commit().await?;
-        Ok(Submitted::Created(job.id))
-    }
-
-    async fn by_idem_key(&self, user: &str, key: &str, hash: &str) -> sqlx::Result<Option<Submitted>> {
+    pub(super) async fn by_idem_key(&self, user: &str, key: &str, hash: &str) -> sqlx::Result<Option<Submitted>> {
         let row = sqlx::query("SELECT id, spec_hash FROM jobs WHERE user_id = $1 AND idem_key = $2")
             .bind(user)
             .bind(key)
@@ -172,48 +140,55 @@ impl Store {
 
     /// The job as its owner sees it; `None` if absent or not `user`'s (`None` user: any).
     pub async fn job_view(&self, id: &str, user: Option<&str>) -> sqlx::Result<Option<JobView>> {
-        let row = sqlx::query(concat!("SELECT ", job_cols!(), " FROM jobs WHERE id = $1"))
-            .bind(id)
-            .fetch_optional(&self.read)
-            .await?;
-        let Some(row) = row else { return Ok(None) };
+        // One round trip: the job row joined with its (at most 64 + 64) tasks.
+        let rows = sqlx::query(concat!(
+            "SELECT ",
+            job_cols!(),
+            ", ",
+            task_cols!(),
+            " FROM jobs j LEFT JOIN tasks t ON t.job_id = j.id AND t.state <> 'queued' WHERE j.id = $1"
+        ))
+        .bind(id)
+        .fetch_all(&self.read)
+        .await?;
+        let Some(row) = rows.first() else { return Ok(None) };
         if user.is_some_and(|u| u != row.get::<&str, _>("user_id")) {
             return Ok(None);
         }
-        self.view_of(&row).await.map(Some)
+        let tasks = rows.iter().filter_map(brief_of).collect();
+        Ok(Some(view_from(row, tasks)))
     }
 
     async fn view_of(&self, row: &SqliteRow) -> sqlx::Result<JobView> {
         let id: String = row.get("id");
-        let tasks: Vec<TaskBrief> = sqlx::query(
-            "SELECT kind, seed, state, progress_iter, progress_total, hull_iou, score, loss, elapsed_ms \
-             FROM tasks WHERE job_id = $1",
-        )
-        .bind(&id)
-        .fetch_all(&self.read)
-        .await?
-        .iter()
-        .map(|r| TaskBrief {
-            kind: r.get("kind"),
-            seed: r.get("seed"),
-            state: r.get("state"),
-            iter: r.get("progress_iter"),
-            total: r.get("progress_total"),
-            summary: if r.get::<&str, _>("state") == "done" { summary_of(r) } else { None },
-        })
-        .collect();
+        let tasks: Vec<TaskBrief> = sqlx::query(concat!("SELECT ", task_cols!(), " FROM tasks t WHERE t.job_id = $1 AND t.state <> 'queued'"))
+            .bind(&id)
+            .fetch_all(&self.read)
+            .await?
+            .iter()
+            .filter_map(brief_of)
+            .collect();
+        Ok(view_from(row, tasks))
+    }
+}
+
+/// Assembles the client's view from the job row and its task briefs.
+fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> JobView {
+        let id: String = row.get("id");
         let state = JobState::parse(row.get("state")).unwrap_or(JobState::Failed);
         let local = parse_local(row.get("local_status"));
         let k = row.get::<i64, _>("candidates") as u32;
         let top = row.get::<i64, _>("top_n") as u32;
 
+        // Only non-queued tasks are read: the queued ones are the rest of the totals.
         let mut progress = Progress::default();
+        progress.global.total = k;
+        progress.local.total = row.get::<i64, _>("local_tasks") as u32;
         let mut units = 0.0f64;
         for t in &tasks {
             let c: &mut Counts = if t.kind == "local" { &mut progress.local } else { &mut progress.global };
-            c.total += 1;
             match t.state.as_str() {
-                "queued" => c.queued += 1,
+                "queued" => {}
                 "leased" => {
                     c.running += 1;
                     if t.total > 0 {
@@ -230,6 +205,9 @@ impl Store {
                 }
             }
         }
+        for c in [&mut progress.global, &mut progress.local] {
+            c.queued = c.total.saturating_sub(c.running + c.done + c.failed);
+        }
         let expected = k + if matches!(local, LocalStatus::Pending | LocalStatus::Done) { top.min(k) } else { 0 };
         progress.fraction = if state == JobState::Succeeded { 1.0 } else { (units / expected.max(1) as f64).min(1.0) as f32 };
 
@@ -245,12 +223,11 @@ impl Store {
             ranked.truncate(top as usize);
             results = ranked.into_iter().enumerate().map(|(i, s)| result_view(&id, i as u32 + 1, &level, s)).collect();
         }
-        let _ = tasks.iter().map(|t| t.seed).count();
         let error = row.get::<Option<String>, _>("error_code").map(|code| ErrorDetail {
             code: serde_json::from_value(serde_json::Value::String(code)).unwrap_or(ErrorCode::Internal),
             message: row.get::<Option<String>, _>("error_message").unwrap_or_default(),
         });
-        Ok(JobView {
+        JobView {
             state,
             word: row.get("word"),
             mask: row.get("mask"),
@@ -267,8 +244,10 @@ impl Store {
             mask_url: format!("/v1/jobs/{id}/mask.png"),
             events_url: format!("/v1/jobs/{id}/events"),
             id,
-        })
-    }
+        }
+}
+
+impl Store {
 
     /// One page of `user`'s jobs, newest first; `before` is the cursor (a job id).
     pub async fn list_jobs(
@@ -281,8 +260,8 @@ impl Store {
         let rows = sqlx::query(concat!(
             "SELECT ",
             job_cols!(),
-            " FROM jobs WHERE user_id = $1 AND ($2 IS NULL OR state = $2) \
-             AND ($3 IS NULL OR id < $3) ORDER BY id DESC LIMIT $4"
+            " FROM jobs j WHERE j.user_id = $1 AND ($2 IS NULL OR j.state = $2) \
+             AND ($3 IS NULL OR j.id < $3) ORDER BY j.id DESC LIMIT $4"
         ))
         .bind(user)
         .bind(state.map(|s| s.as_str()))
@@ -342,7 +321,7 @@ impl Store {
 }
 
 /// The K global task rows of a new job, in one statement.
-async fn insert_tasks(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<()> {
+pub(super) async fn insert_tasks(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<()> {
     let k = job.spec.candidates as usize;
     let mut sql = String::from(
         "INSERT INTO tasks (id, job_id, user_id, kind, seed, state, created_at, updated_at) VALUES ",

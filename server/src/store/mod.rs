@@ -6,12 +6,14 @@
 //! plain runtime SQL with binds, written to run unchanged on PostgreSQL.
 //!
 //! - [`users`]: users, roles, hashed API keys;
-//! - [`jobs`]: submit (one transaction), get, list, cancel;
+//! - [`submit`]: submission, group-committed (one transaction per batch of jobs);
+//! - [`jobs`]: get, list, cancel;
 //! - [`tasks`]: leases, heartbeats, completion, expiry, and job advancement;
 //! - [`events`]: the per-job event log behind the SSE stream.
 
 pub mod events;
 pub mod jobs;
+pub mod submit;
 pub mod tasks;
 pub mod users;
 
@@ -30,6 +32,8 @@ pub struct Store {
     pub write: SqlitePool,
     /// Several connections: reads.
     pub read: SqlitePool,
+    /// Submissions, batched into shared transactions by [`submit::run`].
+    submits: tokio::sync::mpsc::Sender<submit::Pending>,
 }
 
 impl Store {
@@ -56,7 +60,10 @@ impl Store {
             .min_connections(2)
             .connect_with(opts.read_only(true))
             .await?;
-        Ok(Store { write, read })
+        let (tx, rx) = tokio::sync::mpsc::channel(4096);
+        let store = Store { write, read, submits: tx };
+        tokio::spawn(submit::run(store.clone(), rx));
+        Ok(store)
     }
 
     /// Flushes the WAL into the main file (on graceful shutdown).

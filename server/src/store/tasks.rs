@@ -448,6 +448,11 @@ async fn advance(tx: &mut Tx<'_>, job: &str, p: Policy, fx: &mut Effects) -> sql
                 .execute(&mut **tx)
                 .await?;
             }
+            sqlx::query("UPDATE jobs SET local_tasks = $2 WHERE id = $1")
+                .bind(job)
+                .bind(done.len().min(top as usize) as i64)
+                .execute(&mut **tx)
+                .await?;
             set_state(tx, job, JobState::Local).await?;
             fx.queued = true;
             return Ok(());

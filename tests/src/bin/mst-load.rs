@@ -58,7 +58,7 @@ fn main() {
     let base = server.url();
     // A realistic job (default K = 16: 16 task rows per submit); workers stay busy on them.
     let spec: &'static [u8] = Box::leak(
-        json!({ "word": "SHARK", "shape": "shark", "candidates": 16, "top": 4, "iterations": 500 }).to_string().into_bytes().into_boxed_slice(),
+        json!({ "word": "SHARK", "shape": "shark", "candidates": std::env::var("MST_LOAD_K").ok().and_then(|s| s.parse::<u32>().ok()).unwrap_or(16), "top": 1, "iterations": 500 }).to_string().into_bytes().into_boxed_slice(),
     );
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     rt.block_on(async move {

@@ -34,6 +34,9 @@ pub struct WorkerConfig {
     pub models: Vec<String>,
     /// Long-poll wait per lease request (also bounds how long a shutdown waits for one).
     pub wait_ms: u64,
+    /// Run the engine at this nice value (Linux; `None`: unchanged). Embedded workers
+    /// use it so that, on one machine, API requests win the CPU over background work.
+    pub nice: Option<i32>,
 }
 
 impl Default for WorkerConfig {
@@ -51,6 +54,7 @@ impl Default for WorkerConfig {
             gpu: false,
             models: vec![],
             wait_ms: 5_000,
+            nice: None,
         }
     }
 }

@@ -39,7 +39,7 @@ pub async fn run(api: Arc<Api>, cfg: WorkerConfig, name: String, mut stop: watch
                     release(&api, &lease).await;
                     return;
                 }
-                run_one(&api, lease, &mut stop).await;
+                run_one(&api, lease, cfg.nice, &mut stop).await;
             }
             Ok(LeaseResponse { task: None }) => backoff = Duration::from_millis(200),
             Err(e) => {
@@ -60,7 +60,7 @@ enum Why {
     Shutdown,
 }
 
-async fn run_one(api: &Api, lease: Lease, stop: &mut watch::Receiver<bool>) {
+async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::Receiver<bool>) {
     let task = lease.task_id.clone();
     tracing::info!(%task, kind = lease.kind.as_str(), attempt = lease.attempt, "running");
     let mask = match &lease.payload.mask {
@@ -78,6 +78,9 @@ async fn run_one(api: &Api, lease: Lease, stop: &mut watch::Receiver<bool>) {
     let job = {
         let (halt, progress, lease) = (halt.clone(), progress.clone(), lease.clone());
         tokio::task::spawn_blocking(move || {
+            if let Some(n) = nice {
+                set_thread_nice(n);
+            }
             let mut on_progress = |p: TaskProgress| {
                 *progress.lock().unwrap() = Some(p);
                 !halt.load(Ordering::Relaxed)
@@ -153,4 +156,16 @@ async fn fail(api: &Api, lease: &Lease, message: String, retryable: bool) {
         Ok(_) | Err(CallError::Rejected { .. }) => {}
         Err(e) => tracing::warn!(task = %lease.task_id, "could not report the failure: {e}"),
     }
+}
+
+/// Sets the calling thread's nice value (Linux applies it per thread).
+fn set_thread_nice(n: i32) {
+    #[cfg(target_os = "linux")]
+    // SAFETY: plain syscalls on the calling thread, no memory passed.
+    unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        libc::setpriority(libc::PRIO_PROCESS, tid, n);
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = n;
 }
