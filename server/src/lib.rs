@@ -49,7 +49,7 @@ impl App {
         store::tasks::Policy {
             ttl_ms: self.cfg.lease_ttl_ms as i64,
             max_attempts: self.cfg.max_attempts as i64,
-            local_available: mst::service::LOCAL_AVAILABLE,
+            local_available: mst::service::LOCAL_AVAILABLE || self.cfg.force_local_tasks,
             canvas: self.cfg.canvas,
         }
     }

@@ -1,0 +1,97 @@
+//! The scheduler's two-level flow over the worker protocol, driven by hand: K global
+//! tasks → culling by hull IoU → N local tasks → results ranked by final score; and
+//! fairness (round-robin across users, local work before new global work).
+//!
+//! The server runs with `--force-local-tasks`, so local tasks exist even while the
+//! engine has no local level; this test plays the worker.
+
+use mst_tests::{Server, ServerOpts};
+use serde_json::{Value, json};
+
+fn lease(server: &Server, key: &str, kinds: &[&str]) -> Option<Value> {
+    let req = json!({ "worker": "hand", "protocol": 1, "capabilities": { "kinds": kinds }, "wait_ms": 0 });
+    let r = server.post_json("/v1/worker/lease", key, &req);
+    assert_eq!(r.status, 200, "{}", r.text());
+    let t = r.json()["task"].clone();
+    (!t.is_null()).then_some(t)
+}
+
+fn complete(server: &Server, key: &str, t: &Value, hull: f64, score: f64) {
+    let seed = t["payload"]["seed"].clone();
+    let body = json!({ "lease_id": t["lease_id"], "candidate": { "seed": seed, "by": t["kind"] },
+                       "summary": { "seed": seed, "hull_iou": hull, "score": score } });
+    let r = server.post_json(&format!("/v1/worker/tasks/{}/complete", t["task_id"].as_str().unwrap()), key, &body);
+    assert_eq!(r.status, 200, "{}", r.text());
+}
+
+#[test]
+fn global_then_cull_then_local_then_ranked_results() {
+    let server = Server::start(ServerOpts { extra: vec!["--force-local-tasks".into()], ..ServerOpts::default() });
+    let w = server.create_user("w", "worker");
+    let alice = server.create_user("alice", "user");
+    let id = server.submit(&alice, &json!({ "word": "SHARK", "shape": "shark", "candidates": 4, "top": 2, "iterations": 10 }))
+        ["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    // Global IoUs by seed: 0.1, 0.9, 0.5, 0.7 → culling keeps seeds 1 and 3.
+    let hull = [0.1, 0.9, 0.5, 0.7];
+    for _ in 0..4 {
+        let t = lease(&server, &w, &["global", "local"]).expect("a global task");
+        assert_eq!(t["kind"], "global");
+        let seed = t["payload"]["seed"].as_u64().unwrap() as usize;
+        complete(&server, &w, &t, hull[seed], hull[seed]);
+    }
+    let v = server.job(&id, &alice);
+    assert_eq!(v["state"], "local", "{v}");
+    assert_eq!(v["progress"]["local"]["total"], 2);
+    // Local tasks carry the culled candidates; the refined scores reverse the order.
+    let mut seeds = vec![];
+    for _ in 0..2 {
+        let t = lease(&server, &w, &["global", "local"]).expect("a local task");
+        assert_eq!(t["kind"], "local");
+        let seed = t["payload"]["seed"].as_u64().unwrap();
+        assert_eq!(t["payload"]["candidate"]["seed"], seed, "the global candidate travels with the task");
+        seeds.push(seed);
+        complete(&server, &w, &t, 0.5, if seed == 1 { 0.2 } else { 0.8 });
+    }
+    seeds.sort();
+    assert_eq!(seeds, vec![1, 3], "the top 2 by hull IoU were refined");
+    let v = server.job(&id, &alice);
+    assert_eq!(v["state"], "succeeded", "{v}");
+    assert_eq!(v["local"], "done");
+    let r = v["results"].as_array().unwrap();
+    assert_eq!((r[0]["seed"].as_u64(), r[0]["level"].as_str()), (Some(3), Some("local")), "ranked by final score: {v}");
+    assert_eq!(r[1]["seed"], 1);
+    assert!(lease(&server, &w, &["global", "local"]).is_none());
+    for t in server.tasks(&id) {
+        assert_eq!(t["completions"], 1, "{t}");
+    }
+}
+
+#[test]
+fn leasing_is_fair_across_users_and_finishes_started_jobs_first() {
+    let server = Server::start(ServerOpts { extra: vec!["--force-local-tasks".into()], ..ServerOpts::default() });
+    let w = server.create_user("w", "worker");
+    let alice = server.create_user("alice", "user");
+    let bob = server.create_user("bob", "user");
+    // Alice floods the queue first; Bob's one job must not wait behind all of it.
+    let spec = json!({ "word": "SHARK", "shape": "shark", "candidates": 2, "top": 1, "iterations": 10 });
+    let alice_jobs: Vec<String> = (0..5).map(|_| server.submit(&alice, &spec)["id"].as_str().unwrap().to_string()).collect();
+    let bob_job = server.submit(&bob, &spec)["id"].as_str().unwrap().to_string();
+    let mut owners = vec![];
+    let mut held = vec![];
+    for _ in 0..4 {
+        let t = lease(&server, &w, &["global", "local"]).unwrap();
+        owners.push(if t["job_id"] == *bob_job { "bob" } else { "alice" });
+        held.push(t);
+    }
+    assert_eq!(owners.iter().filter(|o| **o == "bob").count(), 2, "round-robin between users: {owners:?}");
+    // Finish alice's first job's global tasks → its local task is queued, and it is
+    // leased before any of alice's new global work.
+    for t in held.iter().filter(|t| t["job_id"] == *alice_jobs[0]) {
+        complete(&server, &w, t, 0.5, 0.5);
+    }
+    let t = lease(&server, &w, &["global", "local"]).unwrap();
+    assert_eq!((t["kind"].as_str(), t["job_id"].as_str()), (Some("local"), Some(alice_jobs[0].as_str())), "local first: {t}");
+}
