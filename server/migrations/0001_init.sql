@@ -69,7 +69,9 @@ CREATE TABLE tasks (
 -- (job_id, state, ...): a job view reads only its non-queued tasks, so a queued job's
 -- view touches no task row at all.
 CREATE INDEX tasks_by_job ON tasks (job_id, state, kind);
-CREATE INDEX tasks_queue ON tasks (state, kind, user_id, job_id);
+-- Leasing walks this in order: a user's oldest job first (task ids start with the
+-- time-sortable job id), with no sort.
+CREATE INDEX tasks_queue ON tasks (state, kind, user_id, id);
 CREATE INDEX tasks_leases ON tasks (state, lease_deadline);
 
 CREATE TABLE events (

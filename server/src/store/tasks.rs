@@ -72,7 +72,7 @@ impl Store {
             let Some(user) = user else { continue };
             let row = sqlx::query(
                 "SELECT id, job_id, seed, attempts, source_task FROM tasks WHERE state = 'queued' AND kind = $1 \
-                 AND user_id = $2 ORDER BY job_id, seed LIMIT 1",
+                 AND user_id = $2 ORDER BY id LIMIT 1",
             )
             .bind(kind.as_str())
             .bind(&user)
@@ -262,15 +262,20 @@ impl Store {
     /// number of leases expired and the effects.
     pub async fn expire(&self, p: Policy) -> sqlx::Result<(u64, Effects)> {
         let now = now_ms();
+        let mut fx = Effects::default();
+        // The common case, nothing expired, costs one indexed read and no write lock.
+        let any: Option<String> = sqlx::query_scalar("SELECT id FROM tasks WHERE state = 'leased' AND lease_deadline < $1 LIMIT 1")
+            .bind(now)
+            .fetch_optional(&self.read)
+            .await?;
+        if any.is_none() {
+            return Ok((0, fx));
+        }
         let mut tx = self.write.begin().await?;
         let rows = sqlx::query("SELECT id, job_id, attempts FROM tasks WHERE state = 'leased' AND lease_deadline < $1")
             .bind(now)
             .fetch_all(&mut *tx)
             .await?;
-        let mut fx = Effects::default();
-        if rows.is_empty() {
-            return Ok((0, fx));
-        }
         let mut jobs = Vec::new();
         for r in &rows {
             let again = r.get::<i64, _>("attempts") < p.max_attempts;
