@@ -7,7 +7,7 @@ CREATE TABLE users (
     name        TEXT NOT NULL UNIQUE,
     role        TEXT NOT NULL,              -- user | admin | worker
     inflight    INTEGER NOT NULL DEFAULT 0, -- jobs not yet terminal (the per-user cap)
-    last_served BIGINT NOT NULL DEFAULT 0,  -- last lease given to this user's work (fairness)
+    last_served BIGINT NOT NULL DEFAULT 0,  -- serve counter at this user's last lease (fairness)
     created_at  BIGINT NOT NULL
 );
 

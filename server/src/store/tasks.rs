@@ -92,9 +92,9 @@ impl Store {
             .bind(now)
             .execute(&mut *tx)
             .await?;
-            sqlx::query("UPDATE users SET last_served = $2 WHERE id = $1")
+            // A serve counter, not a clock: two leases in one millisecond still rotate.
+            sqlx::query("UPDATE users SET last_served = (SELECT MAX(last_served) + 1 FROM users) WHERE id = $1")
                 .bind(&user)
-                .bind(now)
                 .execute(&mut *tx)
                 .await?;
             let state: String = sqlx::query_scalar("SELECT state FROM jobs WHERE id = $1")
