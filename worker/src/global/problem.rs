@@ -1,9 +1,9 @@
 //! One global optimisation in progress: the bound glyphs, their meshes, the
 //! raster and the optimiser, stepped one iteration at a time.
 
-use super::deform::{Bound, Deformation};
-use super::layout::{initial_layout, reading_row};
 use super::GlobalSettings;
+use super::deform::{Bound, Deformation};
+use super::layout::{candidate_rows, initial_layout};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
 use crate::cull;
 use crate::geom::{Mesh, Outline, Rect, Vec2};
@@ -58,14 +58,20 @@ impl<'a> Problem<'a> {
     pub fn new(word: &ShapedWord, mask: &'a Mask, settings: &GlobalSettings, seed: u64) -> Problem<'a> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = word.glyphs.len();
-        let row = reading_row(mask, word.rtl);
-        let dir = row.dir;
-        // Seed 0 is the plain layout; others jitter it.
         let amp = if seed == 0 { 0.0 } else { 1.0 };
-        let jitter: Vec<[f32; 2]> = (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
+        let jitter: Vec<[f32; 2]> =
+            (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
         let scale_jitter = amp * rng.random_range(-1.0..1.0);
         let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
-        let placed = initial_layout(&em, mask, &row, &jitter, scale_jitter);
+        // The row whose plain layout's hull fits the object best.
+        let (_, dir, placed) = candidate_rows(mask, word.rtl)
+            .iter()
+            .map(|row| {
+                let placed = initial_layout(&em, mask, row, &settings.layout, &jitter, scale_jitter);
+                (cull::hull_iou_of(placed.iter(), mask), row.dir, placed)
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("at least one row");
         let units = group(n, settings.group_above, &mut rng, seed);
 
         let boxes: Vec<Rect> = units
@@ -87,7 +93,11 @@ impl<'a> Problem<'a> {
                 let rest = rest.subdivided(MAX_SEGMENT_PX * mask.size as f32 / 256.0);
                 let u = unit_of[i];
                 let points = rest.points().map(|p| deform.bind(u, p)).collect();
-                let mesh = if settings.mesh_gaps { Mesh::of_outline_filled(&rest, MESH_SAMPLES) } else { Mesh::of_outline(&rest, MESH_SAMPLES) };
+                let mesh = if settings.mesh_gaps {
+                    Mesh::of_outline_filled(&rest, MESH_SAMPLES)
+                } else {
+                    Mesh::of_outline(&rest, MESH_SAMPLES)
+                };
                 let mesh_points = mesh.vertices.iter().map(|&p| deform.bind(u, p)).collect();
                 let faces = mesh.faces.iter().filter_map(|&f| FaceRest::new(f, &mesh.vertices)).collect();
                 let rest_area = rest.area().max(1e-3);
@@ -156,7 +166,16 @@ impl<'a> Problem<'a> {
         let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
         let ratios: Vec<f32> = areas.iter().zip(&self.glyphs).map(|(a, g)| a / g.rest_area).collect();
         let mut d_ratio = vec![0.0; ratios.len()];
+        // d_ratio holds the weighted ∂L/∂Sᵢ of uniformity and bounds.
         let uniformity = loss::uniformity(&ratios, &mut d_ratio);
+        for d in &mut d_ratio {
+            *d *= w.pix * w.uniformity;
+        }
+        let mut d_bounds = vec![0.0; ratios.len()];
+        let bounds = w.bounds * loss::area_bounds(&ratios, w.area_min, w.area_max, &mut d_bounds);
+        for (d, b) in d_ratio.iter_mut().zip(&d_bounds) {
+            *d += w.bounds * b;
+        }
         let centroids: Vec<Vec2> = self.outlines.iter().map(centroid).collect();
         let mut d_centroid = vec![Vec2::ZERO; centroids.len()];
         let order = loss::order(&centroids, self.dir, &mut d_centroid);
@@ -175,7 +194,11 @@ impl<'a> Problem<'a> {
             sg.fill([Vec2::ZERO; 4]);
             let raster = &self.raster;
             let pg = &self.pixel_grad;
-            let mine: Vec<_> = pairs.iter().filter(|p| p.i == i || p.j == i).map(|p| (if p.i == i { p.j } else { p.i }, p.c1, p.c0)).collect();
+            let mine: Vec<_> = pairs
+                .iter()
+                .filter(|p| p.i == i || p.j == i)
+                .map(|p| (if p.i == i { p.j } else { p.i }, p.c1, p.c0))
+                .collect();
             edge_gradient(outline, EDGE_SPACING, sg, |x, y| {
                 if x >= size || y >= size {
                     return outside;
@@ -188,7 +211,7 @@ impl<'a> Problem<'a> {
             });
             // Area uniformity through the exact area gradient; order through
             // the centroid (the mean of the control points).
-            let ka = w.pix * w.uniformity * d_ratio[i] / g.rest_area;
+            let ka = d_ratio[i] / g.rest_area;
             let kc = w.order * d_centroid[i] / (4 * nseg) as f32;
             let mut point_grad: Vec<Vec2> = Vec::with_capacity(4 * nseg);
             for (c, s) in outline.contours.iter().flat_map(|c| c.segments.iter()).zip(sg.iter()) {
@@ -216,7 +239,11 @@ impl<'a> Problem<'a> {
         let jacobian = jac_total / faces_total.max(1) as f32;
         let t3 = Instant::now();
 
-        let total = fill + w.order * order + w.pix * (w.uniformity * uniformity + w.overlap * overlap) + w.jacobian * jacobian;
+        let total = fill
+            + w.order * order
+            + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
+            + w.jacobian * jacobian
+            + bounds;
         let progress = it as f32 / self.settings.iterations.max(1) as f32;
         let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
         self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);
@@ -246,7 +273,12 @@ impl<'a> Problem<'a> {
         }
         let pixel_iou = cull::pixel_iou(self.raster.coverage(), &self.mask.data);
         self.timings.optimise_ms = self.timings.render_ms + self.timings.losses_ms + self.timings.backward_ms;
-        let glyphs = self.glyphs.iter().zip(self.outlines).map(|(g, outline)| PlacedGlyph { text: g.text.clone(), outline }).collect();
+        let glyphs = self
+            .glyphs
+            .iter()
+            .zip(self.outlines)
+            .map(|(g, outline)| PlacedGlyph { text: g.text.clone(), outline })
+            .collect();
         let mut c = Candidate {
             seed: self.seed,
             canvas: self.mask.size,
