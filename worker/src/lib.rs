@@ -22,3 +22,7 @@ pub mod mask;
 pub mod optim;
 pub mod render;
 pub mod text;
+
+/// The worker process loop (lease, heartbeat, run, report); off in a lean engine build.
+#[cfg(feature = "service")]
+pub mod service;
