@@ -3,4 +3,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deploy/setup.sh
+# The end-to-end tests start the real binaries: build them first.
+cargo build --workspace --bins --locked
 cargo test --workspace --locked "$@"
