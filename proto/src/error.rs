@@ -78,11 +78,9 @@ impl ErrorCode {
     pub fn status(self) -> u16 {
         use ErrorCode::*;
         match self {
-            InvalidJson | InvalidMultipart | InvalidQuery | InvalidId | InvalidCursor
-            | MaskMissing => 400,
-            InvalidField | WordEmpty | WordTooLong | UncoveredCharacter | InvalidWord
-            | UnknownShape | UnknownFont | MaskEmpty | MaskTooSmall | MaskTooLarge
-            | MaskNotImage => 422,
+            InvalidJson | InvalidMultipart | InvalidQuery | InvalidId | InvalidCursor | MaskMissing => 400,
+            InvalidField | WordEmpty | WordTooLong | UncoveredCharacter | InvalidWord | UnknownShape | UnknownFont
+            | MaskEmpty | MaskTooSmall | MaskTooLarge | MaskNotImage => 422,
             Unauthorized => 401,
             Forbidden => 403,
             NotFound => 404,

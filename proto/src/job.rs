@@ -234,8 +234,18 @@ pub struct JobList {
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum JobEvent {
-    State { state: JobState, #[serde(default)] message: Option<String> },
-    Progress { progress: Progress },
-    Candidate { candidate: CandidateView },
-    Result { result: ResultView },
+    State {
+        state: JobState,
+        #[serde(default)]
+        message: Option<String>,
+    },
+    Progress {
+        progress: Progress,
+    },
+    Candidate {
+        candidate: CandidateView,
+    },
+    Result {
+        result: ResultView,
+    },
 }

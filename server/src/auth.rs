@@ -27,10 +27,7 @@ impl Caller {
         if roles.contains(&self.0.role) {
             Ok(&self.0)
         } else {
-            Err(ApiError::new(
-                ErrorCode::Forbidden,
-                format!("A {} key may not do this.", self.0.role.as_str()),
-            ))
+            Err(ApiError::new(ErrorCode::Forbidden, format!("A {} key may not do this.", self.0.role.as_str())))
         }
     }
 }

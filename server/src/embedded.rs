@@ -10,7 +10,12 @@ use tokio::task::JoinHandle;
 use crate::SharedApp;
 use crate::store::users::Role;
 
-pub async fn start(app: &SharedApp, addr: SocketAddr, slots: u32, stop: watch::Receiver<bool>) -> anyhow::Result<JoinHandle<()>> {
+pub async fn start(
+    app: &SharedApp,
+    addr: SocketAddr,
+    slots: u32,
+    stop: watch::Receiver<bool>,
+) -> anyhow::Result<JoinHandle<()>> {
     let key = app.store.rotate_key("embedded-workers", Role::Worker).await?;
     let cfg = mst::service::WorkerConfig {
         server: format!("http://{addr}"),

@@ -122,7 +122,10 @@ impl Engine {
                     let some: Vec<&str> = font_names().iter().take(6).map(String::as_str).collect();
                     return Err(ApiError::new(
                         ErrorCode::UnknownFont,
-                        format!("No installed font is named '{name}'; see /v1/fonts (for example: {}).", some.join(", ")),
+                        format!(
+                            "No installed font is named '{name}'; see /v1/fonts (for example: {}).",
+                            some.join(", ")
+                        ),
                     ));
                 }
                 FontRequest::Named(name.to_string())
@@ -164,7 +167,9 @@ impl Engine {
     pub fn shapes(&self) -> Vec<(String, Vec<String>, Option<String>)> {
         shapes::all()
             .iter()
-            .map(|s| (s.name.to_string(), s.synonyms.iter().map(|x| x.to_string()).collect(), Some(s.emoji.to_string())))
+            .map(|s| {
+                (s.name.to_string(), s.synonyms.iter().map(|x| x.to_string()).collect(), Some(s.emoji.to_string()))
+            })
             .collect()
     }
 

@@ -70,15 +70,25 @@ impl Metrics {
         for (name, help, v) in counters {
             let _ = write!(s, "# HELP {name} {help}\n# TYPE {name} counter\n{name} {}\n", v.load(Relaxed));
         }
-        s.push_str("# HELP mst_job_duration_seconds Submit to terminal state.\n# TYPE mst_job_duration_seconds histogram\n");
+        s.push_str(
+            "# HELP mst_job_duration_seconds Submit to terminal state.\n# TYPE mst_job_duration_seconds histogram\n",
+        );
         for (i, state) in ["succeeded", "failed", "cancelled"].iter().enumerate() {
             let h = &self.latency[i];
             for (j, b) in BUCKETS.iter().enumerate() {
-                let _ = writeln!(s, "mst_job_duration_seconds_bucket{{state=\"{state}\",le=\"{b}\"}} {}", h.buckets[j].load(Relaxed));
+                let _ = writeln!(
+                    s,
+                    "mst_job_duration_seconds_bucket{{state=\"{state}\",le=\"{b}\"}} {}",
+                    h.buckets[j].load(Relaxed)
+                );
             }
             let n = h.count.load(Relaxed);
             let _ = writeln!(s, "mst_job_duration_seconds_bucket{{state=\"{state}\",le=\"+Inf\"}} {n}");
-            let _ = writeln!(s, "mst_job_duration_seconds_sum{{state=\"{state}\"}} {}", h.sum_ms.load(Relaxed) as f64 / 1000.0);
+            let _ = writeln!(
+                s,
+                "mst_job_duration_seconds_sum{{state=\"{state}\"}} {}",
+                h.sum_ms.load(Relaxed) as f64 / 1000.0
+            );
             let _ = writeln!(s, "mst_job_duration_seconds_count{{state=\"{state}\"}} {n}");
         }
         s

@@ -36,7 +36,8 @@ fn free_port() -> u16 {
 
 fn temp_dir() -> PathBuf {
     static N: AtomicU32 = AtomicU32::new(0);
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
+    let nanos =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
     let d = std::env::temp_dir().join(format!(
         "mst-e2e-{}-{}-{nanos}",
         std::process::id(),
@@ -73,12 +74,16 @@ impl Server {
         let addr: SocketAddr = format!("127.0.0.1:{}", free_port()).parse().unwrap();
         let mut s = Server { child: None, addr, data: temp_dir(), admin_key: String::new(), opts };
         s.spawn();
-        s.admin_key = std::fs::read_to_string(s.data.join("admin.key")).expect("admin.key written at first start").trim().to_string();
+        s.admin_key = std::fs::read_to_string(s.data.join("admin.key"))
+            .expect("admin.key written at first start")
+            .trim()
+            .to_string();
         s
     }
 
     fn spawn(&mut self) {
-        let log = std::fs::OpenOptions::new().create(true).append(true).open(self.data.join("server.log")).expect("log");
+        let log =
+            std::fs::OpenOptions::new().create(true).append(true).open(self.data.join("server.log")).expect("log");
         let child = Command::new(bin("mst-server"))
             .arg("--bind")
             .arg(self.addr.to_string())
@@ -151,7 +156,11 @@ impl Server {
 
     /// Creates a user (or worker) and returns its key.
     pub fn create_user(&self, name: &str, role: &str) -> String {
-        let r = self.post_json("/v1/admin/users", &self.admin_key.clone(), &serde_json::json!({ "name": name, "role": role }));
+        let r = self.post_json(
+            "/v1/admin/users",
+            &self.admin_key.clone(),
+            &serde_json::json!({ "name": name, "role": role }),
+        );
         assert_eq!(r.status, 201, "create user: {}", r.text());
         r.json()["key"].as_str().unwrap().to_string()
     }

@@ -58,9 +58,10 @@ fn shark_succeeds_and_downloads_are_valid() {
 
     // The event log tells the whole story, in order.
     let ev = server.call("GET", &format!("/v1/jobs/{id}/events"), Some(&key), &[], b"").text();
-    let order: Vec<&str> = ["\"queued\"", "\"global\"", "event: candidate", "\"culling\"", "event: result", "\"succeeded\""]
-        .into_iter()
-        .collect();
+    let order: Vec<&str> =
+        ["\"queued\"", "\"global\"", "event: candidate", "\"culling\"", "event: result", "\"succeeded\""]
+            .into_iter()
+            .collect();
     let mut at = 0;
     for needle in order {
         let p = ev[at..].find(needle).unwrap_or_else(|| panic!("{needle} missing (in order) from events:\n{ev}"));
@@ -77,7 +78,8 @@ fn uploaded_mask_job_succeeds() {
     let key = server.create_user("alice", "user");
     let png = ellipse_png(256);
     let spec = json!({ "word": "FISH", "candidates": 2, "top": 1, "iterations": 30 }).to_string();
-    let (ct, body) = multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some("m.png"), "image/png", &png)]);
+    let (ct, body) =
+        multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some("m.png"), "image/png", &png)]);
     let r = server.call("POST", "/v1/jobs", Some(&key), &[("Content-Type", &ct)], &body);
     assert_eq!(r.status, 201, "{}", r.text());
     let id = r.json()["id"].as_str().unwrap().to_string();
@@ -161,7 +163,8 @@ fn cancel_mid_run_stops_the_work() {
     assert!(tasks.iter().all(|t| t["state"] == "cancelled"), "no task left queued or running: {tasks:?}");
     // The worker learns on its next heartbeat and is free again: a new small job runs at once.
     let t0 = std::time::Instant::now();
-    let small = server.submit(&key, &json!({ "word": "AB", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }));
+    let small =
+        server.submit(&key, &json!({ "word": "AB", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }));
     let sid = small["id"].as_str().unwrap();
     let v = server.wait_state(sid, &key, &["succeeded", "failed"], 60.0);
     assert_eq!(v["state"], "succeeded");
@@ -242,7 +245,13 @@ fn catalogue_openapi_health_and_metrics() {
     assert_eq!(server.get("/healthz", None).unwrap().status, 200);
     assert_eq!(server.get("/readyz", None).unwrap().status, 200);
     let m = server.get("/metrics", None).unwrap().text();
-    for name in ["mst_queue_depth{kind=\"global\"}", "mst_tasks_leased_total", "mst_tasks_completed_total", "mst_tasks_failed_total", "mst_job_duration_seconds_bucket"] {
+    for name in [
+        "mst_queue_depth{kind=\"global\"}",
+        "mst_tasks_leased_total",
+        "mst_tasks_completed_total",
+        "mst_tasks_failed_total",
+        "mst_job_duration_seconds_bucket",
+    ] {
         assert!(m.contains(name), "{name} missing from /metrics:\n{m}");
     }
 }

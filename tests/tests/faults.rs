@@ -23,11 +23,13 @@ fn worker_killed_mid_task_the_job_still_succeeds() {
     let wkey = server.create_user("w", "worker");
     let key = server.create_user("alice", "user");
     let mut a = Worker::start(&server, &wkey, 1, "a");
-    let id = server.submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 2, "top": 1, "iterations": 2000 }))
-        ["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let id =
+        server
+            .submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 2, "top": 1, "iterations": 2000 }))
+            ["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
     wait_for(60.0, "worker a to be running a task", || running(&server, &id, &key).then_some(()));
     let victim: Value = server.tasks(&id).into_iter().find(|t| t["state"] == "leased").expect("a leased task");
     a.kill9();
@@ -49,11 +51,13 @@ fn server_killed_mid_job_and_restarted_the_job_succeeds() {
     let wkey = server.create_user("w", "worker");
     let key = server.create_user("alice", "user");
     let _w = Worker::start(&server, &wkey, 1, "w");
-    let id = server.submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 3, "top": 1, "iterations": 1500 }))
-        ["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let id =
+        server
+            .submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 3, "top": 1, "iterations": 1500 }))
+            ["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
     wait_for(90.0, "one candidate done and another running", || {
         let v = server.job(&id, &key);
         (v["progress"]["global"]["done"].as_u64() >= Some(1) && v["progress"]["global"]["running"].as_u64() >= Some(1))
@@ -74,11 +78,13 @@ fn worker_sigterm_hands_back_its_lease() {
     let wkey = server.create_user("w", "worker");
     let key = server.create_user("alice", "user");
     let mut w = Worker::start(&server, &wkey, 1, "w");
-    let id = server.submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 1, "top": 1, "iterations": 2000 }))
-        ["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let id =
+        server
+            .submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 1, "top": 1, "iterations": 2000 }))
+            ["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
     wait_for(60.0, "a running task", || running(&server, &id, &key).then_some(()));
     let t0 = std::time::Instant::now();
     assert!(w.terminate(15), "the worker exits 0 on SIGTERM");
@@ -93,8 +99,8 @@ fn a_stale_lease_cannot_complete_a_task() {
     let server = Server::start(ServerOpts { lease_ttl_ms: 60_000, ..ServerOpts::default() });
     let wkey = server.create_user("w", "worker");
     let key = server.create_user("alice", "user");
-    let id = server.submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }))
-        ["id"]
+    let id = server
+        .submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }))["id"]
         .as_str()
         .unwrap()
         .to_string();
@@ -106,7 +112,8 @@ fn a_stale_lease_cannot_complete_a_task() {
         json!({ "lease_id": lease_id, "candidate": { "seed": 0 },
                 "summary": { "seed": 0, "hull_iou": 0.5, "score": 0.5 } })
     };
-    let hb = server.post_json(&format!("/v1/worker/tasks/{task}/heartbeat"), &wkey, &json!({ "lease_id": "0000" })).json();
+    let hb =
+        server.post_json(&format!("/v1/worker/tasks/{task}/heartbeat"), &wkey, &json!({ "lease_id": "0000" })).json();
     assert_eq!(hb["directive"], "stop");
     assert_eq!(hb["reason"], "lease_lost");
     let r = server.post_json(&format!("/v1/worker/tasks/{task}/complete"), &wkey, &result("0000"));

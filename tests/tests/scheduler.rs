@@ -29,11 +29,13 @@ fn global_then_cull_then_local_then_ranked_results() {
     let server = Server::start(ServerOpts { extra: vec!["--force-local-tasks".into()], ..ServerOpts::default() });
     let w = server.create_user("w", "worker");
     let alice = server.create_user("alice", "user");
-    let id = server.submit(&alice, &json!({ "word": "SHARK", "shape": "shark", "candidates": 4, "top": 2, "iterations": 10 }))
-        ["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let id =
+        server
+            .submit(&alice, &json!({ "word": "SHARK", "shape": "shark", "candidates": 4, "top": 2, "iterations": 10 }))
+            ["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
     // Global IoUs by seed: 0.1, 0.9, 0.5, 0.7 → culling keeps seeds 1 and 3.
     let hull = [0.1, 0.9, 0.5, 0.7];
     for _ in 0..4 {
@@ -77,7 +79,8 @@ fn leasing_is_fair_across_users_and_finishes_started_jobs_first() {
     let bob = server.create_user("bob", "user");
     // Alice floods the queue first; Bob's one job must not wait behind all of it.
     let spec = json!({ "word": "SHARK", "shape": "shark", "candidates": 2, "top": 1, "iterations": 10 });
-    let alice_jobs: Vec<String> = (0..5).map(|_| server.submit(&alice, &spec)["id"].as_str().unwrap().to_string()).collect();
+    let alice_jobs: Vec<String> =
+        (0..5).map(|_| server.submit(&alice, &spec)["id"].as_str().unwrap().to_string()).collect();
     let bob_job = server.submit(&bob, &spec)["id"].as_str().unwrap().to_string();
     let mut owners = vec![];
     let mut held = vec![];
@@ -93,5 +96,9 @@ fn leasing_is_fair_across_users_and_finishes_started_jobs_first() {
         complete(&server, &w, t, 0.5, 0.5);
     }
     let t = lease(&server, &w, &["global", "local"]).unwrap();
-    assert_eq!((t["kind"].as_str(), t["job_id"].as_str()), (Some("local"), Some(alice_jobs[0].as_str())), "local first: {t}");
+    assert_eq!(
+        (t["kind"].as_str(), t["job_id"].as_str()),
+        (Some("local"), Some(alice_jobs[0].as_str())),
+        "local first: {t}"
+    );
 }

@@ -32,7 +32,11 @@ pub struct CreatedUser {
 /// Create a user with an API key (admin only).
 #[utoipa::path(post, path = "/v1/admin/users", tag = "admin", request_body = NewUser,
     responses((status = 201, body = CreatedUser), (status = 409, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
-pub async fn create_user(State(app): State<SharedApp>, caller: Caller, req: Request) -> Result<(StatusCode, Json<CreatedUser>), ApiError> {
+pub async fn create_user(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    req: Request,
+) -> Result<(StatusCode, Json<CreatedUser>), ApiError> {
     caller.require(&[Role::Admin])?;
     let body: NewUser = json_body(req, app.cfg.max_json).await?;
     if body.name.is_empty()
@@ -43,13 +47,19 @@ pub async fn create_user(State(app): State<SharedApp>, caller: Caller, req: Requ
     }
     let role = Role::parse(&body.role).ok_or_else(|| ApiError::field("'role' must be user, admin or worker."))?;
     match app.store.create_user(&body.name, role).await? {
-        Some((u, key)) => Ok((StatusCode::CREATED, Json(CreatedUser { id: u.id, name: u.name, role: role.as_str().into(), key }))),
+        Some((u, key)) => {
+            Ok((StatusCode::CREATED, Json(CreatedUser { id: u.id, name: u.name, role: role.as_str().into(), key })))
+        }
         None => Err(ApiError::new(ErrorCode::NameTaken, "A user with that name exists already.")),
     }
 }
 
 /// Every task of a job, with attempts and accepted completions (admin only).
-pub async fn job_tasks(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Json<serde_json::Value>, ApiError> {
+pub async fn job_tasks(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<serde_json::Value>, ApiError> {
     caller.require(&[Role::Admin])?;
     let id = job_id(&id)?;
     if app.store.job_spec(id).await?.is_none() {

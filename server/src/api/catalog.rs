@@ -26,7 +26,9 @@ pub async fn shapes(State(app): State<SharedApp>) -> Json<ShapeList> {
 pub async fn thumbnail(State(app): State<SharedApp>, Path(file): Path<String>) -> Result<Response, ApiError> {
     let name = file
         .strip_suffix(".png")
-        .filter(|n| !n.is_empty() && n.len() <= 64 && n.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-'))
+        .filter(|n| {
+            !n.is_empty() && n.len() <= 64 && n.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+        })
         .ok_or_else(|| ApiError::new(ErrorCode::NotFound, "Thumbnails are named NAME.png."))?
         .to_string();
     let engine = app.engine.clone();

@@ -72,20 +72,26 @@ async fn render(app: &SharedApp, task: &str, fmt: Format, name: String) -> Resul
 }
 
 /// A ranked result: `/v1/jobs/{id}/results/{rank}.{svg|png|json}`.
-pub async fn result(State(app): State<SharedApp>, caller: Caller, Path((id, file)): Path<(String, String)>) -> Result<Response, ApiError> {
+pub async fn result(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path((id, file)): Path<(String, String)>,
+) -> Result<Response, ApiError> {
     let id = job_id(&id)?;
     owned(&app, &caller, id).await?;
     let (rank, fmt) = parse_file(&file)?;
-    let task = app
-        .store
-        .result_task(id, rank)
-        .await?
-        .ok_or_else(|| ApiError::new(ErrorCode::NotReady, "No result of that rank (yet): results appear when the job succeeds."))?;
+    let task = app.store.result_task(id, rank).await?.ok_or_else(|| {
+        ApiError::new(ErrorCode::NotReady, "No result of that rank (yet): results appear when the job succeeds.")
+    })?;
     render(&app, &task, fmt, format!("{id}-result-{rank}")).await
 }
 
 /// A global candidate by seed: `/v1/jobs/{id}/candidates/{seed}.{svg|png|json}`.
-pub async fn candidate(State(app): State<SharedApp>, caller: Caller, Path((id, file)): Path<(String, String)>) -> Result<Response, ApiError> {
+pub async fn candidate(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path((id, file)): Path<(String, String)>,
+) -> Result<Response, ApiError> {
     let id = job_id(&id)?;
     owned(&app, &caller, id).await?;
     let (seed, fmt) = parse_file(&file)?;

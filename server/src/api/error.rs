@@ -72,7 +72,10 @@ pub fn require_json(headers: &axum::http::HeaderMap) -> Result<(), ApiError> {
 }
 
 /// Reads and parses a JSON request body with the configured limit.
-pub async fn json_body<T: serde::de::DeserializeOwned>(req: axum::extract::Request, limit: usize) -> Result<T, ApiError> {
+pub async fn json_body<T: serde::de::DeserializeOwned>(
+    req: axum::extract::Request,
+    limit: usize,
+) -> Result<T, ApiError> {
     require_json(req.headers())?;
     let bytes = read_body(req.into_body(), limit).await?;
     parse_json(&bytes)

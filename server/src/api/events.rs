@@ -2,8 +2,8 @@
 //! arrives, results. Stored events carry their sequence number as the SSE id, so a
 //! client reconnecting with `Last-Event-ID` resumes exactly; progress is sampled.
 
-use std::convert::Infallible;
 use std::collections::VecDeque;
+use std::convert::Infallible;
 use std::time::Duration;
 
 use axum::extract::{Path, State};
@@ -40,11 +40,8 @@ pub async fn stream(
     if app.store.job_view(&id, owner).await?.is_none() {
         return Err(ApiError::not_found("job"));
     }
-    let seq = headers
-        .get("last-event-id")
-        .and_then(|v| v.to_str().ok())
-        .and_then(|s| s.parse::<i64>().ok())
-        .unwrap_or(0);
+    let seq =
+        headers.get("last-event-id").and_then(|v| v.to_str().ok()).and_then(|s| s.parse::<i64>().ok()).unwrap_or(0);
     let cursor = Cursor { app, id, seq, progress: None, pending: VecDeque::new(), finished: false };
     let s = futures_util::stream::unfold(cursor, |mut c| async move {
         loop {

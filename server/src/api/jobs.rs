@@ -28,7 +28,11 @@ const CALLERS: &[Role] = &[Role::User, Role::Admin];
     responses((status = 201, body = JobView), (status = 200, body = JobView), (status = 400, body = mst_proto::ErrorBody),
         (status = 413, body = mst_proto::ErrorBody), (status = 422, body = mst_proto::ErrorBody), (status = 429, body = mst_proto::ErrorBody)),
     security(("bearer" = [])))]
-pub async fn submit(State(app): State<SharedApp>, caller: Caller, req: Request) -> Result<(StatusCode, Json<JobView>), ApiError> {
+pub async fn submit(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    req: Request,
+) -> Result<(StatusCode, Json<JobView>), ApiError> {
     let user = caller.require(CALLERS)?.clone();
     let idem_key = idempotency_key(req.headers())?;
     let ct = req.headers().get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("").to_ascii_lowercase();
@@ -262,7 +266,11 @@ fn write_upload(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
 /// Get one of your jobs.
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = String, Path)),
     responses((status = 200, body = JobView), (status = 404, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
-pub async fn get(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Json<JobView>, ApiError> {
+pub async fn get(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<JobView>, ApiError> {
     let user = caller.require(CALLERS)?;
     let id = job_id(&id)?;
     let owner = if user.role == Role::Admin { None } else { Some(user.id.as_str()) };
@@ -290,11 +298,16 @@ pub async fn list(
     params: Result<Query<ListParams>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Json<JobList>, ApiError> {
     let user = caller.require(CALLERS)?;
-    let Query(p) = params.map_err(|e| ApiError::new(ErrorCode::InvalidQuery, format!("The query string is not valid: {}.", e.body_text())))?;
+    let Query(p) = params.map_err(|e| {
+        ApiError::new(ErrorCode::InvalidQuery, format!("The query string is not valid: {}.", e.body_text()))
+    })?;
     let state = match p.state.as_deref() {
         None => None,
         Some(s) => Some(JobState::parse(s).ok_or_else(|| {
-            ApiError::new(ErrorCode::InvalidQuery, "'state' must be one of queued, global, culling, local, succeeded, failed, cancelled.")
+            ApiError::new(
+                ErrorCode::InvalidQuery,
+                "'state' must be one of queued, global, culling, local, succeeded, failed, cancelled.",
+            )
         })?),
     };
     if let Some(c) = &p.cursor {
@@ -317,7 +330,11 @@ pub async fn list(
 #[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs", params(("id" = String, Path)),
     responses((status = 200, body = JobView), (status = 404, body = mst_proto::ErrorBody), (status = 409, body = mst_proto::ErrorBody)),
     security(("bearer" = [])))]
-pub async fn cancel(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Json<JobView>, ApiError> {
+pub async fn cancel(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<JobView>, ApiError> {
     let user = caller.require(CALLERS)?;
     let id = job_id(&id)?;
     match app.store.cancel(id, &user.id).await? {
@@ -328,7 +345,10 @@ pub async fn cancel(State(app): State<SharedApp>, caller: Caller, Path(id): Path
         (Cancelled::NotFound, _) => return Err(ApiError::not_found("job")),
         (Cancelled::AlreadyFinished(JobState::Cancelled), _) => {}
         (Cancelled::AlreadyFinished(s), _) => {
-            return Err(ApiError::new(ErrorCode::JobFinished, format!("The job already {}; there is nothing to cancel.", s.as_str())));
+            return Err(ApiError::new(
+                ErrorCode::JobFinished,
+                format!("The job already {}; there is nothing to cancel.", s.as_str()),
+            ));
         }
     }
     let view = app.store.job_view(id, Some(&user.id)).await?.ok_or_else(|| ApiError::not_found("job"))?;

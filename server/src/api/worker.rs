@@ -9,7 +9,10 @@ use axum::body::Body;
 use axum::extract::{Path, Request, State};
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
-use mst_proto::{Ack, Directive, ErrorCode, Heartbeat, HeartbeatReply, Lease, LeaseRequest, LeaseResponse, PROTOCOL_VERSION, Release, TaskFailure, TaskResult};
+use mst_proto::{
+    Ack, Directive, ErrorCode, Heartbeat, HeartbeatReply, Lease, LeaseRequest, LeaseResponse, PROTOCOL_VERSION,
+    Release, TaskFailure, TaskResult,
+};
 
 use super::error::{ApiError, json_body};
 use super::job_id;
@@ -25,11 +28,18 @@ const MAX_WAIT: Duration = Duration::from_secs(20);
 /// Lease one task this worker can run; waits up to `wait_ms` for one.
 #[utoipa::path(post, path = "/v1/worker/lease", tag = "worker", request_body = LeaseRequest,
     responses((status = 200, body = LeaseResponse)), security(("bearer" = [])))]
-pub async fn lease(State(app): State<SharedApp>, caller: Caller, req: Request) -> Result<Json<LeaseResponse>, ApiError> {
+pub async fn lease(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    req: Request,
+) -> Result<Json<LeaseResponse>, ApiError> {
     caller.require(WORKERS)?;
     let body: LeaseRequest = json_body(req, app.cfg.max_json).await?;
     if body.protocol != PROTOCOL_VERSION {
-        return Err(ApiError::field(format!("This server speaks worker protocol {PROTOCOL_VERSION}, not {}.", body.protocol)));
+        return Err(ApiError::field(format!(
+            "This server speaks worker protocol {PROTOCOL_VERSION}, not {}.",
+            body.protocol
+        )));
     }
     if body.worker.len() > 200 {
         return Err(ApiError::field("'worker' must be at most 200 characters."));
@@ -127,8 +137,12 @@ fn ack(app: &SharedApp, under: Under, count: impl FnOnce() -> u64) -> Result<Res
         }
         Under::Cancelled | Under::Stale => {
             app.metrics.stale_results.fetch_add(1, Relaxed);
-            let why = if under == Under::Cancelled { "the job was cancelled" } else { "the lease expired or was re-issued" };
-            Err(ApiError::new(ErrorCode::StaleLease, format!("That lease is no longer current ({why}); the call was ignored.")))
+            let why =
+                if under == Under::Cancelled { "the job was cancelled" } else { "the lease expired or was re-issued" };
+            Err(ApiError::new(
+                ErrorCode::StaleLease,
+                format!("That lease is no longer current ({why}); the call was ignored."),
+            ))
         }
     }
 }
@@ -137,7 +151,8 @@ fn ack(app: &SharedApp, under: Under, count: impl FnOnce() -> u64) -> Result<Res
 pub async fn mask(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Response, ApiError> {
     caller.require(WORKERS)?;
     let id = job_id(&id)?;
-    let bytes = std::fs::read(app.cfg.data.join("uploads").join(id)).map_err(|_| ApiError::not_found("uploaded mask"))?;
+    let bytes =
+        std::fs::read(app.cfg.data.join("uploads").join(id)).map_err(|_| ApiError::not_found("uploaded mask"))?;
     Ok(Response::builder()
         .header(header::CONTENT_TYPE, "application/octet-stream")
         .body(Body::from(bytes))

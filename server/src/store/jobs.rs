@@ -1,8 +1,8 @@
 //! Jobs: views, listing, cancel (submission is in [`super::submit`]).
 
 use mst_proto::{
-    CandidateSummary, CandidateView, Counts, ErrorCode, ErrorDetail, JobEvent, JobSpec, JobState, JobView,
-    Links, LocalStatus, Progress, ResultView,
+    CandidateSummary, CandidateView, Counts, ErrorCode, ErrorDetail, JobEvent, JobSpec, JobState, JobView, Links,
+    LocalStatus, Progress, ResultView,
 };
 use sqlx::Row;
 use sqlx::sqlite::SqliteRow;
@@ -161,94 +161,95 @@ impl Store {
 
     async fn view_of(&self, row: &SqliteRow) -> sqlx::Result<JobView> {
         let id: String = row.get("id");
-        let tasks: Vec<TaskBrief> = sqlx::query(concat!("SELECT ", task_cols!(), " FROM tasks t WHERE t.job_id = $1 AND t.state <> 'queued'"))
-            .bind(&id)
-            .fetch_all(&self.read)
-            .await?
-            .iter()
-            .filter_map(brief_of)
-            .collect();
+        let tasks: Vec<TaskBrief> =
+            sqlx::query(concat!("SELECT ", task_cols!(), " FROM tasks t WHERE t.job_id = $1 AND t.state <> 'queued'"))
+                .bind(&id)
+                .fetch_all(&self.read)
+                .await?
+                .iter()
+                .filter_map(brief_of)
+                .collect();
         Ok(view_from(row, tasks))
     }
 }
 
 /// Assembles the client's view from the job row and its task briefs.
 fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> JobView {
-        let id: String = row.get("id");
-        let state = JobState::parse(row.get("state")).unwrap_or(JobState::Failed);
-        let local = parse_local(row.get("local_status"));
-        let k = row.get::<i64, _>("candidates") as u32;
-        let top = row.get::<i64, _>("top_n") as u32;
+    let id: String = row.get("id");
+    let state = JobState::parse(row.get("state")).unwrap_or(JobState::Failed);
+    let local = parse_local(row.get("local_status"));
+    let k = row.get::<i64, _>("candidates") as u32;
+    let top = row.get::<i64, _>("top_n") as u32;
 
-        // Only non-queued tasks are read: the queued ones are the rest of the totals.
-        let mut progress = Progress::default();
-        progress.global.total = k;
-        progress.local.total = row.get::<i64, _>("local_tasks") as u32;
-        let mut units = 0.0f64;
-        for t in &tasks {
-            let c: &mut Counts = if t.kind == "local" { &mut progress.local } else { &mut progress.global };
-            match t.state.as_str() {
-                "queued" => {}
-                "leased" => {
-                    c.running += 1;
-                    if t.total > 0 {
-                        units += (t.iter as f64 / t.total as f64).min(1.0);
-                    }
-                }
-                "done" => {
-                    c.done += 1;
-                    units += 1.0
-                }
-                _ => {
-                    c.failed += 1;
-                    units += 1.0
+    // Only non-queued tasks are read: the queued ones are the rest of the totals.
+    let mut progress = Progress::default();
+    progress.global.total = k;
+    progress.local.total = row.get::<i64, _>("local_tasks") as u32;
+    let mut units = 0.0f64;
+    for t in &tasks {
+        let c: &mut Counts = if t.kind == "local" { &mut progress.local } else { &mut progress.global };
+        match t.state.as_str() {
+            "queued" => {}
+            "leased" => {
+                c.running += 1;
+                if t.total > 0 {
+                    units += (t.iter as f64 / t.total as f64).min(1.0);
                 }
             }
+            "done" => {
+                c.done += 1;
+                units += 1.0
+            }
+            _ => {
+                c.failed += 1;
+                units += 1.0
+            }
         }
-        for c in [&mut progress.global, &mut progress.local] {
-            c.queued = c.total.saturating_sub(c.running + c.done + c.failed);
-        }
-        let expected = k + if matches!(local, LocalStatus::Pending | LocalStatus::Done) { top.min(k) } else { 0 };
-        progress.fraction = if state == JobState::Succeeded { 1.0 } else { (units / expected.max(1) as f64).min(1.0) as f32 };
+    }
+    for c in [&mut progress.global, &mut progress.local] {
+        c.queued = c.total.saturating_sub(c.running + c.done + c.failed);
+    }
+    let expected = k + if matches!(local, LocalStatus::Pending | LocalStatus::Done) { top.min(k) } else { 0 };
+    progress.fraction =
+        if state == JobState::Succeeded { 1.0 } else { (units / expected.max(1) as f64).min(1.0) as f32 };
 
-        let mut globals: Vec<CandidateSummary> =
-            tasks.iter().filter(|t| t.kind == "global").filter_map(|t| t.summary.clone()).collect();
-        globals.sort_by_key(|s| s.seed);
-        let mut results = Vec::new();
-        if state == JobState::Succeeded {
-            let level: String = row.get::<Option<String>, _>("results_level").unwrap_or_else(|| "global".into());
-            let mut ranked: Vec<CandidateSummary> =
-                tasks.iter().filter(|t| t.kind == level).filter_map(|t| t.summary.clone()).collect();
-            ranked.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.seed.cmp(&b.seed)));
-            ranked.truncate(top as usize);
-            results = ranked.into_iter().enumerate().map(|(i, s)| result_view(&id, i as u32 + 1, &level, s)).collect();
-        }
-        let error = row.get::<Option<String>, _>("error_code").map(|code| ErrorDetail {
-            code: serde_json::from_value(serde_json::Value::String(code)).unwrap_or(ErrorCode::Internal),
-            message: row.get::<Option<String>, _>("error_message").unwrap_or_default(),
-        });
-        JobView {
-            state,
-            word: row.get("word"),
-            mask: row.get("mask"),
-            candidates: k,
-            top,
-            local,
-            progress,
-            results,
-            global_candidates: globals.into_iter().map(|s| candidate_view(&id, s)).collect(),
-            error,
-            created_at: row.get("created_at"),
-            updated_at: row.get("updated_at"),
-            finished_at: row.get("finished_at"),
-            mask_url: format!("/v1/jobs/{id}/mask.png"),
-            events_url: format!("/v1/jobs/{id}/events"),
-            id,
-        }
+    let mut globals: Vec<CandidateSummary> =
+        tasks.iter().filter(|t| t.kind == "global").filter_map(|t| t.summary.clone()).collect();
+    globals.sort_by_key(|s| s.seed);
+    let mut results = Vec::new();
+    if state == JobState::Succeeded {
+        let level: String = row.get::<Option<String>, _>("results_level").unwrap_or_else(|| "global".into());
+        let mut ranked: Vec<CandidateSummary> =
+            tasks.iter().filter(|t| t.kind == level).filter_map(|t| t.summary.clone()).collect();
+        ranked.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.seed.cmp(&b.seed)));
+        ranked.truncate(top as usize);
+        results = ranked.into_iter().enumerate().map(|(i, s)| result_view(&id, i as u32 + 1, &level, s)).collect();
+    }
+    let error = row.get::<Option<String>, _>("error_code").map(|code| ErrorDetail {
+        code: serde_json::from_value(serde_json::Value::String(code)).unwrap_or(ErrorCode::Internal),
+        message: row.get::<Option<String>, _>("error_message").unwrap_or_default(),
+    });
+    JobView {
+        state,
+        word: row.get("word"),
+        mask: row.get("mask"),
+        candidates: k,
+        top,
+        local,
+        progress,
+        results,
+        global_candidates: globals.into_iter().map(|s| candidate_view(&id, s)).collect(),
+        error,
+        created_at: row.get("created_at"),
+        updated_at: row.get("updated_at"),
+        finished_at: row.get("finished_at"),
+        mask_url: format!("/v1/jobs/{id}/mask.png"),
+        events_url: format!("/v1/jobs/{id}/events"),
+        id,
+    }
 }
 
 impl Store {
-
     /// One page of `user`'s jobs, newest first; `before` is the cursor (a job id).
     pub async fn list_jobs(
         &self,
@@ -323,9 +324,8 @@ impl Store {
 /// The K global task rows of a new job, in one statement.
 pub(super) async fn insert_tasks(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<()> {
     let k = job.spec.candidates as usize;
-    let mut sql = String::from(
-        "INSERT INTO tasks (id, job_id, user_id, kind, seed, state, created_at, updated_at) VALUES ",
-    );
+    let mut sql =
+        String::from("INSERT INTO tasks (id, job_id, user_id, kind, seed, state, created_at, updated_at) VALUES ");
     for i in 0..k {
         if i > 0 {
             sql.push_str(", ");

@@ -55,11 +55,8 @@ impl Store {
             .connect_with(opts.clone())
             .await?;
         sqlx::migrate!("./migrations").run(&write).await?;
-        let read = SqlitePoolOptions::new()
-            .max_connections(8)
-            .min_connections(2)
-            .connect_with(opts.read_only(true))
-            .await?;
+        let read =
+            SqlitePoolOptions::new().max_connections(8).min_connections(2).connect_with(opts.read_only(true)).await?;
         let (tx, rx) = tokio::sync::mpsc::channel(4096);
         let store = Store { write, read, submits: tx };
         tokio::spawn(submit::run(store.clone(), rx));
@@ -76,10 +73,7 @@ impl Store {
 
 /// Unix milliseconds.
 pub fn now_ms() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_millis() as i64)
-        .unwrap_or(0)
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_millis() as i64).unwrap_or(0)
 }
 
 /// Random lowercase hex of `bytes` bytes.
@@ -119,9 +113,7 @@ pub fn new_id(prefix: char) -> String {
 
 /// Whether `s` is shaped like an id [`new_id`] makes (so odd paths never reach SQL).
 pub fn is_id(prefix: char, s: &str) -> bool {
-    s.len() == 21
-        && s.starts_with(prefix)
-        && s[1..].bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    s.len() == 21 && s.starts_with(prefix) && s[1..].bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
 }
 
 /// Whether `s` is a task id: `JOB.gN` or `JOB.lN`.

@@ -8,7 +8,7 @@
 //! Leasing order: local work before global work (finish started jobs first), then the
 //! user served least recently (round-robin fairness), then that user's oldest job.
 
-use mst_proto::{CandidateSummary, ErrorCode, JobEvent, JobSpec, JobState, TaskKind, TaskPayload, MaskRef};
+use mst_proto::{CandidateSummary, ErrorCode, JobEvent, JobSpec, JobState, MaskRef, TaskKind, TaskPayload};
 use sqlx::Row;
 
 use super::jobs::{candidate_view, finish_job, result_view, set_state};
@@ -97,15 +97,14 @@ impl Store {
                 .bind(&user)
                 .execute(&mut *tx)
                 .await?;
-            let state: String = sqlx::query_scalar("SELECT state FROM jobs WHERE id = $1")
-                .bind(&job_id)
-                .fetch_one(&mut *tx)
-                .await?;
+            let state: String =
+                sqlx::query_scalar("SELECT state FROM jobs WHERE id = $1").bind(&job_id).fetch_one(&mut *tx).await?;
             if state == "queued" {
                 set_state(&mut tx, &job_id, JobState::Global).await?;
             }
             let spec_row = sqlx::query("SELECT spec FROM jobs WHERE id = $1").bind(&job_id).fetch_one(&mut *tx).await?;
-            let spec: JobSpec = serde_json::from_str(spec_row.get::<&str, _>("spec")).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
+            let spec: JobSpec =
+                serde_json::from_str(spec_row.get::<&str, _>("spec")).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
             let candidate = match row.get::<Option<String>, _>("source_task") {
                 Some(src) => {
                     let json: Option<String> = sqlx::query_scalar("SELECT result FROM tasks WHERE id = $1")
@@ -167,7 +166,9 @@ impl Store {
             .fetch_optional(&self.write)
             .await?;
         Ok(match row {
-            Some(r) if r.get::<&str, _>("state") == "cancelled" && r.get::<Option<&str>, _>("lease_id") == Some(lease) => {
+            Some(r)
+                if r.get::<&str, _>("state") == "cancelled" && r.get::<Option<&str>, _>("lease_id") == Some(lease) =>
+            {
                 Under::Cancelled
             }
             _ => Under::Stale,
@@ -215,13 +216,21 @@ impl Store {
     }
 
     /// A worker could not run the task: retry it (bounded) or fail it, then advance.
-    pub async fn fail(&self, task: &str, lease: &str, message: &str, retryable: bool, p: Policy) -> sqlx::Result<(Under, Effects)> {
+    pub async fn fail(
+        &self,
+        task: &str,
+        lease: &str,
+        message: &str,
+        retryable: bool,
+        p: Policy,
+    ) -> sqlx::Result<(Under, Effects)> {
         let mut tx = self.write.begin().await?;
-        let row = sqlx::query("SELECT job_id, attempts FROM tasks WHERE id = $1 AND lease_id = $2 AND state = 'leased'")
-            .bind(task)
-            .bind(lease)
-            .fetch_optional(&mut *tx)
-            .await?;
+        let row =
+            sqlx::query("SELECT job_id, attempts FROM tasks WHERE id = $1 AND lease_id = $2 AND state = 'leased'")
+                .bind(task)
+                .bind(lease)
+                .fetch_optional(&mut *tx)
+                .await?;
         let Some(row) = row else {
             drop(tx);
             return Ok((self.why_not(task, lease).await?, Effects::default()));
@@ -264,10 +273,11 @@ impl Store {
         let now = now_ms();
         let mut fx = Effects::default();
         // The common case, nothing expired, costs one indexed read and no write lock.
-        let any: Option<String> = sqlx::query_scalar("SELECT id FROM tasks WHERE state = 'leased' AND lease_deadline < $1 LIMIT 1")
-            .bind(now)
-            .fetch_optional(&self.read)
-            .await?;
+        let any: Option<String> =
+            sqlx::query_scalar("SELECT id FROM tasks WHERE state = 'leased' AND lease_deadline < $1 LIMIT 1")
+                .bind(now)
+                .fetch_optional(&self.read)
+                .await?;
         if any.is_none() {
             return Ok((0, fx));
         }
@@ -398,10 +408,11 @@ async fn advance(tx: &mut Tx<'_>, job: &str, p: Policy, fx: &mut Effects) -> sql
     let top: i64 = row.get("top_n");
     let local_status: String = row.get("local_status");
     let age = now_ms() - row.get::<i64, _>("created_at");
-    let open: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM tasks WHERE job_id = $1 AND state IN ('queued', 'leased')")
-        .bind(job)
-        .fetch_one(&mut **tx)
-        .await?;
+    let open: i64 =
+        sqlx::query_scalar("SELECT COUNT(*) FROM tasks WHERE job_id = $1 AND state IN ('queued', 'leased')")
+            .bind(job)
+            .fetch_one(&mut **tx)
+            .await?;
     if open > 0 {
         return Ok(());
     }
@@ -426,10 +437,8 @@ async fn advance(tx: &mut Tx<'_>, job: &str, p: Policy, fx: &mut Effects) -> sql
         .fetch_optional(&mut **tx)
         .await?
         .flatten();
-        let msg = format!(
-            "Every {level} task failed; the last error was: {}",
-            last.unwrap_or_else(|| "unknown".into())
-        );
+        let msg =
+            format!("Every {level} task failed; the last error was: {}", last.unwrap_or_else(|| "unknown".into()));
         finish_job(tx, job, &user, JobState::Failed, Some((ErrorCode::Internal, msg)), None).await?;
         fx.finished.push((JobState::Failed, age));
         return Ok(());
@@ -465,7 +474,10 @@ async fn advance(tx: &mut Tx<'_>, job: &str, p: Policy, fx: &mut Effects) -> sql
         if refine {
             // TODO(local level): see mst::service::LOCAL_AVAILABLE — until the engine has
             // `mst::local`, the culled global candidates are the results, said explicitly.
-            sqlx::query("UPDATE jobs SET local_status = 'unavailable' WHERE id = $1").bind(job).execute(&mut **tx).await?;
+            sqlx::query("UPDATE jobs SET local_status = 'unavailable' WHERE id = $1")
+                .bind(job)
+                .execute(&mut **tx)
+                .await?;
         }
     } else {
         sqlx::query("UPDATE jobs SET local_status = 'done' WHERE id = $1").bind(job).execute(&mut **tx).await?;

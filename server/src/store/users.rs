@@ -91,10 +91,8 @@ impl Store {
         }
         let key = new_key();
         let mut tx = self.write.begin().await?;
-        let id: String = sqlx::query_scalar("SELECT id FROM users WHERE name = $1")
-            .bind(name)
-            .fetch_one(&mut *tx)
-            .await?;
+        let id: String =
+            sqlx::query_scalar("SELECT id FROM users WHERE name = $1").bind(name).fetch_one(&mut *tx).await?;
         sqlx::query("DELETE FROM api_keys WHERE user_id = $1").bind(&id).execute(&mut *tx).await?;
         sqlx::query("INSERT INTO api_keys (key_hash, user_id, created_at) VALUES ($1, $2, $3)")
             .bind(hash_key(&key))
@@ -115,11 +113,7 @@ impl Store {
         .fetch_optional(&self.read)
         .await?;
         Ok(row.and_then(|r| {
-            Some(User {
-                id: r.get("id"),
-                name: r.get("name"),
-                role: Role::parse(r.get::<&str, _>("role"))?,
-            })
+            Some(User { id: r.get("id"), name: r.get("name"), role: Role::parse(r.get::<&str, _>("role"))? })
         }))
     }
 }

@@ -53,7 +53,12 @@ fn main() {
     let secs: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(5.0);
     let clients: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(64);
     let workers: u32 = std::env::var("MST_LOAD_WORKERS").ok().and_then(|s| s.parse().ok()).unwrap_or(2);
-    let server = Server::start(ServerOpts { embedded_workers: workers, max_inflight: 10_000_000, lease_ttl_ms: 30_000, ..ServerOpts::default() });
+    let server = Server::start(ServerOpts {
+        embedded_workers: workers,
+        max_inflight: 10_000_000,
+        lease_ttl_ms: 30_000,
+        ..ServerOpts::default()
+    });
     let users: Vec<String> = (0..8).map(|i| server.create_user(&format!("load{i}"), "user")).collect();
     let base = server.url();
     // A realistic job (default K = 16: 16 task rows per submit); workers stay busy on them.
@@ -135,13 +140,15 @@ async fn read_phase(
     let end = Instant::now() + Duration::from_secs_f64(secs);
     let mut set = tokio::task::JoinSet::new();
     for c in 0..clients {
-        let (http, base, users, ids, submit) = (http.clone(), base.to_string(), users.to_vec(), ids.clone(), submit.clone());
+        let (http, base, users, ids, submit) =
+            (http.clone(), base.to_string(), users.to_vec(), ids.clone(), submit.clone());
         set.spawn(async move {
             let mut lat = Vec::new();
             let mut x: u64 = 0x9E3779B97F4A7C15 ^ c as u64;
             while Instant::now() < end {
                 if let (Some((spec, phase)), true) = (&submit, c % 2 == 0) {
-                    let (status, _) = call(&http, "POST", &format!("{base}/v1/jobs"), &users[c % users.len()], Some(spec)).await;
+                    let (status, _) =
+                        call(&http, "POST", &format!("{base}/v1/jobs"), &users[c % users.len()], Some(spec)).await;
                     if status == 201 {
                         phase.submits.fetch_add(1, Ordering::Relaxed);
                     }

@@ -47,7 +47,13 @@ impl Api {
         Ok(Api { client, base, auth: format!("Bearer {key}") })
     }
 
-    async fn send(&self, method: &str, path: &str, body: Option<Vec<u8>>, timeout: Duration) -> Result<Bytes, CallError> {
+    async fn send(
+        &self,
+        method: &str,
+        path: &str,
+        body: Option<Vec<u8>>,
+        timeout: Duration,
+    ) -> Result<Bytes, CallError> {
         let mut req = hyper::Request::builder()
             .method(method)
             .uri(format!("{}{path}", self.base))
@@ -76,13 +82,23 @@ impl Api {
     }
 
     /// One POST of JSON, one JSON answer; no retries.
-    pub async fn post_once<B: Serialize, R: DeserializeOwned>(&self, path: &str, body: &B, timeout: Duration) -> Result<R, CallError> {
+    pub async fn post_once<B: Serialize, R: DeserializeOwned>(
+        &self,
+        path: &str,
+        body: &B,
+        timeout: Duration,
+    ) -> Result<R, CallError> {
         let bytes = self.send("POST", path, Some(serde_json::to_vec(body).unwrap_or_default()), timeout).await?;
         serde_json::from_slice(&bytes).map_err(|e| CallError::Transient(format!("bad answer: {e}")))
     }
 
     /// POST with retries on transient errors, for up to `budget` in total.
-    pub async fn post<B: Serialize, R: DeserializeOwned>(&self, path: &str, body: &B, budget: Duration) -> Result<R, CallError> {
+    pub async fn post<B: Serialize, R: DeserializeOwned>(
+        &self,
+        path: &str,
+        body: &B,
+        budget: Duration,
+    ) -> Result<R, CallError> {
         retry(budget, || self.post_once(path, body, Duration::from_secs(30))).await
     }
 

@@ -26,7 +26,10 @@ pub struct Outcome {
 pub enum Failure {
     /// The progress callback asked to stop (cancel, lease lost, shutdown).
     Stopped,
-    Error { message: String, retryable: bool },
+    Error {
+        message: String,
+        retryable: bool,
+    },
 }
 
 fn input(e: impl std::fmt::Display) -> Failure {
@@ -41,7 +44,9 @@ pub fn execute(
     on_progress: &mut dyn FnMut(TaskProgress) -> bool,
 ) -> Result<Outcome, Failure> {
     let script = match &p.script {
-        Some(s) => Some(Script::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| input(format!("unknown script '{s}'")))?),
+        Some(s) => Some(
+            Script::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| input(format!("unknown script '{s}'")))?,
+        ),
         None => None,
     };
     let font = p.font.clone().map(FontRequest::Named).unwrap_or_default();
@@ -78,10 +83,13 @@ fn global(
         }
     };
     let cand = crate::global::run(word, mask, settings, seed, &mut cb).map_err(|_| Failure::Stopped)?;
-    let hull_iou = crate::cull::hull_iou(&cand, mask);
+    // `global::run` scores its candidate already; recompute only if it did not.
+    let hull_iou = if cand.report.hull_iou > 0.0 { cand.report.hull_iou } else { crate::cull::hull_iou(&cand, mask) };
     let loss = cand.report.losses.last().map(|l| l.total);
-    let candidate = serde_json::to_value(&cand)
-        .map_err(|e| Failure::Error { message: format!("The candidate could not be encoded: {e}."), retryable: false })?;
+    let candidate = serde_json::to_value(&cand).map_err(|e| Failure::Error {
+        message: format!("The candidate could not be encoded: {e}."),
+        retryable: false,
+    })?;
     Ok(Outcome {
         summary: CandidateSummary { seed, hull_iou, score: hull_iou, loss, elapsed_ms: t.elapsed().as_millis() as u64 },
         candidate,

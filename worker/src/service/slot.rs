@@ -23,7 +23,12 @@ use super::engine::{self, Failure};
 const REPORT_BUDGET: Duration = Duration::from_secs(180);
 
 pub async fn run(api: Arc<Api>, cfg: WorkerConfig, name: String, mut stop: watch::Receiver<bool>) {
-    let req = LeaseRequest { worker: name.clone(), protocol: PROTOCOL_VERSION, capabilities: cfg.capabilities(), wait_ms: cfg.wait_ms };
+    let req = LeaseRequest {
+        worker: name.clone(),
+        protocol: PROTOCOL_VERSION,
+        capabilities: cfg.capabilities(),
+        wait_ms: cfg.wait_ms,
+    };
     let mut backoff = Duration::from_millis(200);
     loop {
         if *stop.borrow() {
@@ -125,7 +130,12 @@ async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::R
     }
     match outcome {
         Ok(Ok(out)) => {
-            let result = TaskResult { lease_id: lease.lease_id.clone(), summary: out.summary, candidate: out.candidate, notes: out.notes };
+            let result = TaskResult {
+                lease_id: lease.lease_id.clone(),
+                summary: out.summary,
+                candidate: out.candidate,
+                notes: out.notes,
+            };
             match api.post::<_, Ack>(&format!("/v1/worker/tasks/{task}/complete"), &result, REPORT_BUDGET).await {
                 Ok(_) => tracing::info!(%task, "done"),
                 Err(e) => tracing::warn!(%task, "result not accepted: {e}"),
