@@ -116,3 +116,37 @@ impl ErrorBody {
         Self { error: ErrorDetail { code, message: message.into() } }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_body_has_the_documented_shape() {
+        let b = ErrorBody::new(ErrorCode::UnknownShape, "No built-in shape is named 'sharkk'.");
+        let v = serde_json::to_value(&b).unwrap();
+        assert_eq!(v["error"]["code"], "unknown_shape");
+        assert_eq!(v["error"]["message"], "No built-in shape is named 'sharkk'.");
+        assert_eq!(serde_json::from_value::<ErrorBody>(v).unwrap(), b);
+    }
+
+    #[test]
+    fn client_errors_are_4xx() {
+        use ErrorCode::*;
+        for c in [
+            InvalidJson,
+            InvalidField,
+            WordTooLong,
+            UnknownShape,
+            MaskEmpty,
+            PayloadTooLarge,
+            Unauthorized,
+            NotFound,
+            StaleLease,
+            TooManyRequests,
+        ] {
+            assert!((400..500).contains(&c.status()), "{c:?}");
+        }
+        assert_eq!(Internal.status(), 500);
+    }
+}

@@ -249,3 +249,29 @@ pub enum JobEvent {
         result: ResultView,
     },
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_minimal_spec_takes_the_defaults() {
+        let s: JobSpec = serde_json::from_str(r#"{"word":"SHARK","shape":"shark"}"#).unwrap();
+        assert_eq!((s.candidates, s.top, s.refine, s.iterations), (16, 4, true, None));
+    }
+
+    #[test]
+    fn unknown_fields_and_wrong_types_are_refused() {
+        assert!(serde_json::from_str::<JobSpec>(r#"{"word":"SHARK","colour":"red"}"#).is_err());
+        assert!(serde_json::from_str::<JobSpec>(r#"{"word":"SHARK","candidates":-1}"#).is_err());
+    }
+
+    #[test]
+    fn states_round_trip() {
+        for s in JobState::ALL {
+            assert_eq!(JobState::parse(s.as_str()), Some(s));
+            assert_eq!(serde_json::to_value(s).unwrap(), s.as_str());
+        }
+        assert!(JobState::Cancelled.is_terminal() && !JobState::Culling.is_terminal());
+    }
+}

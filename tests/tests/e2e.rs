@@ -166,9 +166,13 @@ fn cancel_mid_run_stops_the_work() {
     let small =
         server.submit(&key, &json!({ "word": "AB", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }));
     let sid = small["id"].as_str().unwrap();
+    // The only worker slot was busy with the cancelled task: the new job can only start
+    // once that task has stopped (heartbeats every 200 ms here).
+    let started = server.wait_state(sid, &key, &["global", "succeeded", "failed"], 60.0);
+    let took = t0.elapsed();
+    assert!(took.as_secs_f64() < 1.5, "the cancelled task stopped within a second ({took:?}): {started}");
     let v = server.wait_state(sid, &key, &["succeeded", "failed"], 60.0);
     assert_eq!(v["state"], "succeeded");
-    eprintln!("next job done {:?} after the cancel", t0.elapsed());
     let log = std::fs::read_to_string(server.data.join("worker-w1.log")).unwrap_or_default();
     assert!(log.contains("stopped by the server"), "the worker stopped the cancelled task:\n{log}");
     // Cancelling again is harmless; cancelling a finished job is a 409.
@@ -241,7 +245,17 @@ fn catalogue_openapi_health_and_metrics() {
     assert!(thumb.body.starts_with(b"\x89PNG"), "thumbnail is a PNG");
     assert!(server.get("/v1/fonts", None).unwrap().json()["fonts"].is_array());
     let doc = server.get("/v1/openapi.json", None).unwrap().json();
-    assert!(doc["paths"]["/v1/jobs"].is_object(), "{doc}");
+    for path in [
+        "/v1/jobs",
+        "/v1/jobs/{id}",
+        "/v1/jobs/{id}/events",
+        "/v1/jobs/{id}/results/{file}",
+        "/v1/worker/lease",
+        "/metrics",
+    ] {
+        assert!(doc["paths"][path].is_object(), "{path} missing from the OpenAPI document");
+    }
+    assert!(doc["components"]["schemas"]["ErrorCode"].is_object());
     assert_eq!(server.get("/healthz", None).unwrap().status, 200);
     assert_eq!(server.get("/readyz", None).unwrap().status, 200);
     let m = server.get("/metrics", None).unwrap().text();

@@ -55,6 +55,9 @@ pub async fn create_user(
 }
 
 /// Every task of a job, with attempts and accepted completions (admin only).
+#[utoipa::path(get, path = "/v1/admin/jobs/{id}/tasks", tag = "admin", params(("id" = String, Path)),
+    responses((status = 200, description = "{ tasks: [{ id, kind, seed, state, attempts, completions, worker, error }] }"), (status = 404, body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
 pub async fn job_tasks(
     State(app): State<SharedApp>,
     caller: Caller,
@@ -69,6 +72,8 @@ pub async fn job_tasks(
 }
 
 /// Row counts of the store's tables (admin only).
+#[utoipa::path(get, path = "/v1/admin/stats", tag = "admin", responses((status = 200, description = "row counts per table")),
+    security(("bearer" = [])))]
 pub async fn stats(State(app): State<SharedApp>, caller: Caller) -> Result<Json<serde_json::Value>, ApiError> {
     caller.require(&[Role::Admin])?;
     let counts = app.store.table_counts().await?;

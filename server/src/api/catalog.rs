@@ -23,6 +23,8 @@ pub async fn shapes(State(app): State<SharedApp>) -> Json<ShapeList> {
 }
 
 /// A shape's thumbnail: `/v1/shapes/{name}.png`.
+#[utoipa::path(get, path = "/v1/shapes/{file}", tag = "catalog", params(("file" = String, Path, description = "NAME.png")),
+    responses((status = 200, description = "image/png"), (status = 404, body = mst_proto::ErrorBody)))]
 pub async fn thumbnail(State(app): State<SharedApp>, Path(file): Path<String>) -> Result<Response, ApiError> {
     let name = file
         .strip_suffix(".png")

@@ -72,6 +72,10 @@ async fn render(app: &SharedApp, task: &str, fmt: Format, name: String) -> Resul
 }
 
 /// A ranked result: `/v1/jobs/{id}/results/{rank}.{svg|png|json}`.
+#[utoipa::path(get, path = "/v1/jobs/{id}/results/{file}", tag = "downloads",
+    params(("id" = String, Path), ("file" = String, Path, description = "RANK.svg, RANK.png or RANK.json (1 = best)")),
+    responses((status = 200, description = "image/svg+xml, image/png or application/json"), (status = 404, body = mst_proto::ErrorBody), (status = 409, body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
 pub async fn result(
     State(app): State<SharedApp>,
     caller: Caller,
@@ -87,6 +91,10 @@ pub async fn result(
 }
 
 /// A global candidate by seed: `/v1/jobs/{id}/candidates/{seed}.{svg|png|json}`.
+#[utoipa::path(get, path = "/v1/jobs/{id}/candidates/{file}", tag = "downloads",
+    params(("id" = String, Path), ("file" = String, Path, description = "SEED.svg, SEED.png or SEED.json")),
+    responses((status = 200, description = "image/svg+xml, image/png or application/json"), (status = 404, body = mst_proto::ErrorBody), (status = 409, body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
 pub async fn candidate(
     State(app): State<SharedApp>,
     caller: Caller,
@@ -99,6 +107,8 @@ pub async fn candidate(
 }
 
 /// The mask as used, as PNG (overlay results on it or re-score them).
+#[utoipa::path(get, path = "/v1/jobs/{id}/mask.png", tag = "downloads", params(("id" = String, Path)),
+    responses((status = 200, description = "image/png: the mask as used"), (status = 404, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
 pub async fn mask(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Response, ApiError> {
     let id = job_id(&id)?;
     owned(&app, &caller, id).await?;

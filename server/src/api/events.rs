@@ -28,6 +28,9 @@ struct Cursor {
 }
 
 /// `GET /v1/jobs/{id}/events`
+#[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs", params(("id" = String, Path), ("Last-Event-ID" = Option<String>, Header)),
+    responses((status = 200, description = "text/event-stream of JobEvent (events: state, progress, candidate, result)", body = mst_proto::JobEvent), (status = 404, body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
 pub async fn stream(
     State(app): State<SharedApp>,
     caller: Caller,

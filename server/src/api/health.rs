@@ -9,11 +9,13 @@ use super::error::ApiError;
 use crate::SharedApp;
 
 /// The process is up.
+#[utoipa::path(get, path = "/healthz", tag = "operations", responses((status = 200, description = "the process is up")))]
 pub async fn healthz() -> &'static str {
     "ok\n"
 }
 
 /// The store answers and the server is not draining.
+#[utoipa::path(get, path = "/readyz", tag = "operations", responses((status = 200, description = "ready"), (status = 503, body = mst_proto::ErrorBody)))]
 pub async fn readyz(State(app): State<SharedApp>) -> Result<&'static str, ApiError> {
     if app.draining.load(std::sync::atomic::Ordering::Relaxed) {
         return Err(ApiError::new(ErrorCode::Unavailable, "The server is shutting down."));
@@ -22,6 +24,7 @@ pub async fn readyz(State(app): State<SharedApp>) -> Result<&'static str, ApiErr
     Ok("ready\n")
 }
 
+#[utoipa::path(get, path = "/metrics", tag = "operations", responses((status = 200, description = "Prometheus text format")))]
 pub async fn metrics(State(app): State<SharedApp>) -> Response {
     let queue = app.store.queue_depth().await.unwrap_or_default();
     (StatusCode::OK, [(header::CONTENT_TYPE, "text/plain; version=0.0.4")], app.metrics.render(&queue)).into_response()

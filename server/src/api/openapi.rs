@@ -9,13 +9,17 @@ use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
     info(title = "MSTypography", description = "Semantic typography: a word deformed into the shape of its meaning."),
     paths(
         super::jobs::submit, super::jobs::get, super::jobs::list, super::jobs::cancel,
-        super::catalog::shapes, super::catalog::fonts, super::worker::lease, super::admin::create_user,
+        super::events::stream, super::downloads::result, super::downloads::candidate, super::downloads::mask,
+        super::catalog::shapes, super::catalog::thumbnail, super::catalog::fonts,
+        super::worker::lease, super::worker::task_call, super::worker::mask,
+        super::admin::create_user, super::admin::job_tasks, super::admin::stats,
+        super::health::healthz, super::health::readyz, super::health::metrics,
     ),
     components(schemas(
         mst_proto::JobSpec, mst_proto::JobView, mst_proto::JobList, mst_proto::JobState, mst_proto::JobEvent,
         mst_proto::ErrorBody, mst_proto::ErrorCode, mst_proto::Lease, mst_proto::LeaseRequest,
         mst_proto::Heartbeat, mst_proto::HeartbeatReply, mst_proto::TaskResult, mst_proto::TaskFailure,
-        mst_proto::Release, mst_proto::Ack,
+        mst_proto::Release, mst_proto::Ack, mst_proto::ShapeList, mst_proto::FontList,
     )),
     modifiers(&Bearer),
 )]

@@ -80,6 +80,10 @@ pub async fn lease(
 }
 
 /// `POST /v1/worker/tasks/{id}/{heartbeat|complete|fail|release}`
+#[utoipa::path(post, path = "/v1/worker/tasks/{id}/{action}", tag = "worker",
+    params(("id" = String, Path), ("action" = String, Path, description = "heartbeat (Heartbeat → HeartbeatReply), complete (TaskResult → Ack), fail (TaskFailure → Ack), release (Release → Ack)")),
+    responses((status = 200, body = mst_proto::Ack), (status = 409, description = "stale_lease: ignored", body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
 pub async fn task_call(
     State(app): State<SharedApp>,
     caller: Caller,
@@ -148,6 +152,8 @@ fn ack(app: &SharedApp, under: Under, count: impl FnOnce() -> u64) -> Result<Res
 }
 
 /// The uploaded mask image of a job, as uploaded.
+#[utoipa::path(get, path = "/v1/worker/jobs/{id}/mask", tag = "worker", params(("id" = String, Path)),
+    responses((status = 200, description = "the uploaded image, as uploaded"), (status = 404, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
 pub async fn mask(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Response, ApiError> {
     caller.require(WORKERS)?;
     let id = job_id(&id)?;

@@ -125,3 +125,35 @@ pub fn is_task_id(s: &str) -> bool {
         && (rest.starts_with('g') || rest.starts_with('l'))
         && rest[1..].bytes().all(|b| b.is_ascii_digit())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_are_well_formed_and_strictly_increasing() {
+        let ids: Vec<String> = (0..2000).map(|_| new_id('j')).collect();
+        assert!(ids.iter().all(|id| is_id('j', id)), "{}", ids[0]);
+        assert!(ids.windows(2).all(|w| w[0] < w[1]), "sorting ids sorts by creation");
+        let task = format!("{}.g12", ids[0]);
+        assert!(is_task_id(&task));
+    }
+
+    #[test]
+    fn malformed_ids_are_refused() {
+        for bad in
+            ["", "j", "../../etc/passwd", "j01a272b54c6cea53568Z", "u01a272b54c6cea535680", "j01a272b54c6cea535680x"]
+        {
+            assert!(!is_id('j', bad), "{bad}");
+        }
+        for bad in [
+            "j01a272b54c6cea535680",
+            "j01a272b54c6cea535680.x1",
+            "j01a272b54c6cea535680.g",
+            "j01a272b54c6cea535680.g12345",
+            "x.g1",
+        ] {
+            assert!(!is_task_id(bad), "{bad}");
+        }
+    }
+}
