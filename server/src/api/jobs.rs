@@ -63,13 +63,9 @@ pub async fn submit(
             ApiError::new(ErrorCode::Internal, "The upload could not be stored; please retry.")
         })?;
     }
-    let local = if !spec.refine {
-        LocalStatus::Skipped
-    } else if mst::service::LOCAL_AVAILABLE {
-        LocalStatus::Pending
-    } else {
-        LocalStatus::Pending // culling will say "unavailable" explicitly; see store::tasks::advance
-    };
+    // Pending until culling: then local tasks run, or the view says "unavailable" when
+    // this build's engine has no local level (see store::tasks::advance).
+    let local = if spec.refine { LocalStatus::Pending } else { LocalStatus::Skipped };
     let mask = match &spec.shape {
         Some(name) => format!("shape:{name}"),
         None => "upload".to_string(),
