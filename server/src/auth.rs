@@ -43,10 +43,10 @@ impl FromRequestParts<SharedApp> for Caller {
         if key.is_empty() || key.len() > 128 {
             return Err(ApiError::new(ErrorCode::Unauthorized, "That API key is not valid."));
         }
-        if let Some((user, at)) = app.auth.0.lock().unwrap().get(key) {
-            if at.elapsed() < TTL {
-                return Ok(Caller(user.clone()));
-            }
+        if let Some((user, at)) = app.auth.0.lock().unwrap().get(key)
+            && at.elapsed() < TTL
+        {
+            return Ok(Caller(user.clone()));
         }
         match app.store.user_by_key(key).await? {
             Some(user) => {

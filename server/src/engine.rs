@@ -92,10 +92,8 @@ impl Engine {
     pub fn check_word(&self, word: &str, script: Option<&str>, font: Option<&str>) -> Result<(), ApiError> {
         let cacheable = word.len() <= 64;
         let key = (word.to_string(), script.map(String::from), font.map(String::from));
-        if cacheable {
-            if let Some(r) = self.0.words.lock().unwrap().get(&key) {
-                return r.clone();
-            }
+        if cacheable && let Some(r) = self.0.words.lock().unwrap().get(&key) {
+            return r.clone();
         }
         let r = self.shape(word, script, font);
         if cacheable {

@@ -181,15 +181,15 @@ impl Server {
     pub fn wait_state(&self, id: &str, key: &str, states: &[&str], secs: f64) -> Value {
         let end = std::time::Instant::now() + Duration::from_secs_f64(secs);
         loop {
-            if let Some(r) = self.get(&format!("/v1/jobs/{id}"), Some(key)) {
-                if r.status == 200 {
-                    let v = r.json();
-                    if states.iter().any(|s| v["state"] == *s) {
-                        return v;
-                    }
-                    if std::time::Instant::now() > end {
-                        panic!("job {id} still {} after {secs}s: {v}\n{}", v["state"], self.log_tail());
-                    }
+            if let Some(r) = self.get(&format!("/v1/jobs/{id}"), Some(key))
+                && r.status == 200
+            {
+                let v = r.json();
+                if states.iter().any(|s| v["state"] == *s) {
+                    return v;
+                }
+                if std::time::Instant::now() > end {
+                    panic!("job {id} still {} after {secs}s: {v}\n{}", v["state"], self.log_tail());
                 }
             }
             if std::time::Instant::now() > end {

@@ -62,21 +62,20 @@ pub async fn stream(
             if let Ok(events) = c.app.store.events_after(&c.id, c.seq).await {
                 for (seq, ev) in events {
                     c.seq = seq;
-                    if let JobEvent::State { state, .. } = &ev {
-                        if state.is_terminal() {
-                            c.finished = true;
-                        }
+                    if let JobEvent::State { state, .. } = &ev
+                        && state.is_terminal()
+                    {
+                        c.finished = true;
                     }
                     c.pending.push_back(sse(&ev).id(seq.to_string()));
                 }
             }
-            if !c.finished {
-                if let Ok(Some(view)) = c.app.store.job_view(&c.id, None).await {
-                    if c.progress != Some(view.progress) {
-                        c.progress = Some(view.progress);
-                        c.pending.push_back(sse(&JobEvent::Progress { progress: view.progress }));
-                    }
-                }
+            if !c.finished
+                && let Ok(Some(view)) = c.app.store.job_view(&c.id, None).await
+                && c.progress != Some(view.progress)
+            {
+                c.progress = Some(view.progress);
+                c.pending.push_back(sse(&JobEvent::Progress { progress: view.progress }));
             }
             if c.pending.is_empty() {
                 tokio::select! {

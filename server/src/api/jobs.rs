@@ -204,14 +204,14 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     if spec.top < 1 || spec.top > spec.candidates {
         return Err(ApiError::field("'top' must be between 1 and 'candidates'."));
     }
-    if let Some(it) = spec.iterations {
-        if !bounds::ITERATIONS.contains(&it) {
-            return Err(ApiError::field(format!(
-                "'iterations' must be between {} and {}.",
-                bounds::ITERATIONS.start(),
-                bounds::ITERATIONS.end()
-            )));
-        }
+    if let Some(it) = spec.iterations
+        && !bounds::ITERATIONS.contains(&it)
+    {
+        return Err(ApiError::field(format!(
+            "'iterations' must be between {} and {}.",
+            bounds::ITERATIONS.start(),
+            bounds::ITERATIONS.end()
+        )));
     }
     match (&spec.shape, upload) {
         (Some(_), Some(_)) => {
@@ -228,10 +228,10 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     if let Some(shape) = &spec.shape {
         spec.shape = Some(app.engine.check_shape(shape)?);
     }
-    if upload.is_none() {
-        if let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref()) {
-            return verdict.map(|_| spec);
-        }
+    if upload.is_none()
+        && let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref())
+    {
+        return verdict.map(|_| spec);
     }
     // Shaping and decoding are CPU work: off the async threads.
     let engine = app.engine.clone();
@@ -306,10 +306,10 @@ pub async fn list(
             )
         })?),
     };
-    if let Some(c) = &p.cursor {
-        if !crate::store::is_id('j', c) {
-            return Err(ApiError::new(ErrorCode::InvalidCursor, "That cursor is not one this server issued."));
-        }
+    if let Some(c) = &p.cursor
+        && !crate::store::is_id('j', c)
+    {
+        return Err(ApiError::new(ErrorCode::InvalidCursor, "That cursor is not one this server issued."));
     }
     let limit = match p.limit.as_deref() {
         None => 20,

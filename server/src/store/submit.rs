@@ -20,10 +20,10 @@ impl Store {
     /// Inserts a job and its K global tasks atomically, honouring idempotency and the
     /// per-user in-flight cap.
     pub async fn submit(&self, job: NewJob) -> sqlx::Result<Submitted> {
-        if let Some(key) = &job.idem_key {
-            if let Some(found) = self.by_idem_key(&job.user_id, key, &job.spec_hash).await? {
-                return Ok(found);
-            }
+        if let Some(key) = &job.idem_key
+            && let Some(found) = self.by_idem_key(&job.user_id, key, &job.spec_hash).await?
+        {
+            return Ok(found);
         }
         let (user, key, hash) = (job.user_id.clone(), job.idem_key.clone(), job.spec_hash.clone());
         let (tx, rx) = oneshot::channel();
