@@ -39,6 +39,9 @@ pub struct App {
     pub events: Notify,
     /// Set on shutdown: stop leasing, end streams.
     pub draining: AtomicBool,
+    /// When a GPU worker last asked for work (ms): while one is around, local tasks are
+    /// kept for GPU workers; CPU workers take them only where no GPU is present.
+    pub gpu_seen_ms: std::sync::atomic::AtomicI64,
     pub shutdown: watch::Receiver<bool>,
 }
 

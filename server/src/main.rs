@@ -35,6 +35,7 @@ async fn serve(cfg: Config) -> anyhow::Result<()> {
         work: Notify::new(),
         events: Notify::new(),
         draining: AtomicBool::new(false),
+        gpu_seen_ms: Default::default(),
         shutdown: stop_rx.clone(),
         cfg: cfg.clone(),
     });

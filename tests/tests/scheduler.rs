@@ -102,3 +102,31 @@ fn leasing_is_fair_across_users_and_finishes_started_jobs_first() {
         "local first: {t}"
     );
 }
+
+#[test]
+fn local_work_waits_for_gpu_workers_when_there_are_any() {
+    let server = Server::start(ServerOpts { extra: vec!["--force-local-tasks".into()], ..ServerOpts::default() });
+    let w = server.create_user("w", "worker");
+    let alice = server.create_user("alice", "user");
+    let id =
+        server
+            .submit(&alice, &json!({ "word": "SHARK", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }))
+            ["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
+    let t = lease(&server, &w, &["global", "local"]).unwrap();
+    complete(&server, &w, &t, 0.5, 0.5);
+    assert_eq!(server.job(&id, &alice)["state"], "local");
+    // A GPU worker announces itself (and finds nothing else to do)...
+    let gpu =
+        json!({ "worker": "gpu", "protocol": 1, "capabilities": { "kinds": ["global"], "gpu": true }, "wait_ms": 0 });
+    assert!(server.post_json("/v1/worker/lease", &w, &gpu).json()["task"].is_null());
+    // ...so a CPU worker is not given the local task,
+    assert!(lease(&server, &w, &["global", "local"]).is_none(), "local work is kept for the GPU pool");
+    // and a GPU worker that takes local work is.
+    let gpu =
+        json!({ "worker": "gpu", "protocol": 1, "capabilities": { "kinds": ["local"], "gpu": true }, "wait_ms": 0 });
+    let t = server.post_json("/v1/worker/lease", &w, &gpu).json()["task"].clone();
+    assert_eq!(t["kind"], "local");
+}

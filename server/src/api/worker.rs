@@ -22,6 +22,8 @@ use crate::store::tasks::Under;
 use crate::store::users::Role;
 
 const WORKERS: &[Role] = &[Role::Worker, Role::Admin];
+/// A GPU worker counts as present this long after its last lease request.
+const GPU_PRESENT_MS: i64 = 30_000;
 /// Longest long poll.
 const MAX_WAIT: Duration = Duration::from_secs(20);
 
@@ -44,6 +46,14 @@ pub async fn lease(
     if body.worker.len() > 200 {
         return Err(ApiError::field("'worker' must be at most 200 characters."));
     }
+    // Local refinement belongs on GPU workers when there are any (seen in the last 30 s).
+    let now = crate::store::now_ms();
+    let mut kinds = body.capabilities.kinds.clone();
+    if body.capabilities.gpu {
+        app.gpu_seen_ms.store(now, Relaxed);
+    } else if now - app.gpu_seen_ms.load(Relaxed) < GPU_PRESENT_MS {
+        kinds.retain(|k| *k != mst_proto::TaskKind::Local);
+    }
     let deadline = tokio::time::Instant::now() + Duration::from_millis(body.wait_ms).min(MAX_WAIT);
     let mut shutdown = app.shutdown.clone();
     loop {
@@ -53,7 +63,7 @@ pub async fn lease(
         let woken = app.work.notified();
         tokio::pin!(woken);
         woken.as_mut().enable();
-        if let Some(t) = app.store.lease(&body.capabilities.kinds, &body.worker, app.policy()).await? {
+        if let Some(t) = app.store.lease(&kinds, &body.worker, app.policy()).await? {
             app.metrics.tasks_leased.fetch_add(1, Relaxed);
             app.events.notify_waiters();
             return Ok(Json(LeaseResponse {

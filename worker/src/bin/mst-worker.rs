@@ -21,6 +21,12 @@ struct Args {
     /// Name shown in the server's task audit.
     #[arg(long)]
     name: Option<String>,
+    /// Task kinds to take, comma-separated (global,local); default: all this build can run.
+    #[arg(long, value_delimiter = ',')]
+    kinds: Option<Vec<String>>,
+    /// Declare a GPU: the server then keeps local refinement for GPU workers.
+    #[arg(long)]
+    gpu: bool,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -39,6 +45,23 @@ fn main() -> anyhow::Result<()> {
     if let Some(n) = args.name {
         cfg.name = n;
     }
+    if let Some(kinds) = args.kinds {
+        let mut want = Vec::new();
+        for k in kinds {
+            match mst_proto::TaskKind::parse(k.trim()) {
+                Some(mst_proto::TaskKind::Local) if !mst::service::LOCAL_AVAILABLE => {
+                    tracing::warn!("this build's engine has no local level: not taking local tasks")
+                }
+                Some(kind) => want.push(kind),
+                None => anyhow::bail!("unknown task kind '{k}': use global and/or local"),
+            }
+        }
+        if want.is_empty() {
+            anyhow::bail!("no task kind left to take");
+        }
+        cfg.kinds = want;
+    }
+    cfg.gpu = args.gpu;
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
     rt.block_on(async move {
         let (tx, rx) = watch::channel(false);
