@@ -3,8 +3,10 @@
 //! over `std::net::TcpStream` — no client library between the test and the wire, so
 //! tests can send exactly the malformed bytes they mean to.
 //!
-//! Build the binaries first: `cargo build -p mst-server -p mst-worker`
-//! (or point `MST_BIN_DIR` at a folder holding them).
+//! The binaries are found beside the test executable (target/debug): `cargo test
+//! --workspace` builds them (both packages have integration tests); for `cargo test -p
+//! mst-tests` alone, run `cargo build -p mst-server -p mst-worker` first, or point
+//! `MST_BIN_DIR` at a folder holding them.
 //!
 //! - [`http`]: the raw client;
 //! - [`procs`]: server and worker processes.
