@@ -24,6 +24,10 @@ use std::time::Duration;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous};
 
 pub type Db = sqlx::Sqlite;
+
+/// Read connections. Each is a thread; on a small machine more of them only add
+/// scheduling noise to tail latency (measured: 4 beat 8 on 2 cores).
+const READERS: u32 = 4;
 pub type Tx<'a> = sqlx::Transaction<'a, Db>;
 
 #[derive(Clone)]
