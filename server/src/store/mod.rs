@@ -25,8 +25,8 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePo
 
 pub type Db = sqlx::Sqlite;
 
-/// Read connections. Each is a thread; on a small machine more of them only add
-/// scheduling noise to tail latency (measured: 4 beat 8 on 2 cores).
+/// Read connections. Each is a thread: on a small machine more of them add scheduling
+/// noise rather than throughput (reads take ~0.1 ms).
 const READERS: u32 = 4;
 pub type Tx<'a> = sqlx::Transaction<'a, Db>;
 
@@ -60,7 +60,7 @@ impl Store {
             .await?;
         sqlx::migrate!("./migrations").run(&write).await?;
         let read =
-            SqlitePoolOptions::new().max_connections(8).min_connections(2).connect_with(opts.read_only(true)).await?;
+            SqlitePoolOptions::new().max_connections(READERS).min_connections(2).connect_with(opts.read_only(true)).await?;
         let (tx, rx) = tokio::sync::mpsc::channel(4096);
         let store = Store { write, read, submits: tx };
         tokio::spawn(submit::run(store.clone(), rx));
