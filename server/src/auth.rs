@@ -27,10 +27,7 @@ impl Caller {
         if roles.contains(&self.0.role) {
             Ok(&self.0)
         } else {
-            Err(ApiError::new(
-                ErrorCode::Forbidden,
-                format!("A {} key may not do this.", self.0.role.as_str()),
-            ))
+            Err(ApiError::new(ErrorCode::Forbidden, format!("A {} key may not do this.", self.0.role.as_str())))
         }
     }
 }
@@ -46,10 +43,10 @@ impl FromRequestParts<SharedApp> for Caller {
         if key.is_empty() || key.len() > 128 {
             return Err(ApiError::new(ErrorCode::Unauthorized, "That API key is not valid."));
         }
-        if let Some((user, at)) = app.auth.0.lock().unwrap().get(key) {
-            if at.elapsed() < TTL {
-                return Ok(Caller(user.clone()));
-            }
+        if let Some((user, at)) = app.auth.0.lock().unwrap().get(key)
+            && at.elapsed() < TTL
+        {
+            return Ok(Caller(user.clone()));
         }
         match app.store.user_by_key(key).await? {
             Some(user) => {

@@ -92,10 +92,8 @@ impl Engine {
     pub fn check_word(&self, word: &str, script: Option<&str>, font: Option<&str>) -> Result<(), ApiError> {
         let cacheable = word.len() <= 64;
         let key = (word.to_string(), script.map(String::from), font.map(String::from));
-        if cacheable {
-            if let Some(r) = self.0.words.lock().unwrap().get(&key) {
-                return r.clone();
-            }
+        if cacheable && let Some(r) = self.0.words.lock().unwrap().get(&key) {
+            return r.clone();
         }
         let r = self.shape(word, script, font);
         if cacheable {
@@ -122,7 +120,10 @@ impl Engine {
                     let some: Vec<&str> = font_names().iter().take(6).map(String::as_str).collect();
                     return Err(ApiError::new(
                         ErrorCode::UnknownFont,
-                        format!("No installed font is named '{name}'; see /v1/fonts (for example: {}).", some.join(", ")),
+                        format!(
+                            "No installed font is named '{name}'; see /v1/fonts (for example: {}).",
+                            some.join(", ")
+                        ),
                     ));
                 }
                 FontRequest::Named(name.to_string())
@@ -164,7 +165,9 @@ impl Engine {
     pub fn shapes(&self) -> Vec<(String, Vec<String>, Option<String>)> {
         shapes::all()
             .iter()
-            .map(|s| (s.name.to_string(), s.synonyms.iter().map(|x| x.to_string()).collect(), Some(s.emoji.to_string())))
+            .map(|s| {
+                (s.name.to_string(), s.synonyms.iter().map(|x| x.to_string()).collect(), Some(s.emoji.to_string()))
+            })
             .collect()
     }
 

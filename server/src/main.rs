@@ -35,6 +35,7 @@ async fn serve(cfg: Config) -> anyhow::Result<()> {
         work: Notify::new(),
         events: Notify::new(),
         draining: AtomicBool::new(false),
+        gpu_seen_ms: Default::default(),
         shutdown: stop_rx.clone(),
         cfg: cfg.clone(),
     });
@@ -72,7 +73,8 @@ async fn wait_for_signal() {
     let ctrl_c = tokio::signal::ctrl_c();
     #[cfg(unix)]
     {
-        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).expect("SIGTERM handler");
+        let mut term =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).expect("SIGTERM handler");
         tokio::select! {
             _ = ctrl_c => {}
             _ = term.recv() => {}

@@ -58,9 +58,10 @@ fn shark_succeeds_and_downloads_are_valid() {
 
     // The event log tells the whole story, in order.
     let ev = server.call("GET", &format!("/v1/jobs/{id}/events"), Some(&key), &[], b"").text();
-    let order: Vec<&str> = ["\"queued\"", "\"global\"", "event: candidate", "\"culling\"", "event: result", "\"succeeded\""]
-        .into_iter()
-        .collect();
+    let order: Vec<&str> =
+        ["\"queued\"", "\"global\"", "event: candidate", "\"culling\"", "event: result", "\"succeeded\""]
+            .into_iter()
+            .collect();
     let mut at = 0;
     for needle in order {
         let p = ev[at..].find(needle).unwrap_or_else(|| panic!("{needle} missing (in order) from events:\n{ev}"));
@@ -77,7 +78,8 @@ fn uploaded_mask_job_succeeds() {
     let key = server.create_user("alice", "user");
     let png = ellipse_png(256);
     let spec = json!({ "word": "FISH", "candidates": 2, "top": 1, "iterations": 30 }).to_string();
-    let (ct, body) = multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some("m.png"), "image/png", &png)]);
+    let (ct, body) =
+        multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some("m.png"), "image/png", &png)]);
     let r = server.call("POST", "/v1/jobs", Some(&key), &[("Content-Type", &ct)], &body);
     assert_eq!(r.status, 201, "{}", r.text());
     let id = r.json()["id"].as_str().unwrap().to_string();
@@ -161,11 +163,16 @@ fn cancel_mid_run_stops_the_work() {
     assert!(tasks.iter().all(|t| t["state"] == "cancelled"), "no task left queued or running: {tasks:?}");
     // The worker learns on its next heartbeat and is free again: a new small job runs at once.
     let t0 = std::time::Instant::now();
-    let small = server.submit(&key, &json!({ "word": "AB", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }));
+    let small =
+        server.submit(&key, &json!({ "word": "AB", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }));
     let sid = small["id"].as_str().unwrap();
+    // The only worker slot was busy with the cancelled task: the new job can only start
+    // once that task has stopped (heartbeats every 200 ms here).
+    let started = server.wait_state(sid, &key, &["global", "succeeded", "failed"], 60.0);
+    let took = t0.elapsed();
+    assert!(took.as_secs_f64() < 1.5, "the cancelled task stopped within a second ({took:?}): {started}");
     let v = server.wait_state(sid, &key, &["succeeded", "failed"], 60.0);
     assert_eq!(v["state"], "succeeded");
-    eprintln!("next job done {:?} after the cancel", t0.elapsed());
     let log = std::fs::read_to_string(server.data.join("worker-w1.log")).unwrap_or_default();
     assert!(log.contains("stopped by the server"), "the worker stopped the cancelled task:\n{log}");
     // Cancelling again is harmless; cancelling a finished job is a 409.
@@ -238,11 +245,27 @@ fn catalogue_openapi_health_and_metrics() {
     assert!(thumb.body.starts_with(b"\x89PNG"), "thumbnail is a PNG");
     assert!(server.get("/v1/fonts", None).unwrap().json()["fonts"].is_array());
     let doc = server.get("/v1/openapi.json", None).unwrap().json();
-    assert!(doc["paths"]["/v1/jobs"].is_object(), "{doc}");
+    for path in [
+        "/v1/jobs",
+        "/v1/jobs/{id}",
+        "/v1/jobs/{id}/events",
+        "/v1/jobs/{id}/results/{file}",
+        "/v1/worker/lease",
+        "/metrics",
+    ] {
+        assert!(doc["paths"][path].is_object(), "{path} missing from the OpenAPI document");
+    }
+    assert!(doc["components"]["schemas"]["ErrorCode"].is_object());
     assert_eq!(server.get("/healthz", None).unwrap().status, 200);
     assert_eq!(server.get("/readyz", None).unwrap().status, 200);
     let m = server.get("/metrics", None).unwrap().text();
-    for name in ["mst_queue_depth{kind=\"global\"}", "mst_tasks_leased_total", "mst_tasks_completed_total", "mst_tasks_failed_total", "mst_job_duration_seconds_bucket"] {
+    for name in [
+        "mst_queue_depth{kind=\"global\"}",
+        "mst_tasks_leased_total",
+        "mst_tasks_completed_total",
+        "mst_tasks_failed_total",
+        "mst_job_duration_seconds_bucket",
+    ] {
         assert!(m.contains(name), "{name} missing from /metrics:\n{m}");
     }
 }

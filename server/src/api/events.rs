@@ -2,8 +2,8 @@
 //! arrives, results. Stored events carry their sequence number as the SSE id, so a
 //! client reconnecting with `Last-Event-ID` resumes exactly; progress is sampled.
 
-use std::convert::Infallible;
 use std::collections::VecDeque;
+use std::convert::Infallible;
 use std::time::Duration;
 
 use axum::extract::{Path, State};
@@ -28,6 +28,9 @@ struct Cursor {
 }
 
 /// `GET /v1/jobs/{id}/events`
+#[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs", params(("id" = String, Path), ("Last-Event-ID" = Option<String>, Header)),
+    responses((status = 200, description = "text/event-stream of JobEvent (events: state, progress, candidate, result)", body = mst_proto::JobEvent), (status = 404, body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
 pub async fn stream(
     State(app): State<SharedApp>,
     caller: Caller,
@@ -40,11 +43,8 @@ pub async fn stream(
     if app.store.job_view(&id, owner).await?.is_none() {
         return Err(ApiError::not_found("job"));
     }
-    let seq = headers
-        .get("last-event-id")
-        .and_then(|v| v.to_str().ok())
-        .and_then(|s| s.parse::<i64>().ok())
-        .unwrap_or(0);
+    let seq =
+        headers.get("last-event-id").and_then(|v| v.to_str().ok()).and_then(|s| s.parse::<i64>().ok()).unwrap_or(0);
     let cursor = Cursor { app, id, seq, progress: None, pending: VecDeque::new(), finished: false };
     let s = futures_util::stream::unfold(cursor, |mut c| async move {
         loop {
@@ -62,21 +62,20 @@ pub async fn stream(
             if let Ok(events) = c.app.store.events_after(&c.id, c.seq).await {
                 for (seq, ev) in events {
                     c.seq = seq;
-                    if let JobEvent::State { state, .. } = &ev {
-                        if state.is_terminal() {
-                            c.finished = true;
-                        }
+                    if let JobEvent::State { state, .. } = &ev
+                        && state.is_terminal()
+                    {
+                        c.finished = true;
                     }
                     c.pending.push_back(sse(&ev).id(seq.to_string()));
                 }
             }
-            if !c.finished {
-                if let Ok(Some(view)) = c.app.store.job_view(&c.id, None).await {
-                    if c.progress != Some(view.progress) {
-                        c.progress = Some(view.progress);
-                        c.pending.push_back(sse(&JobEvent::Progress { progress: view.progress }));
-                    }
-                }
+            if !c.finished
+                && let Ok(Some(view)) = c.app.store.job_view(&c.id, None).await
+                && c.progress != Some(view.progress)
+            {
+                c.progress = Some(view.progress);
+                c.pending.push_back(sse(&JobEvent::Progress { progress: view.progress }));
             }
             if c.pending.is_empty() {
                 tokio::select! {

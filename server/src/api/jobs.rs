@@ -28,7 +28,11 @@ const CALLERS: &[Role] = &[Role::User, Role::Admin];
     responses((status = 201, body = JobView), (status = 200, body = JobView), (status = 400, body = mst_proto::ErrorBody),
         (status = 413, body = mst_proto::ErrorBody), (status = 422, body = mst_proto::ErrorBody), (status = 429, body = mst_proto::ErrorBody)),
     security(("bearer" = [])))]
-pub async fn submit(State(app): State<SharedApp>, caller: Caller, req: Request) -> Result<(StatusCode, Json<JobView>), ApiError> {
+pub async fn submit(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    req: Request,
+) -> Result<(StatusCode, Json<JobView>), ApiError> {
     let user = caller.require(CALLERS)?.clone();
     let idem_key = idempotency_key(req.headers())?;
     let ct = req.headers().get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("").to_ascii_lowercase();
@@ -59,13 +63,9 @@ pub async fn submit(State(app): State<SharedApp>, caller: Caller, req: Request) 
             ApiError::new(ErrorCode::Internal, "The upload could not be stored; please retry.")
         })?;
     }
-    let local = if !spec.refine {
-        LocalStatus::Skipped
-    } else if mst::service::LOCAL_AVAILABLE {
-        LocalStatus::Pending
-    } else {
-        LocalStatus::Pending // culling will say "unavailable" explicitly; see store::tasks::advance
-    };
+    // Pending until culling: then local tasks run, or the view says "unavailable" when
+    // this build's engine has no local level (see store::tasks::advance).
+    let local = if spec.refine { LocalStatus::Pending } else { LocalStatus::Skipped };
     let mask = match &spec.shape {
         Some(name) => format!("shape:{name}"),
         None => "upload".to_string(),
@@ -204,14 +204,14 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     if spec.top < 1 || spec.top > spec.candidates {
         return Err(ApiError::field("'top' must be between 1 and 'candidates'."));
     }
-    if let Some(it) = spec.iterations {
-        if !bounds::ITERATIONS.contains(&it) {
-            return Err(ApiError::field(format!(
-                "'iterations' must be between {} and {}.",
-                bounds::ITERATIONS.start(),
-                bounds::ITERATIONS.end()
-            )));
-        }
+    if let Some(it) = spec.iterations
+        && !bounds::ITERATIONS.contains(&it)
+    {
+        return Err(ApiError::field(format!(
+            "'iterations' must be between {} and {}.",
+            bounds::ITERATIONS.start(),
+            bounds::ITERATIONS.end()
+        )));
     }
     match (&spec.shape, upload) {
         (Some(_), Some(_)) => {
@@ -228,10 +228,10 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     if let Some(shape) = &spec.shape {
         spec.shape = Some(app.engine.check_shape(shape)?);
     }
-    if upload.is_none() {
-        if let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref()) {
-            return verdict.map(|_| spec);
-        }
+    if upload.is_none()
+        && let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref())
+    {
+        return verdict.map(|_| spec);
     }
     // Shaping and decoding are CPU work: off the async threads.
     let engine = app.engine.clone();
@@ -262,7 +262,11 @@ fn write_upload(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
 /// Get one of your jobs.
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = String, Path)),
     responses((status = 200, body = JobView), (status = 404, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
-pub async fn get(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Json<JobView>, ApiError> {
+pub async fn get(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<JobView>, ApiError> {
     let user = caller.require(CALLERS)?;
     let id = job_id(&id)?;
     let owner = if user.role == Role::Admin { None } else { Some(user.id.as_str()) };
@@ -290,17 +294,22 @@ pub async fn list(
     params: Result<Query<ListParams>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Json<JobList>, ApiError> {
     let user = caller.require(CALLERS)?;
-    let Query(p) = params.map_err(|e| ApiError::new(ErrorCode::InvalidQuery, format!("The query string is not valid: {}.", e.body_text())))?;
+    let Query(p) = params.map_err(|e| {
+        ApiError::new(ErrorCode::InvalidQuery, format!("The query string is not valid: {}.", e.body_text()))
+    })?;
     let state = match p.state.as_deref() {
         None => None,
         Some(s) => Some(JobState::parse(s).ok_or_else(|| {
-            ApiError::new(ErrorCode::InvalidQuery, "'state' must be one of queued, global, culling, local, succeeded, failed, cancelled.")
+            ApiError::new(
+                ErrorCode::InvalidQuery,
+                "'state' must be one of queued, global, culling, local, succeeded, failed, cancelled.",
+            )
         })?),
     };
-    if let Some(c) = &p.cursor {
-        if !crate::store::is_id('j', c) {
-            return Err(ApiError::new(ErrorCode::InvalidCursor, "That cursor is not one this server issued."));
-        }
+    if let Some(c) = &p.cursor
+        && !crate::store::is_id('j', c)
+    {
+        return Err(ApiError::new(ErrorCode::InvalidCursor, "That cursor is not one this server issued."));
     }
     let limit = match p.limit.as_deref() {
         None => 20,
@@ -317,7 +326,11 @@ pub async fn list(
 #[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs", params(("id" = String, Path)),
     responses((status = 200, body = JobView), (status = 404, body = mst_proto::ErrorBody), (status = 409, body = mst_proto::ErrorBody)),
     security(("bearer" = [])))]
-pub async fn cancel(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Json<JobView>, ApiError> {
+pub async fn cancel(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> Result<Json<JobView>, ApiError> {
     let user = caller.require(CALLERS)?;
     let id = job_id(&id)?;
     match app.store.cancel(id, &user.id).await? {
@@ -328,7 +341,10 @@ pub async fn cancel(State(app): State<SharedApp>, caller: Caller, Path(id): Path
         (Cancelled::NotFound, _) => return Err(ApiError::not_found("job")),
         (Cancelled::AlreadyFinished(JobState::Cancelled), _) => {}
         (Cancelled::AlreadyFinished(s), _) => {
-            return Err(ApiError::new(ErrorCode::JobFinished, format!("The job already {}; there is nothing to cancel.", s.as_str())));
+            return Err(ApiError::new(
+                ErrorCode::JobFinished,
+                format!("The job already {}; there is nothing to cancel.", s.as_str()),
+            ));
         }
     }
     let view = app.store.job_view(id, Some(&user.id)).await?.ok_or_else(|| ApiError::not_found("job"))?;

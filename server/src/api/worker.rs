@@ -9,7 +9,10 @@ use axum::body::Body;
 use axum::extract::{Path, Request, State};
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
-use mst_proto::{Ack, Directive, ErrorCode, Heartbeat, HeartbeatReply, Lease, LeaseRequest, LeaseResponse, PROTOCOL_VERSION, Release, TaskFailure, TaskResult};
+use mst_proto::{
+    Ack, Directive, ErrorCode, Heartbeat, HeartbeatReply, Lease, LeaseRequest, LeaseResponse, PROTOCOL_VERSION,
+    Release, TaskFailure, TaskResult,
+};
 
 use super::error::{ApiError, json_body};
 use super::job_id;
@@ -19,20 +22,37 @@ use crate::store::tasks::Under;
 use crate::store::users::Role;
 
 const WORKERS: &[Role] = &[Role::Worker, Role::Admin];
+/// A GPU worker counts as present this long after its last lease request.
+const GPU_PRESENT_MS: i64 = 30_000;
 /// Longest long poll.
 const MAX_WAIT: Duration = Duration::from_secs(20);
 
 /// Lease one task this worker can run; waits up to `wait_ms` for one.
 #[utoipa::path(post, path = "/v1/worker/lease", tag = "worker", request_body = LeaseRequest,
     responses((status = 200, body = LeaseResponse)), security(("bearer" = [])))]
-pub async fn lease(State(app): State<SharedApp>, caller: Caller, req: Request) -> Result<Json<LeaseResponse>, ApiError> {
+pub async fn lease(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    req: Request,
+) -> Result<Json<LeaseResponse>, ApiError> {
     caller.require(WORKERS)?;
     let body: LeaseRequest = json_body(req, app.cfg.max_json).await?;
     if body.protocol != PROTOCOL_VERSION {
-        return Err(ApiError::field(format!("This server speaks worker protocol {PROTOCOL_VERSION}, not {}.", body.protocol)));
+        return Err(ApiError::field(format!(
+            "This server speaks worker protocol {PROTOCOL_VERSION}, not {}.",
+            body.protocol
+        )));
     }
     if body.worker.len() > 200 {
         return Err(ApiError::field("'worker' must be at most 200 characters."));
+    }
+    // Local refinement belongs on GPU workers when there are any (seen in the last 30 s).
+    let now = crate::store::now_ms();
+    let mut kinds = body.capabilities.kinds.clone();
+    if body.capabilities.gpu {
+        app.gpu_seen_ms.store(now, Relaxed);
+    } else if now - app.gpu_seen_ms.load(Relaxed) < GPU_PRESENT_MS {
+        kinds.retain(|k| *k != mst_proto::TaskKind::Local);
     }
     let deadline = tokio::time::Instant::now() + Duration::from_millis(body.wait_ms).min(MAX_WAIT);
     let mut shutdown = app.shutdown.clone();
@@ -43,7 +63,7 @@ pub async fn lease(State(app): State<SharedApp>, caller: Caller, req: Request) -
         let woken = app.work.notified();
         tokio::pin!(woken);
         woken.as_mut().enable();
-        if let Some(t) = app.store.lease(&body.capabilities.kinds, &body.worker, app.policy()).await? {
+        if let Some(t) = app.store.lease(&kinds, &body.worker, app.policy()).await? {
             app.metrics.tasks_leased.fetch_add(1, Relaxed);
             app.events.notify_waiters();
             return Ok(Json(LeaseResponse {
@@ -70,6 +90,10 @@ pub async fn lease(State(app): State<SharedApp>, caller: Caller, req: Request) -
 }
 
 /// `POST /v1/worker/tasks/{id}/{heartbeat|complete|fail|release}`
+#[utoipa::path(post, path = "/v1/worker/tasks/{id}/{action}", tag = "worker",
+    params(("id" = String, Path), ("action" = String, Path, description = "heartbeat (Heartbeat → HeartbeatReply), complete (TaskResult → Ack), fail (TaskFailure → Ack), release (Release → Ack)")),
+    responses((status = 200, body = mst_proto::Ack), (status = 409, description = "stale_lease: ignored", body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
 pub async fn task_call(
     State(app): State<SharedApp>,
     caller: Caller,
@@ -127,17 +151,24 @@ fn ack(app: &SharedApp, under: Under, count: impl FnOnce() -> u64) -> Result<Res
         }
         Under::Cancelled | Under::Stale => {
             app.metrics.stale_results.fetch_add(1, Relaxed);
-            let why = if under == Under::Cancelled { "the job was cancelled" } else { "the lease expired or was re-issued" };
-            Err(ApiError::new(ErrorCode::StaleLease, format!("That lease is no longer current ({why}); the call was ignored.")))
+            let why =
+                if under == Under::Cancelled { "the job was cancelled" } else { "the lease expired or was re-issued" };
+            Err(ApiError::new(
+                ErrorCode::StaleLease,
+                format!("That lease is no longer current ({why}); the call was ignored."),
+            ))
         }
     }
 }
 
 /// The uploaded mask image of a job, as uploaded.
+#[utoipa::path(get, path = "/v1/worker/jobs/{id}/mask", tag = "worker", params(("id" = String, Path)),
+    responses((status = 200, description = "the uploaded image, as uploaded"), (status = 404, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
 pub async fn mask(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Response, ApiError> {
     caller.require(WORKERS)?;
     let id = job_id(&id)?;
-    let bytes = std::fs::read(app.cfg.data.join("uploads").join(id)).map_err(|_| ApiError::not_found("uploaded mask"))?;
+    let bytes =
+        std::fs::read(app.cfg.data.join("uploads").join(id)).map_err(|_| ApiError::not_found("uploaded mask"))?;
     Ok(Response::builder()
         .header(header::CONTENT_TYPE, "application/octet-stream")
         .body(Body::from(bytes))

@@ -24,6 +24,10 @@ use std::time::Duration;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous};
 
 pub type Db = sqlx::Sqlite;
+
+/// Read connections. Each is a thread: on a small machine more of them add scheduling
+/// noise rather than throughput (reads take ~0.1 ms).
+const READERS: u32 = 4;
 pub type Tx<'a> = sqlx::Transaction<'a, Db>;
 
 #[derive(Clone)]
@@ -55,11 +59,8 @@ impl Store {
             .connect_with(opts.clone())
             .await?;
         sqlx::migrate!("./migrations").run(&write).await?;
-        let read = SqlitePoolOptions::new()
-            .max_connections(8)
-            .min_connections(2)
-            .connect_with(opts.read_only(true))
-            .await?;
+        let read =
+            SqlitePoolOptions::new().max_connections(READERS).min_connections(2).connect_with(opts.read_only(true)).await?;
         let (tx, rx) = tokio::sync::mpsc::channel(4096);
         let store = Store { write, read, submits: tx };
         tokio::spawn(submit::run(store.clone(), rx));
@@ -76,10 +77,7 @@ impl Store {
 
 /// Unix milliseconds.
 pub fn now_ms() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_millis() as i64)
-        .unwrap_or(0)
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_millis() as i64).unwrap_or(0)
 }
 
 /// Random lowercase hex of `bytes` bytes.
@@ -119,9 +117,7 @@ pub fn new_id(prefix: char) -> String {
 
 /// Whether `s` is shaped like an id [`new_id`] makes (so odd paths never reach SQL).
 pub fn is_id(prefix: char, s: &str) -> bool {
-    s.len() == 21
-        && s.starts_with(prefix)
-        && s[1..].bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    s.len() == 21 && s.starts_with(prefix) && s[1..].bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
 }
 
 /// Whether `s` is a task id: `JOB.gN` or `JOB.lN`.
@@ -132,4 +128,36 @@ pub fn is_task_id(s: &str) -> bool {
         && rest.len() <= 4
         && (rest.starts_with('g') || rest.starts_with('l'))
         && rest[1..].bytes().all(|b| b.is_ascii_digit())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_are_well_formed_and_strictly_increasing() {
+        let ids: Vec<String> = (0..2000).map(|_| new_id('j')).collect();
+        assert!(ids.iter().all(|id| is_id('j', id)), "{}", ids[0]);
+        assert!(ids.windows(2).all(|w| w[0] < w[1]), "sorting ids sorts by creation");
+        let task = format!("{}.g12", ids[0]);
+        assert!(is_task_id(&task));
+    }
+
+    #[test]
+    fn malformed_ids_are_refused() {
+        for bad in
+            ["", "j", "../../etc/passwd", "j01a272b54c6cea53568Z", "u01a272b54c6cea535680", "j01a272b54c6cea535680x"]
+        {
+            assert!(!is_id('j', bad), "{bad}");
+        }
+        for bad in [
+            "j01a272b54c6cea535680",
+            "j01a272b54c6cea535680.x1",
+            "j01a272b54c6cea535680.g",
+            "j01a272b54c6cea535680.g12345",
+            "x.g1",
+        ] {
+            assert!(!is_task_id(bad), "{bad}");
+        }
+    }
 }
