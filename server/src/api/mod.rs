@@ -12,6 +12,7 @@ pub mod events;
 pub mod health;
 pub mod jobs;
 pub mod openapi;
+pub mod studio;
 pub mod worker;
 
 use axum::Router;
@@ -26,7 +27,7 @@ pub fn router(app: SharedApp) -> Router {
     // Upload-sized bodies only where uploads go; every reader enforces its own limit too.
     let upload_limit = app.cfg.max_upload + app.cfg.max_json + 16 * 1024;
     Router::new()
-        .route("/", get(health::studio))
+        .merge(studio::router())
         .route("/healthz", get(health::healthz))
         .route("/readyz", get(health::readyz))
         .route("/metrics", get(health::metrics))
