@@ -1,0 +1,185 @@
+// The studio in a real browser (Debian's chromium via playwright-core) against a real
+// mst-server with embedded workers. Run by deploy/browser-test.sh, which starts the
+// server and passes MST_URL (its address) and MST_DATA (its data dir, for admin.key).
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, statSync, copyFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join, dirname } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const URL_ = process.env.MST_URL;
+const DATA = process.env.MST_DATA;
+const SHOTS = join(here, 'screenshots');
+const DOCS_PNG = join(here, '..', '..', 'docs', 'studio.png');
+if (!URL_ || !DATA) throw new Error('run through deploy/browser-test.sh (MST_URL and MST_DATA unset)');
+mkdirSync(SHOTS, { recursive: true });
+
+const adminKey = readFileSync(join(DATA, 'admin.key'), 'utf8').trim();
+let context, page, profile, userKey;
+
+async function apiPost(path, body, key) {
+  const r = await fetch(URL_ + path, {
+    method: 'POST',
+    headers: { Authorization: `Bearer ${key}`, 'Content-Type': 'application/json' },
+    body: JSON.stringify(body),
+  });
+  return { status: r.status, body: await r.json() };
+}
+
+const shot = (name) => page.screenshot({ path: join(SHOTS, name), fullPage: true });
+
+before(async () => {
+  const made = await apiPost('/v1/admin/users', { name: 'studio-test', role: 'user' }, adminKey);
+  assert.equal(made.status, 201, JSON.stringify(made.body));
+  userKey = made.body.key;
+  profile = process.env.MST_PROFILE || mkdtempSync(join(tmpdir(), 'mst-chromium-'));
+  context = await chromium.launchPersistentContext(profile, {
+    executablePath: '/usr/bin/chromium',
+    headless: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
+      '--disable-sync', '--no-first-run'],
+    viewport: { width: 1366, height: 900 },
+    acceptDownloads: true,
+  });
+  page = context.pages()[0] || await context.newPage();
+  page.setDefaultTimeout(30_000);
+  page.on('pageerror', (e) => { console.error('page error:', e); pageErrors.push(e); });
+});
+const pageErrors = [];
+
+after(async () => {
+  await context?.close();
+  if (!process.env.MST_PROFILE && profile) rmSync(profile, { recursive: true, force: true });
+});
+
+test('the page opens signed in as the local user, and signs in with a key', async () => {
+  const res = await page.goto(URL_ + '/');
+  assert.equal(res.status(), 200);
+  assert.match(res.headers()['content-type'], /^text\/html/);
+  await page.getByText('Signed in as the local admin').waitFor();
+
+  await page.getByRole('button', { name: 'Sign out' }).click();
+  await page.getByLabel('API key').waitFor();
+  await page.getByLabel('API key').fill('not-a-key');
+  await page.getByRole('button', { name: 'Sign in' }).click();
+  await page.locator('#key-error').getByText('That API key is not valid.').waitFor();
+
+  await page.getByLabel('API key').fill(userKey);
+  await page.getByRole('button', { name: 'Sign in' }).click();
+  await page.getByText(`Signed in with key …${userKey.slice(-4)}`).waitFor();
+  await page.locator('#gallery label').first().waitFor();
+  await shot('1-signed-in.png');
+});
+
+test('a validation error is shown next to the word, in the API\'s words', async () => {
+  const word = 'ABCDEFGHIJKLM'; // 13 characters: one too many
+  const direct = await apiPost('/v1/jobs', { word, shape: 'fish' }, userKey);
+  assert.equal(direct.status, 422);
+  assert.equal(direct.body.error.code, 'word_too_long');
+
+  await page.getByLabel('Word', { exact: true }).fill(word);
+  await page.getByLabel('Search shapes').fill('fish');
+  await page.locator('#gallery label', { hasText: 'fish' }).first().click();
+  await page.getByRole('button', { name: 'Shape it' }).click();
+  const err = page.locator('#word-error');
+  await err.waitFor();
+  assert.equal(await err.textContent(), direct.body.error.message);
+  assert.equal(await page.getByLabel('Word', { exact: true }).getAttribute('aria-invalid'), 'true');
+  await shot('2-validation-error.png');
+});
+
+test('pick a shape, submit, watch candidates arrive, get a result, download its SVG', async () => {
+  await page.getByLabel('Word', { exact: true }).fill('FISH');
+  assert.equal(await page.locator('#word-error').isHidden(), true, 'editing the word clears its error');
+  await page.getByLabel('Search shapes').fill('fish');
+  await page.locator('#gallery label', { hasText: 'fish' }).first().click();
+  await page.getByText(/The mask that will be used: built-in “fish”/).waitFor();
+  await page.getByLabel('Candidates', { exact: true }).fill('4');
+  await page.getByLabel('Top N').fill('2');
+  await page.getByLabel('Iterations').fill('80');
+  const t0 = Date.now();
+  await page.getByRole('button', { name: 'Shape it' }).click();
+
+  await page.locator('#job').waitFor();
+  await page.locator('#cands li').first().waitFor();
+  await page.locator('#cands li img[src^="blob:"]').first().waitFor();
+  assert.match(await page.locator('#cands li .v').first().textContent(), /IoU|score/);
+  await shot('3-running.png');
+
+  await page.locator('#stages li.done', { hasText: 'done' }).waitFor({ timeout: 120_000 });
+  await page.locator('#results').waitFor();
+  assert.equal(await page.locator('#ranked li').count(), 2);
+  assert.equal(await page.locator('#cands li').count(), 4);
+  assert.equal(await page.locator('#cands li.result').count(), 2);
+  await page.locator('#big[src^="blob:"]').waitFor();
+  await page.waitForFunction(() => [...document.querySelectorAll('img')].every((i) => !i.src || i.complete));
+  console.log(`job finished in the page after ${Date.now() - t0} ms`);
+
+  const [download] = await Promise.all([
+    page.waitForEvent('download'),
+    page.getByRole('button', { name: 'Download SVG' }).click(),
+  ]);
+  assert.match(download.suggestedFilename(), /^FISH-1\.svg$/);
+  const svg = readFileSync(await download.path(), 'utf8');
+  assert.match(svg, /<svg[\s>]/);
+  assert.match(svg, /<path/);
+
+  // The history lists the job.
+  await page.locator('#hist li', { hasText: 'FISH' }).first().waitFor();
+  await page.locator('#hist li', { hasText: 'succeeded' }).first().waitFor();
+  await page.locator('#results').scrollIntoViewIfNeeded();
+  await shot('4-finished.png');
+  await page.screenshot({ path: join(SHOTS, 'studio-viewport.png') });
+
+  // Tablet, portrait.
+  await page.setViewportSize({ width: 820, height: 1180 });
+  await page.evaluate(() => window.scrollTo(0, 0));
+  await shot('5-tablet.png');
+  await page.setViewportSize({ width: 1366, height: 900 });
+});
+
+test('draw a mask with brush and eraser, and see it in the preview', async () => {
+  await page.getByLabel('Draw', { exact: true }).check();
+  const canvas = page.locator('#draw');
+  const box = await canvas.boundingBox();
+  await page.mouse.move(box.x + box.width * 0.2, box.y + box.height * 0.5);
+  await page.mouse.down();
+  for (let i = 0; i <= 12; i++) await page.mouse.move(box.x + box.width * (0.2 + 0.05 * i), box.y + box.height * (0.5 + 0.1 * Math.sin(i / 2)));
+  await page.mouse.up();
+  await page.getByText(/The mask that will be used: your drawing \(\d+% object\)/).waitFor();
+  await page.getByLabel('Eraser', { exact: true }).check();
+  await page.mouse.click(box.x + box.width * 0.5, box.y + box.height * 0.5);
+  await page.getByLabel('Brush', { exact: true }).check();
+  await shot('6-draw.png');
+  // Keyboard: the shape source radios are reachable and switch panes.
+  await page.getByLabel('Built-in', { exact: true }).focus();
+  await page.keyboard.press('ArrowRight');
+  assert.equal(await page.locator('#src-upload').isVisible(), true);
+  assert.deepEqual(pageErrors, []);
+});
+
+test('the studio assets are served with types and caching headers', async () => {
+  const html = await fetch(URL_ + '/');
+  assert.equal(html.headers.get('cache-control'), 'no-cache');
+  assert.ok(html.headers.get('content-security-policy'));
+  const body = await html.text();
+  const js = body.match(/\/studio\/app\.js\?v=[0-9a-f]+/)[0];
+  const r = await fetch(URL_ + js);
+  assert.match(r.headers.get('content-type'), /^text\/javascript/);
+  assert.match(r.headers.get('cache-control'), /immutable/);
+  const again = await fetch(URL_ + js, { headers: { 'If-None-Match': r.headers.get('etag') } });
+  assert.equal(again.status, 304);
+  // The local key is not handed out without the browser's same-origin marker.
+  assert.equal((await fetch(URL_ + '/studio/local-key')).status, 404);
+  assert.equal((await fetch(URL_ + '/studio/nope.js')).status, 404);
+});
+
+test('the finished page is saved for the README (docs/studio.png)', async () => {
+  if (process.env.MST_UPDATE_DOCS !== '1') return;
+  mkdirSync(dirname(DOCS_PNG), { recursive: true });
+  copyFileSync(join(SHOTS, 'studio-viewport.png'), DOCS_PNG);
+  assert.ok(statSync(DOCS_PNG).size <= 200 * 1024, 'docs/studio.png must stay small');
+});
