@@ -526,6 +526,7 @@ function resetShown() {
   $('cands').textContent = '';
   $('ranked').textContent = '';
   $('big').removeAttribute('src');
+  delete $('big').dataset.for;
   $('results').hidden = true;
   clearErrors(['job', 'results']);
 }
@@ -811,6 +812,8 @@ async function select(rank, focus = true) {
     `#${r.rank} of ${state.results.length} · seed ${r.seed} · ${r.level} · score ${fmt(r.score)} · hull IoU ${fmt(r.hull_iou)}` +
     (r.elapsed_ms ? ` · ${(r.elapsed_ms / 1000).toFixed(1)} s` : '');
   $('big').alt = `“${state.job.word}”, result ${r.rank}`;
+  if ($('big').dataset.for === r.links.svg && $('big').src) return;
+  $('big').dataset.for = r.links.svg;
   try {
     $('big').src = await limited(() => blobUrl(r.links.svg));
   } catch (e) { showError('results', e.message); }

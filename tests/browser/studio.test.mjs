@@ -97,9 +97,9 @@ test('pick a shape, submit, watch candidates arrive, get a result, download its 
   await page.getByLabel('Search shapes').fill('fish');
   await page.locator('#gallery label', { hasText: 'fish' }).first().click();
   await page.getByText(/The mask that will be used: built-in “fish”/).waitFor();
-  await page.getByLabel('Candidates', { exact: true }).fill('4');
-  await page.getByLabel('Top N').fill('2');
-  await page.getByLabel('Iterations').fill('80');
+  await page.getByRole('spinbutton', { name: 'Candidates' }).fill('4');
+  await page.getByRole('spinbutton', { name: 'Top N' }).fill('2');
+  await page.getByRole('spinbutton', { name: 'Iterations' }).fill('80');
   const t0 = Date.now();
   await page.getByRole('button', { name: 'Shape it' }).click();
 
