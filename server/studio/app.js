@@ -534,6 +534,7 @@ function resetShown() {
 function showJob(job) {
   resetShown();
   state.job = job;
+  $('intro').hidden = true;
   $('job').hidden = false;
   $('job-h').textContent = `“${job.word}” · ${job.mask.replace(/^shape:/, '')}`;
   $('job').dataset.id = job.id;
@@ -557,7 +558,10 @@ function renderJobState() {
       if (i === 0) li.classList.add('done');
     } else if (i < at || job.state === 'succeeded') li.classList.add('done');
     else if (i === at) { li.classList.add('now'); li.setAttribute('aria-current', 'step'); }
-    if (s === 'local' && (job.local === 'skipped' || job.local === 'unavailable')) li.textContent = `local (${job.local})`;
+    if (s === 'local' && (job.local === 'skipped' || job.local === 'unavailable')) {
+      li.textContent = `local: ${job.local}`;
+      li.className = 'skipped';
+    }
     ol.append(li);
   }
   if (job.state === 'failed' || job.state === 'cancelled') {
@@ -570,8 +574,8 @@ function renderJobState() {
   const p = job.progress || { global: {}, local: {}, fraction: 0 };
   $('progress').value = job.state === 'succeeded' ? 1 : p.fraction || 0;
   const g = p.global || {}, l = p.local || {};
-  let text = `${cap(job.state)} · global ${g.done || 0}/${g.total || job.candidates} candidates`;
-  if (l.total) text += ` · local ${l.done || 0}/${l.total}`;
+  let text = `${cap(job.state)} · ${g.done || 0} of ${g.total || job.candidates} candidates`;
+  if (l.total) text += ` · ${l.done || 0} of ${l.total} refined`;
   text += ` · ${Math.round(100 * ($('progress').value || 0))}%`;
   $('status').textContent = text;
   $('cancel').disabled = TERMINAL.has(job.state);
@@ -810,7 +814,7 @@ async function select(rank, focus = true) {
   if (!r) return;
   $('big-caption').textContent =
     `#${r.rank} of ${state.results.length} · seed ${r.seed} · ${r.level} · score ${fmt(r.score)} · hull IoU ${fmt(r.hull_iou)}` +
-    (r.elapsed_ms ? ` · ${(r.elapsed_ms / 1000).toFixed(1)} s` : '');
+    (r.elapsed_ms ? ` · ${r.elapsed_ms < 1000 ? r.elapsed_ms + ' ms' : (r.elapsed_ms / 1000).toFixed(1) + ' s'}` : '');
   $('big').alt = `“${state.job.word}”, result ${r.rank}`;
   if ($('big').dataset.for === r.links.svg && $('big').src) return;
   $('big').dataset.for = r.links.svg;

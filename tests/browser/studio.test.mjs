@@ -141,6 +141,22 @@ test('pick a shape, submit, watch candidates arrive, get a result, download its 
   await page.setViewportSize({ width: 1366, height: 900 });
 });
 
+test('again with new seeds resubmits the job, and a running job can be cancelled', async () => {
+  await page.getByRole('button', { name: /^Again with/ }).click();
+  await page.locator('#cands-h', { hasText: 'of 8' }).waitFor();
+  await page.locator('#stages li.done', { hasText: 'done' }).waitFor({ timeout: 120_000 });
+  assert.equal(await page.locator('#cands li').count(), 8);
+
+  await page.getByRole('spinbutton', { name: 'Candidates' }).fill('64');
+  await page.getByRole('spinbutton', { name: 'Top N' }).fill('1');
+  await page.getByRole('spinbutton', { name: 'Iterations' }).fill('2000');
+  await page.getByRole('button', { name: 'Shape it' }).click();
+  await page.locator('#cands-h', { hasText: 'of 64' }).waitFor();
+  await page.getByRole('button', { name: 'Cancel' }).click();
+  await page.locator('#stages li.bad', { hasText: 'cancelled' }).waitFor();
+  await shot('5b-cancelled.png');
+});
+
 test('draw a mask with brush and eraser, and see it in the preview', async () => {
   await page.getByLabel('Draw', { exact: true }).check();
   const canvas = page.locator('#draw');
@@ -154,6 +170,23 @@ test('draw a mask with brush and eraser, and see it in the preview', async () =>
   await page.mouse.click(box.x + box.width * 0.5, box.y + box.height * 0.5);
   await page.getByLabel('Brush', { exact: true }).check();
   await shot('6-draw.png');
+
+  // A drawn blob, submitted as an upload (multipart): it runs like a built-in shape.
+  await page.locator('#brush-size').fill('64');
+  await page.mouse.move(box.x + box.width * 0.25, box.y + box.height * 0.3);
+  await page.mouse.down();
+  for (let row = 0; row < 5; row++) {
+    await page.mouse.move(box.x + box.width * 0.75, box.y + box.height * (0.3 + row * 0.1), { steps: 6 });
+    await page.mouse.move(box.x + box.width * 0.25, box.y + box.height * (0.35 + row * 0.1), { steps: 6 });
+  }
+  await page.mouse.up();
+  await page.getByRole('spinbutton', { name: 'Candidates' }).fill('2');
+  await page.getByRole('spinbutton', { name: 'Top N' }).fill('1');
+  await page.getByRole('spinbutton', { name: 'Iterations' }).fill('60');
+  await page.getByRole('button', { name: 'Shape it' }).click();
+  await page.locator('#job-h', { hasText: 'upload' }).waitFor();
+  await page.locator('#stages li.done', { hasText: 'done' }).waitFor({ timeout: 120_000 });
+  await page.locator('#ranked li').first().waitFor();
   // Keyboard: the shape source radios are reachable and switch panes.
   await page.getByLabel('Built-in', { exact: true }).focus();
   await page.keyboard.press('ArrowRight');
@@ -180,6 +213,6 @@ test('the studio assets are served with types and caching headers', async () => 
 test('the finished page is saved for the README (docs/studio.png)', async () => {
   if (process.env.MST_UPDATE_DOCS !== '1') return;
   mkdirSync(dirname(DOCS_PNG), { recursive: true });
-  copyFileSync(join(SHOTS, 'studio-viewport.png'), DOCS_PNG);
+  copyFileSync(join(SHOTS, '4-finished.png'), DOCS_PNG);
   assert.ok(statSync(DOCS_PNG).size <= 200 * 1024, 'docs/studio.png must stay small');
 });
