@@ -576,7 +576,9 @@ function renderJobState() {
   const g = p.global || {}, l = p.local || {};
   let text = `${cap(job.state)} · ${g.done || 0} of ${g.total || job.candidates} candidates`;
   if (l.total) text += ` · ${l.done || 0} of ${l.total} refined`;
-  text += ` · ${Math.round(100 * ($('progress').value || 0))}%`;
+  const stopped = job.state === 'failed' || job.state === 'cancelled';
+  $('progress').classList.toggle('stopped', stopped);
+  if (!stopped) text += ` · ${Math.round(100 * ($('progress').value || 0))}%`;
   $('status').textContent = text;
   $('cancel').disabled = TERMINAL.has(job.state);
   $('cancel').hidden = TERMINAL.has(job.state);
@@ -887,6 +889,9 @@ async function loadHistory(cursor) {
     w.className = 'w';
     w.textContent = j.word;
     w.title = `${j.word} · ${j.mask} · ${j.id}`;
+    const m = document.createElement('span');
+    m.className = 'm';
+    m.textContent = `${j.mask.replace(/^shape:/, '')} · K ${j.candidates}`;
     const st = document.createElement('span');
     st.className = `st ${j.state}`;
     st.textContent = j.state;
@@ -898,7 +903,7 @@ async function loadHistory(cursor) {
     b.textContent = 'Open';
     b.setAttribute('aria-label', `Open job “${j.word}” (${j.state})`);
     b.addEventListener('click', () => showJob(j));
-    li.append(w, st, t, b);
+    li.append(w, m, st, t, b);
     ul.append(li);
   }
   $('hist-empty').hidden = page.jobs.length > 0;
