@@ -222,7 +222,8 @@ async function loadCatalog() {
   try {
     const [{ shapes }, { fonts }] = await Promise.all([api('/v1/shapes'), api('/v1/fonts')]);
     state.shapes = shapes;
-    state.fonts = fonts;
+    const seen = new Set();
+    state.fonts = fonts.filter((f) => !seen.has(f.name) && seen.add(f.name));
   } catch (e) {
     showError('shape', e.message);
     return;
@@ -261,6 +262,14 @@ function renderGallery() {
     img.src = s.thumbnail;
     img.alt = '';
     img.loading = 'lazy';
+    img.addEventListener('error', () => {
+      // No thumbnail (the server refuses some names): show the shape's emoji instead.
+      const e = document.createElement('b');
+      e.className = 'emoji';
+      e.textContent = s.emoji || '?';
+      e.setAttribute('aria-hidden', 'true');
+      img.replaceWith(e);
+    }, { once: true });
     const span = document.createElement('span');
     span.textContent = s.name;
     label.append(input, img, span);

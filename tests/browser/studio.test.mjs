@@ -191,6 +191,10 @@ test('draw a mask with brush and eraser, and see it in the preview', async () =>
   await page.getByLabel('Built-in', { exact: true }).focus();
   await page.keyboard.press('ArrowRight');
   assert.equal(await page.locator('#src-upload').isVisible(), true);
+  // An uploaded image is previewed as the engine will binarise it.
+  const cat = Buffer.from(await (await fetch(URL_ + '/v1/shapes/cat.png')).arrayBuffer());
+  await page.locator('#upload').setInputFiles({ name: 'cat.png', mimeType: 'image/png', buffer: cat });
+  await page.getByText(/The mask that will be used: your image \(\d+% object\)/).waitFor();
   assert.deepEqual(pageErrors, []);
 });
 
