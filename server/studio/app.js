@@ -581,11 +581,13 @@ function renderJobState() {
     ol.append(li);
   }
   const p = job.progress || { global: {}, local: {}, fraction: 0 };
-  $('progress').value = job.state === 'succeeded' ? 1 : p.fraction || 0;
   const g = p.global || {}, l = p.local || {};
+  const stopped = job.state === 'failed' || job.state === 'cancelled';
+  // A stopped job's bar shows the work that finished, not the tasks that were revoked.
+  $('progress').value = job.state === 'succeeded' ? 1
+    : stopped ? ((g.done || 0) + (l.done || 0)) / Math.max(1, (g.total || 0) + (l.total || 0)) : p.fraction || 0;
   let text = `${cap(job.state)} · ${g.done || 0} of ${g.total || job.candidates} candidates`;
   if (l.total) text += ` · ${l.done || 0} of ${l.total} refined`;
-  const stopped = job.state === 'failed' || job.state === 'cancelled';
   $('progress').classList.toggle('stopped', stopped);
   if (!stopped) text += ` · ${Math.round(100 * ($('progress').value || 0))}%`;
   $('status').textContent = text;

@@ -198,6 +198,23 @@ test('draw a mask with brush and eraser, and see it in the preview', async () =>
   assert.deepEqual(pageErrors, []);
 });
 
+test('the job history pages with the API\'s cursor', async () => {
+  for (let i = 0; i < 6; i++) {
+    const r = await apiPost('/v1/jobs', { word: `W${i}`, shape: 'star', candidates: 1, top: 1, iterations: 10 }, userKey);
+    assert.equal(r.status, 201, JSON.stringify(r.body));
+  }
+  await page.getByRole('button', { name: 'Refresh' }).click();
+  await page.locator('#hist li', { hasText: 'W5' }).waitFor();
+  assert.equal(await page.locator('#hist li').count(), 8);
+  await page.getByRole('button', { name: 'Older' }).click();
+  await page.locator('#hist li', { hasText: 'FISH' }).first().waitFor();
+  assert.equal(await page.locator('#hist li', { hasText: 'W5' }).count(), 0);
+  await page.getByRole('button', { name: 'Newest' }).click();
+  await page.locator('#hist li', { hasText: 'W5' }).waitFor();
+  await page.locator('#hist li', { hasText: 'W5' }).getByRole('button', { name: /^Open/ }).click();
+  await page.locator('#job-h', { hasText: 'W5' }).waitFor();
+});
+
 test('the studio assets are served with types and caching headers', async () => {
   const html = await fetch(URL_ + '/');
   assert.equal(html.headers.get('cache-control'), 'no-cache');
