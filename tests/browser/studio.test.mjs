@@ -51,7 +51,9 @@ before(async () => {
 const pageErrors = [];
 
 after(async () => {
+  const t = Date.now();
   await context?.close();
+  console.log(`browser closed in ${Date.now() - t} ms`);
   if (!process.env.MST_PROFILE && profile) rmSync(profile, { recursive: true, force: true });
 });
 
@@ -224,11 +226,15 @@ test('the studio assets are served with types and caching headers', async () => 
   const r = await fetch(URL_ + js);
   assert.match(r.headers.get('content-type'), /^text\/javascript/);
   assert.match(r.headers.get('cache-control'), /immutable/);
+  await r.arrayBuffer();
   const again = await fetch(URL_ + js, { headers: { 'If-None-Match': r.headers.get('etag') } });
   assert.equal(again.status, 304);
   // The local key is not handed out without the browser's same-origin marker.
-  assert.equal((await fetch(URL_ + '/studio/local-key')).status, 404);
-  assert.equal((await fetch(URL_ + '/studio/nope.js')).status, 404);
+  for (const path of ['/studio/local-key', '/studio/nope.js']) {
+    const res = await fetch(URL_ + path);
+    await res.arrayBuffer();
+    assert.equal(res.status, 404, path);
+  }
 });
 
 test('the finished page is saved for the README (docs/studio.png)', async () => {
