@@ -547,6 +547,9 @@ function showJob(job) {
   $('job').hidden = false;
   $('job-h').textContent = `“${job.word}” · ${job.mask.replace(/^shape:/, '')}`;
   $('job').dataset.id = job.id;
+  $('job-mask').removeAttribute('src');
+  $('job-mask').alt = 'The mask as the server uses it';
+  loadImg($('job-mask'), job.mask_url);
   for (const c of job.global_candidates || []) addCandidate(c);
   for (const r of job.results || []) addResult(r);
   renderJobState();

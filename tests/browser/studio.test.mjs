@@ -209,8 +209,9 @@ test('the job history pages with the API\'s cursor', async () => {
   await page.locator('#hist li', { hasText: 'W5' }).waitFor();
   assert.equal(await page.locator('#hist li').count(), 8);
   await page.getByRole('button', { name: 'Older' }).click();
+  await page.locator('#hist li', { hasText: 'W5' }).waitFor({ state: 'detached' });
   await page.locator('#hist li', { hasText: 'FISH' }).first().waitFor();
-  assert.equal(await page.locator('#hist li', { hasText: 'W5' }).count(), 0);
+  assert.equal(await page.locator('#hist li', { hasText: /^W\d/ }).count(), 0);
   await page.getByRole('button', { name: 'Newest' }).click();
   await page.locator('#hist li', { hasText: 'W5' }).waitFor();
   await page.locator('#hist li', { hasText: 'W5' }).getByRole('button', { name: /^Open/ }).click();
