@@ -35,6 +35,8 @@ before(async () => {
   const made = await apiPost('/v1/admin/users', { name: 'studio-test', role: 'user' }, adminKey);
   assert.equal(made.status, 201, JSON.stringify(made.body));
   userKey = made.body.key;
+  // A fresh profile every run. Playwright refuses '--user-data-dir' in args: the
+  // persistent context passes it to chromium itself.
   profile = process.env.MST_PROFILE || mkdtempSync(join(tmpdir(), 'mst-chromium-'));
   context = await chromium.launchPersistentContext(profile, {
     executablePath: '/usr/bin/chromium',
