@@ -18,8 +18,14 @@ fi
 
 (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
 
-cargo build --release -p mst-server
-bin="${CARGO_TARGET_DIR:-$root/target}/release/mst-server"
+# MST_BUILD=debug reuses the test build (deploy/test.sh); the default is release.
+if [ "${MST_BUILD:-release}" = debug ]; then
+  cargo build -p mst-server
+  bin="${CARGO_TARGET_DIR:-$root/target}/debug/mst-server"
+else
+  cargo build --release -p mst-server
+  bin="${CARGO_TARGET_DIR:-$root/target}/release/mst-server"
+fi
 
 data=$(mktemp -d)
 profile=$(mktemp -d)

@@ -6,3 +6,5 @@ deploy/setup.sh
 # The end-to-end tests start the real binaries: build them first.
 cargo build --workspace --bins --locked
 cargo test --workspace --locked "$@"
+# The studio in a real browser against the real server.
+MST_BUILD=debug deploy/browser-test.sh
