@@ -11,6 +11,8 @@ pub mod bounds {
     /// Default K and N.
     pub const DEFAULT_CANDIDATES: u32 = 16;
     pub const DEFAULT_TOP: u32 = 4;
+    /// Largest first seed (seeds stay exact in every store's integer column).
+    pub const MAX_SEED: u64 = 1 << 40;
 }
 
 /// What a client submits (`POST /v1/jobs`, JSON body or the `spec` part of a multipart
@@ -32,9 +34,13 @@ pub struct JobSpec {
     /// An installed font's name (`GET /v1/fonts`); the script's default when absent.
     #[serde(default)]
     pub font: Option<String>,
-    /// K: global candidates (seeds 0..K).
+    /// K: global candidates, seeds `seed..seed + K`.
     #[serde(default = "default_candidates")]
     pub candidates: u32,
+    /// The first candidate's seed (0 when absent): another seed gives other candidates
+    /// for the same word and shape.
+    #[serde(default)]
+    pub seed: u64,
     /// N: how many of the best candidates go on to local refinement and are returned.
     #[serde(default = "default_top")]
     pub top: u32,

@@ -145,11 +145,12 @@ test('pick a shape, submit, watch candidates arrive, get a result, download its 
   await page.setViewportSize({ width: 1366, height: 900 });
 });
 
-test('again with new seeds resubmits the job, and a running job can be cancelled', async () => {
-  await page.getByRole('button', { name: /^Again with/ }).click();
-  await page.locator('#cands-h', { hasText: 'of 8' }).waitFor();
+test('again with another seed resubmits the job with new seeds, and a running job can be cancelled', async () => {
+  await page.getByRole('button', { name: 'Again with another seed' }).click();
+  // The new job's candidates carry seeds from a random start, not 0..K−1.
+  await page.waitForFunction(() => [...document.querySelectorAll('#cands li')].some((li) => +li.dataset.seed >= 4), null, { timeout: 60_000 });
   await page.locator('#stages li.done', { hasText: 'done' }).waitFor({ timeout: 120_000 });
-  assert.equal(await page.locator('#cands li').count(), 8);
+  assert.equal(await page.locator('#cands li').count(), 4);
 
   await page.getByRole('spinbutton', { name: 'Candidates' }).fill('64');
   await page.getByRole('spinbutton', { name: 'Top N' }).fill('1');

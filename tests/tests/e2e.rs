@@ -269,3 +269,26 @@ fn catalogue_openapi_health_and_metrics() {
         assert!(m.contains(name), "{name} missing from /metrics:\n{m}");
     }
 }
+
+#[test]
+fn a_seed_gives_other_candidates_and_is_bounded() {
+    let server = Server::start(ServerOpts { embedded_workers: 2, ..ServerOpts::default() });
+    let key = server.create_user("sam", "user");
+    let mut s = spec("CAT", "cat", 20);
+    s["seed"] = json!(100);
+    let job = server.submit(&key, &s);
+    let id = job["id"].as_str().unwrap();
+    let done = server.wait_state(id, &key, &["succeeded", "failed"], 120.0);
+    assert_eq!(done["state"], "succeeded", "{done}");
+    let mut seeds: Vec<u64> =
+        done["global_candidates"].as_array().unwrap().iter().map(|c| c["seed"].as_u64().unwrap()).collect();
+    seeds.sort();
+    assert_eq!(seeds, vec![100, 101, 102, 103]);
+    let cand = server.call("GET", &format!("/v1/jobs/{id}/candidates/101.svg"), Some(&key), &[], b"");
+    assert_eq!(cand.status, 200);
+
+    s["seed"] = json!(1u64 << 41);
+    let r = server.post_json("/v1/jobs", &key, &s);
+    assert_eq!(r.status, 422, "{}", r.text());
+    assert!(r.text().contains("'seed'"), "{}", r.text());
+}

@@ -201,6 +201,9 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
             bounds::CANDIDATES.end()
         )));
     }
+    if spec.seed > bounds::MAX_SEED {
+        return Err(ApiError::field(format!("'seed' must be between 0 and {}.", bounds::MAX_SEED)));
+    }
     if spec.top < 1 || spec.top > spec.candidates {
         return Err(ApiError::field("'top' must be between 1 and 'candidates'."));
     }

@@ -44,10 +44,7 @@ const FAVICON: &str = include_str!("../../studio/favicon.svg");
 
 /// `/`, `/studio/local-key` and `/studio/{file}`.
 pub fn router() -> Router<SharedApp> {
-    Router::new()
-        .route("/", get(index))
-        .route("/studio/local-key", get(local_key))
-        .route("/studio/{file}", get(asset))
+    Router::new().route("/", get(index)).route("/studio/local-key", get(local_key)).route("/studio/{file}", get(asset))
 }
 
 fn short_hash(parts: &[&str]) -> String {
@@ -74,7 +71,13 @@ fn etag_of(body: &str) -> String {
 }
 
 /// 200 with the body, or 304 when the client's `If-None-Match` already has it.
-fn serve(headers: &HeaderMap, body: &'static str, etag: String, content_type: &'static str, cache: &'static str) -> Response {
+fn serve(
+    headers: &HeaderMap,
+    body: &'static str,
+    etag: String,
+    content_type: &'static str,
+    cache: &'static str,
+) -> Response {
     let fresh = headers
         .get(header::IF_NONE_MATCH)
         .and_then(|v| v.to_str().ok())

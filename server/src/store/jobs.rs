@@ -335,7 +335,7 @@ pub(super) async fn insert_tasks(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sql
     }
     // Built from numbers only; one cached statement per distinct K.
     let mut q = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(&job.id).bind(&job.user_id).bind(now);
-    for seed in 0..k {
+    for seed in (0..k as u64).map(|i| job.spec.seed + i) {
         q = q.bind(format!("{}.g{seed}", job.id)).bind(seed as i64);
     }
     q.execute(&mut **tx).await?;

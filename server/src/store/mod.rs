@@ -59,8 +59,11 @@ impl Store {
             .connect_with(opts.clone())
             .await?;
         sqlx::migrate!("./migrations").run(&write).await?;
-        let read =
-            SqlitePoolOptions::new().max_connections(READERS).min_connections(2).connect_with(opts.read_only(true)).await?;
+        let read = SqlitePoolOptions::new()
+            .max_connections(READERS)
+            .min_connections(2)
+            .connect_with(opts.read_only(true))
+            .await?;
         let (tx, rx) = tokio::sync::mpsc::channel(4096);
         let store = Store { write, read, submits: tx };
         tokio::spawn(submit::run(store.clone(), rx));
