@@ -24,7 +24,7 @@ enum Format {
 }
 
 /// `3.svg` → (3, Svg).
-fn parse_file(file: &str) -> Result<(u32, Format), ApiError> {
+fn parse_file(file: &str) -> Result<(u64, Format), ApiError> {
     let nf = || ApiError::new(ErrorCode::NotFound, "Downloads are named N.svg, N.png or N.json.");
     let (n, ext) = file.rsplit_once('.').ok_or_else(nf)?;
     let fmt = match ext {
@@ -33,7 +33,8 @@ fn parse_file(file: &str) -> Result<(u32, Format), ApiError> {
         "json" => Format::Json,
         _ => return Err(nf()),
     };
-    if n.is_empty() || n.len() > 4 || !n.bytes().all(|b| b.is_ascii_digit()) {
+    // Seeds go up to `bounds::MAX_SEED` (13 digits).
+    if n.is_empty() || n.len() > 13 || !n.bytes().all(|b| b.is_ascii_digit()) {
         return Err(nf());
     }
     Ok((n.parse().map_err(|_| nf())?, fmt))
@@ -84,6 +85,7 @@ pub async fn result(
     let id = job_id(&id)?;
     owned(&app, &caller, id).await?;
     let (rank, fmt) = parse_file(&file)?;
+    let rank = u32::try_from(rank).map_err(|_| ApiError::new(ErrorCode::NotReady, "No result of that rank."))?;
     let task = app.store.result_task(id, rank).await?.ok_or_else(|| {
         ApiError::new(ErrorCode::NotReady, "No result of that rank (yet): results appear when the job succeeds.")
     })?;

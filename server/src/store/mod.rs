@@ -128,7 +128,7 @@ pub fn is_task_id(s: &str) -> bool {
     let Some((job, rest)) = s.split_once('.') else { return false };
     is_id('j', job)
         && rest.len() >= 2
-        && rest.len() <= 4
+        && rest.len() <= 14 // 'g' + a seed up to bounds::MAX_SEED (13 digits)
         && (rest.starts_with('g') || rest.starts_with('l'))
         && rest[1..].bytes().all(|b| b.is_ascii_digit())
 }
@@ -157,10 +157,14 @@ mod tests {
             "j01a272b54c6cea535680",
             "j01a272b54c6cea535680.x1",
             "j01a272b54c6cea535680.g",
-            "j01a272b54c6cea535680.g12345",
+            "j01a272b54c6cea535680.g12345678901234",
+            "j01a272b54c6cea535680.g12a",
             "x.g1",
         ] {
             assert!(!is_task_id(bad), "{bad}");
+        }
+        for good in ["j01a272b54c6cea535680.g0", "j01a272b54c6cea535680.l3", "j01a272b54c6cea535680.g1099511627776"] {
+            assert!(is_task_id(good), "{good}");
         }
     }
 }
