@@ -240,10 +240,16 @@ fn catalogue_openapi_health_and_metrics() {
     let shapes = server.get("/v1/shapes", None).unwrap().json();
     let first = &shapes["shapes"][0];
     assert!(first["name"].is_string(), "{shapes}");
-    let thumb = server.get(first["thumbnail"].as_str().unwrap(), None).unwrap();
-    assert_eq!(thumb.status, 200);
-    assert!(thumb.body.starts_with(b"\x89PNG"), "thumbnail is a PNG");
-    assert!(server.get("/v1/fonts", None).unwrap().json()["fonts"].is_array());
+    // Every shape's thumbnail link works, names with spaces included.
+    for shape in shapes["shapes"].as_array().unwrap() {
+        let thumb = server.get(shape["thumbnail"].as_str().unwrap(), None).unwrap();
+        assert_eq!(thumb.status, 200, "{shape}");
+        assert!(thumb.body.starts_with(b"\x89PNG"), "thumbnail is a PNG: {shape}");
+    }
+    let fonts = server.get("/v1/fonts", None).unwrap().json();
+    let names: Vec<&str> = fonts["fonts"].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap()).collect();
+    let unique: std::collections::HashSet<&&str> = names.iter().collect();
+    assert_eq!(unique.len(), names.len(), "each font listed once: {names:?}");
     let doc = server.get("/v1/openapi.json", None).unwrap().json();
     for path in [
         "/v1/jobs",

@@ -17,7 +17,12 @@ pub async fn shapes(State(app): State<SharedApp>) -> Json<ShapeList> {
         .engine
         .shapes()
         .into_iter()
-        .map(|(name, synonyms, emoji)| ShapeInfo { thumbnail: format!("/v1/shapes/{name}.png"), name, synonyms, emoji })
+        .map(|(name, synonyms, emoji)| ShapeInfo {
+            thumbnail: format!("/v1/shapes/{}.png", name.replace(' ', "%20")),
+            name,
+            synonyms,
+            emoji,
+        })
         .collect();
     Json(ShapeList { shapes })
 }
@@ -29,8 +34,9 @@ pub async fn thumbnail(State(app): State<SharedApp>, Path(file): Path<String>) -
     let name = file
         .strip_suffix(".png")
         .filter(|n| {
-            !n.is_empty() && n.len() <= 64 && n.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+            !n.is_empty() && n.len() <= 64 && n.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-' || b == b' ')
         })
+        // Names may hold spaces ("maple leaf"): the path arrives percent-decoded.
         .ok_or_else(|| ApiError::new(ErrorCode::NotFound, "Thumbnails are named NAME.png."))?
         .to_string();
     let engine = app.engine.clone();

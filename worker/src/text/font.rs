@@ -347,7 +347,12 @@ pub fn available_fonts() -> Vec<FontInfo> {
             FontInfo { name: e.name.to_string(), path: None, face_index: 0, scripts: scripts_of(&face) }
         })
         .collect();
-    out.extend(index().iter().map(|i| i.info.clone()));
+    // A system copy of an embedded font (Debian's League Spartan) is listed once.
+    for i in index() {
+        if !out.iter().any(|f| f.name == i.info.name) {
+            out.push(i.info.clone());
+        }
+    }
     out
 }
 
