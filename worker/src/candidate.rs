@@ -58,6 +58,9 @@ pub struct CandidateReport {
     pub losses: Vec<LossSample>,
     pub iterations: u32,
     pub timings: Timings,
+    /// What the local level did, for refined candidates only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local: Option<crate::local::LocalReport>,
 }
 
 impl Candidate {

@@ -10,6 +10,8 @@
 //! - [`optim`]: Adam;
 //! - [`global`]: the global level (layout, lattice deformation) producing candidates;
 //! - [`cull`]: concave-hull IoU ranking of candidates;
+//! - [`local`]: the local level, refining the best candidates' control points;
+//! - [`models`]: installed models (OCR gradient graph) found through `MST_MODELS`;
 //! - [`export`]: SVG, PNG and contact sheets.
 
 pub mod candidate;
@@ -17,8 +19,10 @@ pub mod cull;
 pub mod export;
 pub mod geom;
 pub mod global;
+pub mod local;
 pub mod loss;
 pub mod mask;
+pub mod models;
 pub mod optim;
 pub mod render;
 pub mod text;

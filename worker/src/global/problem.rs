@@ -291,6 +291,7 @@ impl<'a> Problem<'a> {
                 losses: self.losses,
                 iterations: self.settings.iterations,
                 timings: self.timings,
+                local: None,
             },
         };
         let t = Instant::now();

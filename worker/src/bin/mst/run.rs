@@ -6,6 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use mst::candidate::Candidate;
 use mst::export::{SheetEntry, contact_sheet};
 use mst::global::{self, GlobalSettings};
+use mst::local::{self, LocalSettings};
 use mst::mask::Mask;
 use mst::text::{FontRequest, Script, ShapedWord, shape_word};
 use rayon::prelude::*;
@@ -14,7 +15,7 @@ use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::time::Instant;
 
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct RunArgs {
     /// The word to shape (1–12 characters).
     #[arg(long)]
@@ -50,6 +51,24 @@ pub struct RunArgs {
     /// (e.g. '{"weights":{"overlap":3000},"rates":{"lattice":0.3}}').
     #[arg(long)]
     pub settings: Option<String>,
+    /// Refine the top candidates at the local level (`--local false` to skip).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub local: bool,
+    /// Ablation: no OCR term at the local level.
+    #[arg(long)]
+    pub no_ocr: bool,
+    /// Ablation: no collision term at the local level.
+    #[arg(long)]
+    pub no_collision: bool,
+    /// Ablation: no ARAP term at the local level.
+    #[arg(long)]
+    pub no_arap: bool,
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u32).range(1..=20000))]
+    pub local_iterations: u32,
+    /// Advanced: local-level settings as JSON, merged over the defaults
+    /// (e.g. '{"weights":{"arap":1.0},"tau_px":6}').
+    #[arg(long)]
+    pub local_settings: Option<String>,
     /// Output folder (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -146,7 +165,29 @@ pub fn run(a: RunArgs) -> Result<()> {
             "losses": c.report.losses,
         }));
     }
-    let sheet: Vec<SheetEntry> = ranked
+    let refined = if a.local { refine_top(&a, &word, &mask, &ranked[..top as usize])? } else { Vec::new() };
+    let mut refined_entries = Vec::new();
+    if !refined.is_empty() {
+        std::fs::create_dir_all(a.out.join("refined"))?;
+    }
+    for (rank, (g, r)) in ranked.iter().zip(&refined).enumerate() {
+        let stem = format!("refined/rank{:02}-seed{}", rank + 1, r.seed);
+        std::fs::write(a.out.join(format!("{stem}.svg")), mst::export::svg(r))?;
+        std::fs::write(a.out.join(format!("{stem}.png")), mst::export::png(r, 512))?;
+        let lr = r.report.local.as_ref();
+        refined_entries.push(json!({
+            "rank": rank + 1,
+            "seed": r.seed,
+            "svg": format!("{stem}.svg"),
+            "png": format!("{stem}.png"),
+            "global_hull_iou": g.report.hull_iou,
+            "hull_iou": r.report.hull_iou,
+            "pixel_iou": r.report.pixel_iou,
+            "local": lr,
+        }));
+    }
+    // The sheet: every global candidate, then the refined ones.
+    let mut sheet: Vec<SheetEntry> = ranked
         .iter()
         .enumerate()
         .map(|(r, c)| SheetEntry {
@@ -155,7 +196,26 @@ pub fn run(a: RunArgs) -> Result<()> {
             highlight: r < top as usize,
         })
         .collect();
+    let pad = (8 - sheet.len() % 8) % 8;
+    if !refined.is_empty() && pad > 0 {
+        // Start the refined results on their own row.
+        let filler = &ranked[0];
+        for _ in 0..pad {
+            sheet.push(SheetEntry { candidate: filler, label: String::new(), highlight: false });
+        }
+    }
+    for (r, c) in refined.iter().enumerate() {
+        sheet.push(SheetEntry {
+            candidate: c,
+            label: format!("refined #{} IoU {:.3}", r + 1, c.report.hull_iou),
+            highlight: true,
+        });
+    }
     std::fs::write(a.out.join("sheet.png"), contact_sheet(&sheet, &mask.data, 192, 8))?;
+    if let Some(best) = refined.first() {
+        std::fs::write(a.out.join("best-refined.svg"), mst::export::svg(best))?;
+        std::fs::write(a.out.join("best-refined.png"), mst::export::png(best, 512))?;
+    }
     if let Some(best) = ranked.first() {
         std::fs::write(a.out.join("best.svg"), mst::export::svg(best))?;
         std::fs::write(a.out.join("best.png"), mst::export::png(best, 512))?;
@@ -170,8 +230,25 @@ pub fn run(a: RunArgs) -> Result<()> {
         "settings": settings,
         "wall_ms": wall.as_secs_f64() * 1e3,
         "candidates": entries,
+        "local_settings": local_settings(&a)?,
+        "refined": refined_entries,
     });
     std::fs::write(a.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
+    for (g, r) in ranked.iter().zip(&refined) {
+        let l = r.report.local.as_ref().expect("refined candidates carry their local report");
+        println!(
+            "refined seed {}: hull IoU {:.3} -> {:.3}; self-intersections {} -> {}, glyph crossings {} -> {}; ocr {}; {:.0} ms",
+            r.seed,
+            g.report.hull_iou,
+            r.report.hull_iou,
+            l.intersections_before.self_intersections,
+            l.intersections_after.self_intersections,
+            l.intersections_before.glyph_crossings,
+            l.intersections_after.glyph_crossings,
+            l.ocr,
+            l.timings.total_ms
+        );
+    }
     let best = ranked.first().map(|c| c.report.hull_iou).unwrap_or(0.0);
     println!(
         "{} candidates in {:.1} s; best hull IoU {:.3} (seed {}); wrote {}",
@@ -182,4 +259,44 @@ pub fn run(a: RunArgs) -> Result<()> {
         a.out.display()
     );
     Ok(())
+}
+
+/// The local settings from the command line.
+pub fn local_settings(a: &RunArgs) -> Result<LocalSettings> {
+    let mut s: LocalSettings = match &a.local_settings {
+        Some(j) => serde_json::from_str(j).context("--local-settings is not valid local-settings JSON")?,
+        None => LocalSettings::default(),
+    };
+    s.iterations = a.local_iterations;
+    s.ocr &= !a.no_ocr;
+    s.collision &= !a.no_collision;
+    s.arap &= !a.no_arap;
+    Ok(s)
+}
+
+/// Refines `top` in parallel. The mask is reloaded at the local resolution
+/// (a clean edge, not an upscaled one); each refined candidate's hull IoU is
+/// then measured on the global canvas, like the candidates it is compared with.
+fn refine_top(a: &RunArgs, word: &ShapedWord, mask: &Mask, top: &[Candidate]) -> Result<Vec<Candidate>> {
+    let s = local_settings(a)?;
+    let fine = RunArgs { resolution: s.resolution, ..a.clone() };
+    let (_, fine_mask) = prepare(&fine)?;
+    let bar = ProgressBar::new(top.len() as u64 * s.iterations as u64);
+    bar.set_message(format!("refining {}", top.len()));
+    let out: Result<Vec<Candidate>, local::RefineError> = top
+        .par_iter()
+        .map(|c| {
+            let mut tick = |p: global::Progress| {
+                if p.iteration % 25 == 0 {
+                    bar.inc(25);
+                }
+                ControlFlow::Continue(())
+            };
+            let mut r = local::refine(word, &fine_mask, c, &s, c.seed, &mut tick)?;
+            r.report.hull_iou = mst::cull::hull_iou(&r, mask);
+            Ok(r)
+        })
+        .collect();
+    bar.finish_and_clear();
+    Ok(out?)
 }

@@ -1,0 +1,113 @@
+//! `L_guide`: what pulls the word towards the object at the local level.
+//!
+//! Two implementations behind one trait: [`FillGuidance`] (the mask fill
+//! loss at the local resolution, the paper's ablation (k) and the default)
+//! and [`Sds`] (score distillation through a diffusion model with the mask
+//! as ControlNet condition), which needs models nobody can install here, so
+//! asking for it fails loudly instead of quietly filling.
+
+use super::RefineError;
+use crate::geom::Outline;
+use crate::loss;
+use crate::render::{Raster, SegmentGrad, edge_gradient};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Which guidance a refinement uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GuidanceKind {
+    #[default]
+    Fill,
+    Sds,
+}
+
+/// A guidance term over the word's outlines (local frame, pixels).
+pub trait Guidance: Send {
+    fn name(&self) -> &'static str;
+
+    /// Returns `L_guide` and adds `∂L/∂control points` per glyph and segment
+    /// into `grads` (`grads[i]` has one entry per segment of glyph `i`).
+    fn evaluate(&mut self, outlines: &[Outline], grads: &mut [Vec<SegmentGrad>]) -> f32;
+
+    /// The last rendered union coverage, when the guidance renders one.
+    fn coverage(&self) -> Option<&[f32]> {
+        None
+    }
+}
+
+/// Edge-sampling spacing in pixels.
+const EDGE_SPACING: f32 = 1.0;
+
+/// `L_fill = MSE(X, M) + ρ/(1 − ρ)` on a `size`×`size` canvas, through
+/// [`Raster`] and [`edge_gradient`] (a stretch of boundary inside another
+/// glyph changes nothing, so it gets nothing).
+pub struct FillGuidance {
+    raster: Raster,
+    mask: Vec<u8>,
+    pixel_grad: Vec<f32>,
+}
+
+impl FillGuidance {
+    pub fn new(mask: Vec<u8>, size: u32, glyphs: usize) -> FillGuidance {
+        assert_eq!(mask.len(), (size * size) as usize);
+        FillGuidance { raster: Raster::new(size, glyphs), pixel_grad: vec![0.0; mask.len()], mask }
+    }
+}
+
+impl Guidance for FillGuidance {
+    fn name(&self) -> &'static str {
+        "fill"
+    }
+
+    fn evaluate(&mut self, outlines: &[Outline], grads: &mut [Vec<SegmentGrad>]) -> f32 {
+        self.raster.draw(outlines);
+        let value = loss::fill(self.raster.coverage(), &self.mask, &mut self.pixel_grad);
+        let size = self.raster.size();
+        // Off the canvas is a wall, as at the global level.
+        let outside = 10.0 / (size * size) as f32;
+        for (i, (o, g)) in outlines.iter().zip(grads.iter_mut()).enumerate() {
+            let (raster, pg) = (&self.raster, &self.pixel_grad);
+            edge_gradient(o, EDGE_SPACING, g, |x, y| {
+                if x >= size || y >= size { outside } else { pg[(y * size + x) as usize] * raster.exposure(i, x, y) }
+            });
+        }
+        value
+    }
+
+    fn coverage(&self) -> Option<&[f32]> {
+        Some(self.raster.coverage())
+    }
+}
+
+/// Score distillation sampling. No diffusion or ControlNet weights ship in
+/// any package reachable here, so this cannot be constructed yet: the
+/// uninhabited field makes that a compile-time fact, not a runtime hope.
+pub struct Sds {
+    never: std::convert::Infallible,
+}
+
+impl Sds {
+    /// Loads the diffusion models from `models`; today always the clear error.
+    pub fn load(models: &Path) -> Result<Sds, RefineError> {
+        Err(RefineError::SdsUnavailable { models: models.display().to_string() })
+    }
+}
+
+impl Guidance for Sds {
+    fn name(&self) -> &'static str {
+        "sds"
+    }
+
+    fn evaluate(&mut self, _: &[Outline], _: &mut [Vec<SegmentGrad>]) -> f32 {
+        match self.never {}
+    }
+}
+
+/// Builds the requested guidance at `size`, the mask already at that size.
+pub fn build(kind: GuidanceKind, mask: &[u8], size: u32, glyphs: usize) -> Result<Box<dyn Guidance>, RefineError> {
+    match kind {
+        GuidanceKind::Fill => Ok(Box::new(FillGuidance::new(mask.to_vec(), size, glyphs))),
+        GuidanceKind::Sds => Ok(Box::new(Sds::load(&crate::models::models_dir())?)),
+    }
+}

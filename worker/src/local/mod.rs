@@ -1,0 +1,164 @@
+//! The local level: the best global candidates refined at the level of their
+//! outline control points,
+//! `L_loc = L_guide + λ_OCR L_OCR + λ_coll L_coll + λ_ARAP L_ARAP`.
+//!
+//! The global level can only bend whole glyphs through a lattice; here every
+//! control point moves (long segments are split first for more freedom), so
+//! the structural terms must keep each character legible: collision keeps
+//! strokes apart, ARAP keeps strokes their width, OCR keeps the recogniser's
+//! view of each glyph.
+
+mod arap;
+mod collision;
+mod guidance;
+pub mod intersections;
+mod ocr;
+mod points;
+mod problem;
+mod report;
+
+pub use arap::arap;
+pub use collision::{Collision, CollisionValue, seg_distance};
+pub use guidance::{FillGuidance, Guidance, GuidanceKind, Sds};
+pub use intersections::Intersections;
+pub use ocr::OcrLoss;
+pub use points::{ControlPoints, Ring};
+pub use problem::Problem;
+pub use report::{LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+
+use crate::candidate::Candidate;
+use crate::global::Progress;
+use crate::mask::Mask;
+use crate::text::{Script, ShapedWord};
+use serde::{Deserialize, Serialize};
+use std::ops::ControlFlow;
+
+/// The weights of `L_loc`. `ocr: None` takes the per-script default.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LocalWeights {
+    pub ocr: Option<f32>,
+    pub collision: f32,
+    /// `λ_inter` inside `L_coll = L_self + λ_inter L_inter`.
+    pub inter: f32,
+    pub arap: f32,
+}
+
+impl Default for LocalWeights {
+    fn default() -> Self {
+        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5 }
+    }
+}
+
+/// λ_OCR by script: the paper's 0.2 for Chinese and Korean (dense strokes,
+/// where feature matching would fight every deformation), 0.4 elsewhere
+/// (the middle of its 0.3–0.6).
+pub fn ocr_weight(script: Script) -> f32 {
+    match script {
+        Script::Chinese | Script::Korean => 0.2,
+        _ => 0.4,
+    }
+}
+
+/// Settings of one refinement; the defaults are the paper's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LocalSettings {
+    pub iterations: u32,
+    /// Side of the square canvas the refinement renders at (the global
+    /// canvas ×2 by default: details the global level could not see).
+    pub resolution: u32,
+    pub weights: LocalWeights,
+    pub guidance: GuidanceKind,
+    /// Ablation switches.
+    pub ocr: bool,
+    pub collision: bool,
+    pub arap: bool,
+    /// Evaluate the OCR term every this many iterations (its gradient is
+    /// reused in between).
+    pub ocr_every: u32,
+    /// Adam step for control points, in local-resolution pixels.
+    pub learning_rate: f32,
+    /// Segments longer than this (local pixels) are split before refining.
+    pub max_segment_px: f32,
+    /// Outline samples per segment: collision segments and mesh vertices.
+    pub samples_per_segment: usize,
+    /// Collision threshold τ, local pixels.
+    pub tau_px: f32,
+    /// Samples within this many steps on one contour are neighbours.
+    pub exclude: u32,
+    pub record_every: u32,
+}
+
+impl Default for LocalSettings {
+    fn default() -> Self {
+        LocalSettings {
+            iterations: 500,
+            resolution: 512,
+            weights: LocalWeights::default(),
+            guidance: GuidanceKind::Fill,
+            ocr: true,
+            collision: true,
+            arap: true,
+            ocr_every: 1,
+            learning_rate: 0.15,
+            max_segment_px: 12.0,
+            samples_per_segment: 3,
+            tau_px: 5.0,
+            exclude: 2,
+            record_every: 5,
+        }
+    }
+}
+
+/// Why a refinement did not produce a result.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RefineError {
+    #[error("the refinement was cancelled")]
+    Cancelled,
+    #[error(
+        "sds guidance needs diffusion models in $MST_MODELS ({models}); none are installed (use the fill guidance)"
+    )]
+    SdsUnavailable { models: String },
+    #[error("the local level cannot start: {0}")]
+    Setup(String),
+}
+
+/// Refines candidate `c` (outlines in its canvas frame) for `mask`. The mask
+/// should be loaded at `s.resolution` (the CLI reloads it); another size is
+/// resampled (nearest pixel). `seed` drives the guidance's noise (SDS; the
+/// fill guidance is deterministic). The result is in `c`'s canvas frame.
+pub fn refine(
+    word: &ShapedWord,
+    mask: &Mask,
+    c: &Candidate,
+    s: &LocalSettings,
+    seed: u64,
+    on_progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+) -> Result<Candidate, RefineError> {
+    let _ = seed;
+    let mut problem = Problem::new(word, mask, c, s, None)?;
+    for it in 0..s.iterations {
+        let loss = problem.step(it);
+        if on_progress(Progress { iteration: it + 1, total: s.iterations, loss }).is_break() {
+            return Err(RefineError::Cancelled);
+        }
+    }
+    Ok(problem.finish())
+}
+
+/// Nearest-pixel resampling of a square 0/1 mask.
+fn resample(data: &[u8], from: u32, to: u32) -> Vec<u8> {
+    let mut out = vec![0u8; (to * to) as usize];
+    for y in 0..to {
+        let sy = (y * from / to).min(from - 1);
+        for x in 0..to {
+            let sx = (x * from / to).min(from - 1);
+            out[(y * to + x) as usize] = data[(sy * from + sx) as usize];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,284 @@
+//! One refinement in progress: the bound control points, the samples and
+//! mesh on them, the guidance, the structural terms and Adam, stepped one
+//! iteration at a time (the global level's `Problem`, one level down).
+
+use super::arap::arap;
+use super::collision::Collision;
+use super::guidance::{self, Guidance};
+use super::intersections::{self, Intersections};
+use super::ocr::OcrLoss;
+use super::points::ControlPoints;
+use super::report::{LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+use super::{LocalSettings, RefineError, ocr_weight, resample};
+use crate::candidate::{Candidate, PlacedGlyph};
+use crate::cull;
+use crate::geom::{Mesh, Outline, Vec2};
+use crate::loss::FaceRest;
+use crate::mask::Mask;
+use crate::optim::Adam;
+use crate::render::SegmentGrad;
+use crate::text::ShapedWord;
+use std::collections::HashMap;
+use std::time::Instant;
+
+pub struct Problem {
+    s: LocalSettings,
+    weights: UsedWeights,
+    ocr_status: &'static str,
+    /// Local pixels per canvas pixel.
+    k: f32,
+    source: Candidate,
+    mask: Mask,
+    points: ControlPoints,
+    outlines: Vec<Outline>,
+    guidance: Box<dyn Guidance>,
+    ocr: Option<Box<dyn OcrLoss>>,
+    collision: Option<Collision>,
+    faces: Vec<FaceRest>,
+    adam: Adam,
+    x: Vec<f32>,
+    lr: Vec<f32>,
+    // Scratch buffers reused every iteration.
+    seg_grads: Vec<Vec<SegmentGrad>>,
+    ocr_grads: Vec<Vec<SegmentGrad>>,
+    ocr_value: f32,
+    samples: Vec<Vec2>,
+    sample_grad: Vec<Vec2>,
+    arap_grad: Vec<Vec2>,
+    param_grad: Vec<Vec2>,
+    flat_grad: Vec<f32>,
+    hull_before: f32,
+    before: Intersections,
+    losses: Vec<LocalLossSample>,
+    timings: LocalTimings,
+}
+
+impl Problem {
+    /// Binds candidate `c` for refinement in `mask` (see [`super::refine`]).
+    /// `ocr` is the OCR term when its models are installed.
+    pub fn new(
+        word: &ShapedWord,
+        mask: &Mask,
+        c: &Candidate,
+        s: &LocalSettings,
+        ocr: Option<Box<dyn OcrLoss>>,
+    ) -> Result<Problem, RefineError> {
+        if c.glyphs.is_empty() {
+            return Err(RefineError::Setup("the candidate has no glyphs".into()));
+        }
+        let size = s.resolution.max(16);
+        let data = if mask.size == size { mask.data.clone() } else { resample(&mask.data, mask.size, size) };
+        let mask = Mask { size, area: data.iter().map(|&v| v as u32).sum(), data, frame: mask.frame };
+        let n = c.glyphs.len();
+        let guidance = guidance::build(s.guidance, &mask.data, size, n)?;
+        let k = size as f32 / c.canvas.max(1) as f32;
+        let outlines: Vec<Outline> =
+            c.glyphs.iter().map(|g| g.outline.map(|p| p * k).subdivided(s.max_segment_px)).collect();
+        let m = s.samples_per_segment.max(1);
+        let points = ControlPoints::new(&outlines, m);
+        let mut samples = Vec::new();
+        points.sample_positions(&mut samples);
+        let faces = if s.arap { mesh_faces(&outlines, &samples, &points, m) } else { Vec::new() };
+        let collision =
+            s.collision.then(|| Collision::new(&points.rings, &samples, s.tau_px, s.exclude, s.weights.inter));
+        let ocr_status = match (s.ocr, &ocr) {
+            (false, _) => "off",
+            (true, Some(_)) => "on",
+            (true, None) => "unavailable",
+        };
+        let weights = UsedWeights {
+            ocr: if ocr_status == "on" { s.weights.ocr.unwrap_or(ocr_weight(word.script)) } else { 0.0 },
+            collision: if s.collision { s.weights.collision } else { 0.0 },
+            inter: s.weights.inter,
+            arap: if s.arap { s.weights.arap } else { 0.0 },
+        };
+        let x: Vec<f32> = points.params.iter().flat_map(|p| [p.x, p.y]).collect();
+        let seg_grads: Vec<Vec<SegmentGrad>> =
+            outlines.iter().map(|o| vec![[Vec2::ZERO; 4]; o.segment_count()]).collect();
+        let hull_before = cull::hull_iou_of(outlines.iter(), &mask);
+        let before = intersections::count(&c.glyphs.iter().map(|g| g.outline.clone()).collect::<Vec<_>>());
+        let np = points.params.len();
+        let ns = samples.len();
+        Ok(Problem {
+            s: s.clone(),
+            weights,
+            ocr_status,
+            k,
+            source: c.clone(),
+            mask,
+            adam: Adam::new(x.len()),
+            lr: vec![s.learning_rate; x.len()],
+            flat_grad: vec![0.0; x.len()],
+            x,
+            ocr_grads: seg_grads.clone(),
+            seg_grads,
+            ocr_value: 0.0,
+            points,
+            outlines,
+            guidance,
+            ocr,
+            collision,
+            faces,
+            sample_grad: vec![Vec2::ZERO; ns],
+            arap_grad: vec![Vec2::ZERO; ns],
+            samples,
+            param_grad: vec![Vec2::ZERO; np],
+            hull_before,
+            before,
+            losses: Vec::new(),
+            timings: LocalTimings::default(),
+        })
+    }
+
+    /// Writes the current parameters into the outlines and samples.
+    fn forward(&mut self) {
+        for (p, xy) in self.points.params.iter_mut().zip(self.x.chunks_exact(2)) {
+            *p = Vec2::new(xy[0], xy[1]);
+        }
+        self.points.write(&mut self.outlines);
+        self.points.sample_positions(&mut self.samples);
+    }
+
+    /// One iteration; returns the weighted total loss before the step.
+    pub fn step(&mut self, it: u32) -> f32 {
+        let w = self.weights;
+        let t0 = Instant::now();
+        self.forward();
+        for g in &mut self.seg_grads {
+            g.fill([Vec2::ZERO; 4]);
+        }
+        let guide = self.guidance.evaluate(&self.outlines, &mut self.seg_grads);
+        self.param_grad.fill(Vec2::ZERO);
+        for (i, g) in self.seg_grads.iter().enumerate() {
+            self.points.add_segment_grad(i, g, &mut self.param_grad);
+        }
+        let t1 = Instant::now();
+
+        if let Some(ocr) = self.ocr.as_mut().filter(|_| w.ocr > 0.0) {
+            if it % self.s.ocr_every.max(1) == 0 {
+                for g in &mut self.ocr_grads {
+                    g.fill([Vec2::ZERO; 4]);
+                }
+                self.ocr_value = ocr.evaluate(&self.outlines, w.ocr, &mut self.ocr_grads);
+            }
+            for (i, g) in self.ocr_grads.iter().enumerate() {
+                self.points.add_segment_grad(i, g, &mut self.param_grad);
+            }
+        }
+        let t2 = Instant::now();
+
+        self.sample_grad.fill(Vec2::ZERO);
+        let coll = match self.collision.as_mut() {
+            Some(c) => c.evaluate(&self.samples, w.collision, &mut self.sample_grad),
+            None => Default::default(),
+        };
+        let t3 = Instant::now();
+        self.arap_grad.fill(Vec2::ZERO);
+        let arap_value = arap(&self.faces, &self.samples, &mut self.arap_grad);
+        for (g, a) in self.sample_grad.iter_mut().zip(&self.arap_grad) {
+            *g += *a * w.arap;
+        }
+        self.points.add_sample_grad(&self.sample_grad, &mut self.param_grad);
+        let t4 = Instant::now();
+
+        let total =
+            guide + w.ocr * self.ocr_value + w.collision * (coll.self_ + w.inter * coll.inter) + w.arap * arap_value;
+        for (f, g) in self.flat_grad.chunks_exact_mut(2).zip(&self.param_grad) {
+            f[0] = g.x;
+            f[1] = g.y;
+        }
+        let progress = it as f32 / self.s.iterations.max(1) as f32;
+        let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
+        self.adam.step(&mut self.x, &self.flat_grad, &self.lr, lr_scale);
+        let t5 = Instant::now();
+
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        self.timings.guide_ms += ms(t0, t1);
+        self.timings.ocr_ms += ms(t1, t2);
+        self.timings.collision_ms += ms(t2, t3);
+        self.timings.arap_ms += ms(t3, t4);
+        self.timings.optimise_ms += ms(t4, t5);
+        self.timings.total_ms += ms(t0, t5);
+        if it % self.s.record_every.max(1) == 0 || it + 1 == self.s.iterations {
+            self.losses.push(LocalLossSample {
+                iteration: it,
+                total,
+                guide,
+                ocr: self.ocr_value,
+                collision_self: coll.self_,
+                collision_inter: coll.inter,
+                collision_pairs: coll.pairs,
+                arap: arap_value,
+            });
+        }
+        total
+    }
+
+    /// The refined candidate, in the source candidate's canvas frame.
+    pub fn finish(mut self) -> Candidate {
+        self.forward();
+        let hull_after = cull::hull_iou_of(self.outlines.iter(), &self.mask);
+        let mut empty = vec![Vec::new(); self.outlines.len()];
+        for (e, o) in empty.iter_mut().zip(&self.outlines) {
+            e.resize(o.segment_count(), [Vec2::ZERO; 4]);
+        }
+        self.guidance.evaluate(&self.outlines, &mut empty);
+        let pixel_iou = self.guidance.coverage().map(|x| cull::pixel_iou(x, &self.mask.data)).unwrap_or(0.0);
+        let inv = 1.0 / self.k;
+        let glyphs: Vec<PlacedGlyph> = self
+            .source
+            .glyphs
+            .iter()
+            .zip(&self.outlines)
+            .map(|(g, o)| PlacedGlyph { text: g.text.clone(), outline: o.map(|p| p * inv) })
+            .collect();
+        let after = intersections::count(&glyphs.iter().map(|g| g.outline.clone()).collect::<Vec<_>>());
+        let mut c = self.source.clone();
+        c.report.pixel_iou = pixel_iou;
+        c.report.hull_iou = hull_after;
+        c.report.local = Some(LocalReport {
+            guidance: self.guidance.name().into(),
+            ocr: self.ocr_status.into(),
+            weights: self.weights,
+            iterations: self.s.iterations,
+            resolution: self.mask.size,
+            hull_iou_before: self.hull_before,
+            hull_iou_after: hull_after,
+            intersections_before: self.before,
+            intersections_after: after,
+            control_points: self.points.params.len() as u32,
+            samples: self.samples.len() as u32,
+            faces: self.faces.len() as u32,
+            losses: self.losses,
+            timings: self.timings,
+        });
+        c.glyphs = glyphs;
+        c
+    }
+}
+
+/// The ARAP faces: each glyph's mesh (ink, counters and gaps) built on its
+/// own outline samples, so that every mesh vertex IS a sample (matched by
+/// exact position: the mesh samples the same cubics at the same parameters).
+fn mesh_faces(outlines: &[Outline], samples: &[Vec2], points: &ControlPoints, m: usize) -> Vec<FaceRest> {
+    let mut faces = Vec::new();
+    for (g, o) in outlines.iter().enumerate() {
+        let mut index: HashMap<(u32, u32), u32> = HashMap::new();
+        for r in points.rings.iter().filter(|r| r.glyph as usize == g) {
+            for i in r.start..r.start + r.len {
+                let p = samples[i as usize];
+                index.entry((p.x.to_bits(), p.y.to_bits())).or_insert(i);
+            }
+        }
+        let mesh = Mesh::of_outline_filled(o, m);
+        let map: Vec<Option<u32>> =
+            mesh.vertices.iter().map(|p| index.get(&(p.x.to_bits(), p.y.to_bits())).copied()).collect();
+        for f in &mesh.faces {
+            let Some(idx) = f.iter().map(|&v| map[v as usize]).collect::<Option<Vec<u32>>>() else { continue };
+            if let Some(fr) = FaceRest::new([idx[0], idx[1], idx[2]], samples) {
+                faces.push(fr);
+            }
+        }
+    }
+    faces
+}

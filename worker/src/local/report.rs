@@ -1,0 +1,60 @@
+//! What one refinement records: every loss term over time, the weights it
+//! ran with, whether OCR was really on, and the before/after checks.
+
+use super::intersections::Intersections;
+use serde::{Deserialize, Serialize};
+
+/// The loss terms at one iteration (unweighted values; `total` is weighted).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LocalLossSample {
+    pub iteration: u32,
+    pub total: f32,
+    pub guide: f32,
+    pub ocr: f32,
+    pub collision_self: f32,
+    pub collision_inter: f32,
+    pub collision_pairs: u32,
+    pub arap: f32,
+}
+
+/// Where the time went, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LocalTimings {
+    pub guide_ms: f64,
+    pub ocr_ms: f64,
+    pub collision_ms: f64,
+    pub arap_ms: f64,
+    pub optimise_ms: f64,
+    /// The whole iteration loop.
+    pub total_ms: f64,
+}
+
+/// Weights as used (0 where a term was switched off or unavailable).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UsedWeights {
+    pub ocr: f32,
+    pub collision: f32,
+    pub inter: f32,
+    pub arap: f32,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LocalReport {
+    /// "fill" or "sds".
+    pub guidance: String,
+    /// "on", "off" (switched off) or "unavailable" (no models installed).
+    pub ocr: String,
+    pub weights: UsedWeights,
+    pub iterations: u32,
+    pub resolution: u32,
+    /// Hull IoU with the mask at the local resolution, before and after.
+    pub hull_iou_before: f32,
+    pub hull_iou_after: f32,
+    pub intersections_before: Intersections,
+    pub intersections_after: Intersections,
+    pub control_points: u32,
+    pub samples: u32,
+    pub faces: u32,
+    pub losses: Vec<LocalLossSample>,
+    pub timings: LocalTimings,
+}

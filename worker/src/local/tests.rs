@@ -1,0 +1,100 @@
+//! End-to-end checks of the local level on small synthetic words (fast).
+
+use super::*;
+use crate::candidate::{Candidate, CandidateReport, PlacedGlyph};
+use crate::geom::{Contour, Outline, Vec2};
+use crate::text::{FontRequest, shape_word};
+
+fn square(x: f32, y: f32, s: f32) -> Outline {
+    let pts = [Vec2::new(x, y), Vec2::new(x + s, y), Vec2::new(x + s, y + s), Vec2::new(x, y + s)];
+    Outline { contours: vec![Contour::from_polygon(&pts)] }
+}
+
+/// Two 24-pixel squares overlapping by 3 pixels, on a 64-pixel canvas, and
+/// a mask a little larger than both.
+fn overlapping_pair() -> (Candidate, Mask) {
+    let glyphs = vec![
+        PlacedGlyph { text: "a".into(), outline: square(8.0, 20.0, 24.0) },
+        PlacedGlyph { text: "b".into(), outline: square(29.0, 21.3, 24.0) },
+    ];
+    let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
+    let mut png = image::GrayImage::from_pixel(64, 64, image::Luma([255]));
+    for y in 16..48 {
+        for x in 4..60 {
+            png.put_pixel(x, y, image::Luma([0]));
+        }
+    }
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    png.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+    (c, Mask::from_bytes(&bytes.into_inner(), 64).unwrap())
+}
+
+fn word() -> ShapedWord {
+    shape_word("ab", None, &FontRequest::Default).unwrap()
+}
+
+fn quick() -> LocalSettings {
+    LocalSettings { iterations: 150, resolution: 128, ..LocalSettings::default() }
+}
+
+#[test]
+fn refinement_separates_crossing_glyphs() {
+    let (c, mask) = overlapping_pair();
+    let before = intersections::count(&c.outlines().cloned().collect::<Vec<_>>());
+    assert!(before.glyph_crossings > 0, "the test starts with crossing glyphs");
+    let r = refine(&word(), &mask, &c, &quick(), 0, &mut |_| ControlFlow::Continue(())).unwrap();
+    let rep = r.report.local.as_ref().unwrap();
+    assert_eq!(rep.intersections_before, before);
+    assert_eq!(rep.intersections_after, Intersections::default(), "{rep:?}");
+    assert_eq!(r.canvas, 64, "results stay in the candidate's frame");
+    // The squares kept their size (ARAP) while moving apart.
+    for g in &r.glyphs {
+        let a = g.outline.area();
+        assert!((a - 576.0).abs() < 0.15 * 576.0, "area {a}");
+    }
+    assert!(rep.faces > 0 && rep.samples > 0);
+    assert_eq!(rep.ocr, "unavailable", "no OCR models are given here, and the report says so");
+    assert_eq!(rep.weights.ocr, 0.0);
+    assert!(rep.losses.len() > 10);
+}
+
+#[test]
+fn without_collision_the_crossing_stays() {
+    let (c, mask) = overlapping_pair();
+    let s = LocalSettings { collision: false, ocr: false, ..quick() };
+    let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
+    let rep = r.report.local.unwrap();
+    assert_eq!(rep.ocr, "off");
+    assert_eq!(rep.weights.collision, 0.0);
+    assert!(rep.intersections_after.glyph_crossings > 0, "fill alone does not care: {rep:?}");
+}
+
+#[test]
+fn sds_without_models_is_a_clear_error() {
+    let (c, mask) = overlapping_pair();
+    let s = LocalSettings { guidance: GuidanceKind::Sds, ..quick() };
+    let e = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap_err();
+    assert!(matches!(e, RefineError::SdsUnavailable { .. }));
+    assert!(e.to_string().starts_with("sds guidance needs diffusion models in $MST_MODELS"), "{e}");
+}
+
+#[test]
+fn cancel_stops_the_run() {
+    let (c, mask) = overlapping_pair();
+    let e = refine(&word(), &mask, &c, &quick(), 0, &mut |p| {
+        if p.iteration >= 3 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    })
+    .unwrap_err();
+    assert_eq!(e, RefineError::Cancelled);
+}
+
+#[test]
+fn settings_round_trip_and_per_script_weights() {
+    let s: LocalSettings = serde_json::from_str(r#"{"weights":{"arap":2.0},"collision":false}"#).unwrap();
+    assert_eq!(s.weights.arap, 2.0);
+    assert_eq!(s.weights.collision, 1.0);
+    assert!(!s.collision && s.iterations == 500 && s.resolution == 512);
+    assert_eq!(ocr_weight(Script::Chinese), 0.2);
+    assert_eq!(ocr_weight(Script::Korean), 0.2);
+    assert_eq!(ocr_weight(Script::Latin), 0.4);
+}
