@@ -83,6 +83,9 @@ pub struct LocalSettings {
     pub max_segment_px: f32,
     /// Outline samples per segment: collision segments and mesh vertices.
     pub samples_per_segment: usize,
+    /// Rounds of gradient smoothing along each contour (see
+    /// [`ControlPoints::smooth`]); 0 is the raw gradient.
+    pub smooth_passes: u32,
     /// Collision threshold τ, local pixels.
     pub tau_px: f32,
     /// Samples within this many steps on one contour are neighbours.
@@ -101,9 +104,10 @@ impl Default for LocalSettings {
             collision: true,
             arap: true,
             ocr_every: 1,
-            learning_rate: 0.15,
+            learning_rate: 0.05,
             max_segment_px: 12.0,
             samples_per_segment: 3,
+            smooth_passes: 4,
             tau_px: 5.0,
             exclude: 2,
             record_every: 5,

@@ -37,6 +37,8 @@ pub struct ControlPoints {
     glyph_segs: Vec<(u32, u32)>,
     samples: Vec<Sample>,
     pub rings: Vec<Ring>,
+    /// Per contour: first parameter and parameter count (a closed chain).
+    contours: Vec<(u32, u32)>,
 }
 
 impl ControlPoints {
@@ -47,6 +49,7 @@ impl ControlPoints {
         let mut glyph_segs = Vec::new();
         let mut samples = Vec::new();
         let mut rings = Vec::new();
+        let mut contours = Vec::new();
         for (g, o) in outlines.iter().enumerate() {
             glyph_segs.push((seg_points.len() as u32, o.segment_count() as u32));
             for c in &o.contours {
@@ -64,13 +67,14 @@ impl ControlPoints {
                         samples.push(Sample { seg, basis: Cubic::basis(k as f32 / per_segment as f32) });
                     }
                 }
+                contours.push((base, 3 * n));
                 let len = samples.len() as u32 - start;
                 if len > 0 {
                     rings.push(Ring { start, len, glyph: g as u32 });
                 }
             }
         }
-        ControlPoints { params, seg_points, glyph_segs, samples, rings }
+        ControlPoints { params, seg_points, glyph_segs, samples, rings, contours }
     }
 
     pub fn glyph_count(&self) -> usize {
@@ -124,6 +128,31 @@ impl ControlPoints {
             let p = self.seg_points[first as usize + i];
             for k in 0..4 {
                 param_grad[p[k] as usize] += sg[k];
+            }
+        }
+    }
+}
+
+impl ControlPoints {
+    /// Smooths `grad` along each contour with `passes` rounds of the
+    /// `[¼, ½, ¼]` kernel (a Sobolev-type gradient). Edge sampling reads
+    /// anti-aliased pixels, so the raw fill gradient is noisy from one
+    /// control point to the next; Adam, normalising each parameter, would
+    /// turn that noise into ragged outlines. The smoothed direction still
+    /// descends (the kernel is positive semi-definite).
+    pub fn smooth(&self, grad: &mut [Vec2], passes: u32, scratch: &mut Vec<Vec2>) {
+        for &(base, n) in &self.contours {
+            let (base, n) = (base as usize, n as usize);
+            if n < 3 {
+                continue;
+            }
+            let g = &mut grad[base..base + n];
+            for _ in 0..passes {
+                scratch.clear();
+                scratch.extend_from_slice(g);
+                for i in 0..n {
+                    g[i] = scratch[i] * 0.5 + (scratch[(i + n - 1) % n] + scratch[(i + 1) % n]) * 0.25;
+                }
             }
         }
     }

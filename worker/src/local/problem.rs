@@ -47,6 +47,7 @@ pub struct Problem {
     arap_grad: Vec<Vec2>,
     param_grad: Vec<Vec2>,
     flat_grad: Vec<f32>,
+    smooth_scratch: Vec<Vec2>,
     hull_before: f32,
     before: Intersections,
     losses: Vec<LocalLossSample>,
@@ -109,6 +110,7 @@ impl Problem {
             adam: Adam::new(x.len()),
             lr: vec![s.learning_rate; x.len()],
             flat_grad: vec![0.0; x.len()],
+            smooth_scratch: Vec::new(),
             x,
             ocr_grads: seg_grads.clone(),
             seg_grads,
@@ -174,7 +176,7 @@ impl Problem {
         };
         let t3 = Instant::now();
         self.arap_grad.fill(Vec2::ZERO);
-        let arap_value = arap(&self.faces, &self.samples, &mut self.arap_grad);
+        let arap_value = arap(&self.faces, &self.samples, self.outlines.len(), &mut self.arap_grad);
         for (g, a) in self.sample_grad.iter_mut().zip(&self.arap_grad) {
             *g += *a * w.arap;
         }
@@ -183,6 +185,7 @@ impl Problem {
 
         let total =
             guide + w.ocr * self.ocr_value + w.collision * (coll.self_ + w.inter * coll.inter) + w.arap * arap_value;
+        self.points.smooth(&mut self.param_grad, self.s.smooth_passes, &mut self.smooth_scratch);
         for (f, g) in self.flat_grad.chunks_exact_mut(2).zip(&self.param_grad) {
             f[0] = g.x;
             f[1] = g.y;
