@@ -51,7 +51,10 @@ pub struct Collision {
     /// Same-glyph pairs closer than τ at rest: their own threshold.
     rest: HashMap<u64, f32>,
     grid: Grid,
+    mids: Vec<(Vec2, f32)>,
     glyphs: u32,
+    /// Per ring: an outer contour (positive area at rest) or a hole.
+    outer: Vec<bool>,
 }
 
 impl Collision {
@@ -81,6 +84,15 @@ impl Collision {
             ring_len,
             rest: HashMap::new(),
             grid: Grid::default(),
+            mids: Vec::new(),
+            outer: rings
+                .iter()
+                .map(|r| {
+                    let ring = &rest_pts[r.start as usize..(r.start + r.len) as usize];
+                    let n = ring.len();
+                    (0..n).map(|i| ring[i].perp_dot(ring[(i + 1) % n])).sum::<f32>() > 0.0
+                })
+                .collect(),
             glyphs: rings.iter().map(|r| r.glyph + 1).max().unwrap_or(1),
         };
         let mut rest = HashMap::new();
@@ -101,7 +113,6 @@ impl Collision {
     pub fn evaluate(&mut self, pts: &[Vec2], scale: f32, grad: &mut [Vec2]) -> CollisionValue {
         let n = self.glyphs.max(1) as f32;
         let mut v = CollisionValue::default();
-        let mut hits: Vec<(u32, u32, f32, [Vec2; 4])> = Vec::new();
         self.for_each_pair(pts, |c, a, b| {
             let tau =
                 if c.glyph_of[a] == c.glyph_of[b] { c.rest.get(&key(a, b)).copied().unwrap_or(c.tau) } else { c.tau };
@@ -119,15 +130,12 @@ impl Collision {
             v.pairs += 1;
             let w = if self_pair { 1.0 } else { c.inter_weight };
             // ∂(r²)/∂d = −2r/τ.
-            hits.push((a as u32, b as u32, -2.0 * r / tau * w * scale / n, dg));
-        });
-        for (a, b, k, dg) in hits {
-            let (a, b) = (a as usize, b as usize);
+            let k = -2.0 * r / tau * w * scale / n;
             grad[a] += dg[0] * k;
-            grad[self.next[a] as usize] += dg[1] * k;
+            grad[c.next[a] as usize] += dg[1] * k;
             grad[b] += dg[2] * k;
-            grad[self.next[b] as usize] += dg[3] * k;
-        }
+            grad[c.next[b] as usize] += dg[3] * k;
+        });
         v.self_ /= n;
         v.inter /= n;
         v
@@ -136,8 +144,15 @@ impl Collision {
     /// Signed distance of segments `a` and `b` and its gradient with respect
     /// to `[a0, a1, b0, b1]`.
     fn distance(&self, pts: &[Vec2], a: usize, b: usize) -> (f32, [Vec2; 4]) {
-        let ink_side = self.glyph_of[a] != self.glyph_of[b];
-        seg_distance(pts[a], pts[self.next[a] as usize], pts[b], pts[self.next[b] as usize], ink_side)
+        let (ra, rb) = (self.ring_of[a] as usize, self.ring_of[b] as usize);
+        let bad_side = if ra == rb {
+            None
+        } else if self.glyph_of[a] != self.glyph_of[b] {
+            Some(true)
+        } else {
+            Some(self.outer[ra] && self.outer[rb])
+        };
+        seg_distance(pts[a], pts[self.next[a] as usize], pts[b], pts[self.next[b] as usize], bad_side)
     }
 
     /// Calls `f` once for every pair of segments that may be within τ,
@@ -147,23 +162,32 @@ impl Collision {
         if n == 0 {
             return;
         }
-        let longest = (0..n).map(|i| pts[i].distance_squared(pts[self.next[i] as usize])).fold(0.0f32, f32::max);
-        let reach = self.tau + longest.sqrt();
-        let mids: Vec<Vec2> = (0..n).map(|i| (pts[i] + pts[self.next[i] as usize]) * 0.5).collect();
+        // Midpoints and half-lengths: two segments can only be within τ when
+        // their midpoints are within τ plus both half-lengths.
+        let mut mids = std::mem::take(&mut self.mids);
+        mids.clear();
+        mids.extend((0..n).map(|i| {
+            let (p, q) = (pts[i], pts[self.next[i] as usize]);
+            ((p + q) * 0.5, 0.5 * p.distance(q))
+        }));
+        let longest = mids.iter().fold(0.0f32, |m, x| m.max(x.1));
+        let reach = self.tau + 2.0 * longest;
         let mut grid = std::mem::take(&mut self.grid);
-        grid.build(&mids, reach);
+        grid.build(mids.iter().map(|m| m.0), n, reach);
         for a in 0..n {
-            let (cx, cy) = grid.cell(mids[a]);
+            let (ma, ha) = mids[a];
+            let (cx, cy) = grid.cell(ma);
             for gy in cy.saturating_sub(1)..=(cy + 1).min(grid.ny - 1) {
                 for gx in cx.saturating_sub(1)..=(cx + 1).min(grid.nx - 1) {
                     let c = (gy * grid.nx + gx) as usize;
                     for &b in &grid.order[grid.start[c] as usize..grid.start[c + 1] as usize] {
                         let b = b as usize;
-                        if b <= a || self.neighbours(a, b) {
+                        if b <= a {
                             continue;
                         }
-                        let (ma, mb) = (mids[a], mids[b]);
-                        if (ma.x - mb.x).abs() > reach || (ma.y - mb.y).abs() > reach {
+                        let (mb, hb) = mids[b];
+                        let r = self.tau + ha + hb;
+                        if ma.distance_squared(mb) > r * r || self.neighbours(a, b) {
                             continue;
                         }
                         f(self, a, b);
@@ -172,6 +196,7 @@ impl Collision {
             }
         }
         self.grid = grid;
+        self.mids = mids;
     }
 
     fn neighbours(&self, a: usize, b: usize) -> bool {
@@ -234,7 +259,7 @@ fn orient(a: Vec2, b: Vec2, c: Vec2) -> f32 {
 /// Otherwise (one glyph's own strokes, where a hole's edge rightly lies on
 /// the ink side of the outer contour) the distance is negative when the
 /// segments cross.
-pub fn seg_distance(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2, ink_side: bool) -> (f32, [Vec2; 4]) {
+pub fn seg_distance(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2, bad_side: Option<bool>) -> (f32, [Vec2; 4]) {
     let cands = [
         (point_segment(a0, b0, b1), 0, 2, 3),
         (point_segment(a1, b0, b1), 1, 2, 3),
@@ -247,12 +272,11 @@ pub fn seg_distance(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2, ink_side: bool) -> (
     g[s0] = -n * (1.0 - u);
     g[s1] = -n * u;
     let pts = [a0, a1, b0, b1];
-    let negative = if ink_side {
+    let negative = match bad_side {
         // Only where the foot is inside the segment: beside a corner, the
         // side of one edge's line says nothing about the glyph.
-        d > 0.0 && u > 0.0 && u < 1.0 && n.dot(outward(pts[s1] - pts[s0])) < 0.0
-    } else {
-        orient(a0, a1, b0) * orient(a0, a1, b1) < 0.0 && orient(b0, b1, a0) * orient(b0, b1, a1) < 0.0
+        Some(ink) => d > 0.0 && u > 0.0 && u < 1.0 && (n.dot(outward(pts[s1] - pts[s0])) < 0.0) == ink,
+        None => orient(a0, a1, b0) * orient(a0, a1, b1) < 0.0 && orient(b0, b1, a0) * orient(b0, b1, a1) < 0.0,
     };
     if negative { (-d, g.map(|v| -v)) } else { (d, g) }
 }
@@ -268,12 +292,13 @@ struct Grid {
     start: Vec<u32>,
     order: Vec<u32>,
     cell_of: Vec<u32>,
+    fill: Vec<u32>,
 }
 
 impl Grid {
-    fn build(&mut self, mids: &[Vec2], reach: f32) {
+    fn build(&mut self, mids: impl Iterator<Item = Vec2> + Clone, n: usize, reach: f32) {
         let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
-        for &m in mids {
+        for m in mids.clone() {
             lo = lo.min(m);
             hi = hi.max(m);
         }
@@ -287,7 +312,7 @@ impl Grid {
         self.start.clear();
         self.start.resize(cells + 1, 0);
         self.cell_of.clear();
-        for &m in mids {
+        for m in mids {
             let (cx, cy) = self.cell(m);
             let c = cy * self.nx + cx;
             self.cell_of.push(c);
@@ -297,11 +322,12 @@ impl Grid {
             self.start[c + 1] += self.start[c];
         }
         self.order.clear();
-        self.order.resize(mids.len(), 0);
-        let mut fill = self.start[..cells].to_vec();
+        self.order.resize(n, 0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.start[..cells]);
         for (i, &c) in self.cell_of.iter().enumerate() {
-            self.order[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
+            self.order[self.fill[c as usize] as usize] = i as u32;
+            self.fill[c as usize] += 1;
         }
     }
 
@@ -363,10 +389,10 @@ mod tests {
     #[test]
     fn crossing_segments_have_negative_distance_and_separating_gradient() {
         let (a0, a1, b0, b1) = (Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), Vec2::new(1.0, -0.5), Vec2::new(1.5, 3.0));
-        let (d, g) = seg_distance(a0, a1, b0, b1, false);
+        let (d, g) = seg_distance(a0, a1, b0, b1, None);
         assert!((d + 0.5).abs() < 1e-5, "{d}");
         let num = fd::gradient(&[b0.y as f64], 1e-3, |y| {
-            seg_distance(a0, a1, Vec2::new(1.0, y[0] as f32), b1, false).0 as f64
+            seg_distance(a0, a1, Vec2::new(1.0, y[0] as f32), b1, None).0 as f64
         });
         assert!((num[0] - g[2].y as f64).abs() < 1e-3);
         // Raising b0 towards the other segment makes d larger (uncrosses).
@@ -374,10 +400,10 @@ mod tests {
         // Across glyphs: an edge running +x has outward normal −y (up on
         // screen), so a point below it is on its ink side.
         let inside = Vec2::new(2.0, 1.0);
-        let (d, _) = seg_distance(a0, a1, inside, inside + Vec2::new(0.0, 3.0), true);
+        let (d, _) = seg_distance(a0, a1, inside, inside + Vec2::new(0.0, 3.0), Some(true));
         assert!((d + 1.0).abs() < 1e-5, "{d}");
         let outside = Vec2::new(2.0, -1.0);
-        let (d, _) = seg_distance(a0, a1, outside, outside - Vec2::new(0.0, 3.0), true);
+        let (d, _) = seg_distance(a0, a1, outside, outside - Vec2::new(0.0, 3.0), Some(true));
         assert!((d - 1.0).abs() < 1e-5, "{d}");
     }
 

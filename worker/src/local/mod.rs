@@ -24,7 +24,7 @@ pub use intersections::Intersections;
 pub use ocr::OcrLoss;
 pub use points::{ControlPoints, Ring};
 pub use problem::Problem;
-pub use report::{LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+pub use report::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
 
 use crate::candidate::Candidate;
 use crate::global::Progress;
@@ -91,6 +91,11 @@ pub struct LocalSettings {
     /// Samples within this many steps on one contour are neighbours.
     pub exclude: u32,
     pub record_every: u32,
+    /// Every this many iterations (and at the end) the outlines are checked
+    /// (hull IoU, exact crossing count) and kept as a checkpoint; the result
+    /// is the crossing-free checkpoint with the best hull IoU (0: the last
+    /// iterate, unchecked).
+    pub check_every: u32,
 }
 
 impl Default for LocalSettings {
@@ -111,6 +116,7 @@ impl Default for LocalSettings {
             tau_px: 5.0,
             exclude: 2,
             record_every: 5,
+            check_every: 100,
         }
     }
 }

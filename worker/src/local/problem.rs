@@ -8,7 +8,7 @@ use super::guidance::{self, Guidance};
 use super::intersections::{self, Intersections};
 use super::ocr::OcrLoss;
 use super::points::ControlPoints;
-use super::report::{LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+use super::report::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
 use super::{LocalSettings, RefineError, ocr_weight, resample};
 use crate::candidate::{Candidate, PlacedGlyph};
 use crate::cull;
@@ -52,6 +52,9 @@ pub struct Problem {
     before: Intersections,
     losses: Vec<LocalLossSample>,
     timings: LocalTimings,
+    checkpoints: Vec<Checkpoint>,
+    /// The best checkpoint so far: its index and parameters.
+    best: Option<(usize, Vec<f32>)>,
 }
 
 impl Problem {
@@ -129,6 +132,8 @@ impl Problem {
             before,
             losses: Vec::new(),
             timings: LocalTimings::default(),
+            checkpoints: Vec::new(),
+            best: None,
         })
     }
 
@@ -146,6 +151,10 @@ impl Problem {
         let w = self.weights;
         let t0 = Instant::now();
         self.forward();
+        let every = self.s.check_every;
+        if every > 0 && it > 0 && it % every == 0 {
+            self.checkpoint(it);
+        }
         for g in &mut self.seg_grads {
             g.fill([Vec2::ZERO; 4]);
         }
@@ -217,9 +226,43 @@ impl Problem {
         total
     }
 
+    /// Checks the current outlines and keeps them if they are the best
+    /// crossing-free state so far (fewest crossings while none is free).
+    fn checkpoint(&mut self, iteration: u32) {
+        let hull_iou = cull::hull_iou_of(self.outlines.iter(), &self.mask);
+        let inv = 1.0 / self.k;
+        let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();
+        let intersections = intersections::count(&canvas);
+        let rank = |c: &Checkpoint| {
+            let bad = c.intersections.self_intersections + c.intersections.glyph_crossings;
+            (std::cmp::Reverse(bad), c.hull_iou)
+        };
+        let cp = Checkpoint { iteration, hull_iou, intersections };
+        let better = match &self.best {
+            None => true,
+            Some((i, _)) => {
+                let (a, b) = (rank(&cp), rank(&self.checkpoints[*i]));
+                a.0 > b.0 || (a.0 == b.0 && a.1 >= b.1)
+            }
+        };
+        self.checkpoints.push(cp);
+        if better {
+            self.best = Some((self.checkpoints.len() - 1, self.x.clone()));
+        }
+    }
+
     /// The refined candidate, in the source candidate's canvas frame.
     pub fn finish(mut self) -> Candidate {
         self.forward();
+        let mut kept = self.s.iterations;
+        if self.s.check_every > 0 {
+            self.checkpoint(self.s.iterations);
+            if let Some((i, x)) = self.best.take() {
+                kept = self.checkpoints[i].iteration;
+                self.x = x;
+                self.forward();
+            }
+        }
         let hull_after = cull::hull_iou_of(self.outlines.iter(), &self.mask);
         let mut empty = vec![Vec::new(); self.outlines.len()];
         for (e, o) in empty.iter_mut().zip(&self.outlines) {
@@ -249,6 +292,8 @@ impl Problem {
             hull_iou_after: hull_after,
             intersections_before: self.before,
             intersections_after: after,
+            kept_iteration: kept,
+            checkpoints: self.checkpoints,
             control_points: self.points.params.len() as u32,
             samples: self.samples.len() as u32,
             faces: self.faces.len() as u32,

@@ -52,9 +52,21 @@ pub struct LocalReport {
     pub hull_iou_after: f32,
     pub intersections_before: Intersections,
     pub intersections_after: Intersections,
+    /// The iteration whose outlines were kept (see `LocalSettings::check_every`).
+    pub kept_iteration: u32,
+    /// Every checkpoint: iteration, hull IoU, crossings.
+    pub checkpoints: Vec<Checkpoint>,
     pub control_points: u32,
     pub samples: u32,
     pub faces: u32,
     pub losses: Vec<LocalLossSample>,
     pub timings: LocalTimings,
+}
+
+/// One checked state of the refinement.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub iteration: u32,
+    pub hull_iou: f32,
+    pub intersections: Intersections,
 }

@@ -4,6 +4,7 @@
 use anyhow::Result;
 use clap::Args;
 use mst::global::{self, GlobalSettings};
+use mst::local::{self, LocalSettings};
 use mst::mask::Mask;
 use mst::text::{FontRequest, shape_word};
 use rayon::prelude::*;
@@ -72,6 +73,8 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     println!("  losses   {:>7.1} ms  {:>4.0}%", l, 100.0 * l / t);
     println!("  hull IoU (culling, once per candidate) {:.1} ms", median(cull));
 
+    local_bench(&word, &a.shape, &settings, runs)?;
+
     let cores = rayon::current_num_threads();
     let mut walls = vec![];
     for _ in 0..runs.min(3) {
@@ -93,5 +96,47 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         w,
         serial / w
     );
+    Ok(())
+}
+
+/// One local refinement of the best-seeded candidate, on this thread (one
+/// core), with and without the OCR term.
+fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, runs: usize) -> Result<()> {
+    let mask = Mask::builtin(shape, g.resolution)?;
+    let c = global::run(word, &mask, g, 0, &mut |_| ControlFlow::Continue(()))?;
+    let base = LocalSettings::default();
+    let fine = Mask::builtin(shape, base.resolution)?;
+    for ocr in [false, true] {
+        let s = LocalSettings { ocr, ..base.clone() };
+        let (mut total, mut guide, mut coll, mut arap, mut ocr_ms) = (vec![], vec![], vec![], vec![], vec![]);
+        let mut status = String::new();
+        for _ in 0..runs.min(3) {
+            let t = Instant::now();
+            let r = local::refine(word, &fine, &c, &s, 0, &mut |_| ControlFlow::Continue(()))?;
+            total.push(t.elapsed().as_secs_f64() * 1e3);
+            let l = r.report.local.expect("a local report");
+            guide.push(l.timings.guide_ms);
+            coll.push(l.timings.collision_ms);
+            arap.push(l.timings.arap_ms);
+            ocr_ms.push(l.timings.ocr_ms);
+            status = l.ocr;
+        }
+        println!(
+            "local refinement, {} iterations at {}x{}, one core, OCR {}: median {:.0} ms",
+            s.iterations,
+            s.resolution,
+            s.resolution,
+            status,
+            median(total)
+        );
+        let it = s.iterations as f64;
+        println!(
+            "  per iteration: guide {:.3} ms, collision {:.3} ms, ARAP {:.3} ms, OCR {:.3} ms",
+            median(guide) / it,
+            median(coll) / it,
+            median(arap) / it,
+            median(ocr_ms) / it
+        );
+    }
     Ok(())
 }
