@@ -54,7 +54,7 @@ mod tests {
         let mut g = vec![Vec2::ZERO; 4];
         let v = arap(&faces, &def, 2, &mut g);
         assert!(v > 0.01, "a stretched mesh costs something: {v}");
-        let num = fd::gradient(&x, 1e-3, |x| arap(&faces, &to_pts(x), 2, &mut vec![Vec2::ZERO; 4]) as f64);
+        let num = fd::gradient(&x, 1e-3, |x| arap(&faces, &to_pts(x), 2, &mut [Vec2::ZERO; 4]) as f64);
         let g: Vec<f64> = g.iter().flat_map(|p| [p.x as f64, p.y as f64]).collect();
         fd::assert_close(&g, &num, 1e-2, 1e-3);
     }

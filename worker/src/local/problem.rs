@@ -152,7 +152,7 @@ impl Problem {
         let t0 = Instant::now();
         self.forward();
         let every = self.s.check_every;
-        if every > 0 && it > 0 && it % every == 0 {
+        if every > 0 && it > 0 && it.is_multiple_of(every) {
             self.checkpoint(it);
         }
         for g in &mut self.seg_grads {
@@ -166,7 +166,7 @@ impl Problem {
         let t1 = Instant::now();
 
         if let Some(ocr) = self.ocr.as_mut().filter(|_| w.ocr > 0.0) {
-            if it % self.s.ocr_every.max(1) == 0 {
+            if it.is_multiple_of(self.s.ocr_every.max(1)) {
                 for g in &mut self.ocr_grads {
                     g.fill([Vec2::ZERO; 4]);
                 }
@@ -211,7 +211,7 @@ impl Problem {
         self.timings.arap_ms += ms(t3, t4);
         self.timings.optimise_ms += ms(t4, t5);
         self.timings.total_ms += ms(t0, t5);
-        if it % self.s.record_every.max(1) == 0 || it + 1 == self.s.iterations {
+        if it.is_multiple_of(self.s.record_every.max(1)) || it + 1 == self.s.iterations {
             self.losses.push(LocalLossSample {
                 iteration: it,
                 total,

@@ -287,7 +287,7 @@ fn refine_top(a: &RunArgs, word: &ShapedWord, mask: &Mask, top: &[Candidate]) ->
         .par_iter()
         .map(|c| {
             let mut tick = |p: global::Progress| {
-                if p.iteration % 25 == 0 {
+                if p.iteration.is_multiple_of(25) {
                     bar.inc(25);
                 }
                 ControlFlow::Continue(())
