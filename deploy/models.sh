@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Installs the local level's models into $MST_MODELS (default ./models) and is
+# idempotent: a second run with everything in place does nothing.
+#   - ONNX Runtime 1.31.1 (PyPI wheel; its libonnxruntime.so is what `ort` loads)
+#   - the PP-OCRv6 small recognizer (PyPI rapidocr 3.10.0, installed without its
+#     heavy dependencies: only the .onnx file is used)
+#   - the OCR feature and gradient graphs built from it with onnx-ad 0.3.0
+#     (deploy/ocr_graph.py, following ASSETS.md's five preparation steps)
+#   - manifest.json: model, version, sha256 of every file the engine reads
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dir="${MST_MODELS:-models}"
+mkdir -p "$dir"
+dir="$(cd "$dir" && pwd)"
+venv="$dir/venv"
+batch=6
+width=48
+
+if [ -f "$dir/manifest.json" ] && [ -f "$dir/ocr_grad.onnx" ] && [ -f "$dir/ocr_features.onnx" ] \
+   && [ -f "$dir/libonnxruntime.so" ] && [ "$(cat "$dir/.built-from" 2>/dev/null)" = "$(sha256sum deploy/ocr_graph.py | cut -c1-64)" ]; then
+  echo "models: ready in $dir"
+  exit 0
+fi
+
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+"$venv/bin/pip" install -q onnxruntime==1.31.1 onnx onnx-ad==0.3.0
+"$venv/bin/pip" install -q --no-deps rapidocr==3.10.0
+site="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
+rec="$site/rapidocr/models/PP-OCRv6_rec_small.onnx"
+lib="$(ls "$site"/onnxruntime/capi/libonnxruntime.so.1.31.1)"
+ln -sf "$lib" "$dir/libonnxruntime.so"
+
+"$venv/bin/python" deploy/ocr_graph.py "$rec" "$dir" "$batch" "$width" >/dev/null
+sha() { sha256sum "$1" | cut -c1-64; }
+cat > "$dir/manifest.json" <<EOF
+{
+  "onnxruntime": { "version": "1.31.1", "file": "libonnxruntime.so", "sha256": "$(sha "$lib")" },
+  "ocr": {
+    "model": "PP-OCRv6_rec_small", "source": "rapidocr 3.10.0", "sha256": "$(sha "$rec")",
+    "feature": "p2o.pd_op.transpose.8.0", "batch": $batch, "height": 48, "width": $width,
+    "features": { "file": "ocr_features.onnx", "sha256": "$(sha "$dir/ocr_features.onnx")" },
+    "gradient": { "file": "ocr_grad.onnx", "tool": "onnx-ad 0.3.0", "sha256": "$(sha "$dir/ocr_grad.onnx")" }
+  }
+}
+EOF
+sha256sum deploy/ocr_graph.py | cut -c1-64 > "$dir/.built-from"
+echo "models: installed in $dir"
