@@ -3,4 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deploy/setup.sh
+deploy/models.sh
 cargo test --workspace --locked "$@"

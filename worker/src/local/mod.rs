@@ -21,7 +21,7 @@ pub use arap::arap;
 pub use collision::{Collision, CollisionValue, seg_distance};
 pub use guidance::{FillGuidance, Guidance, GuidanceKind, Sds};
 pub use intersections::Intersections;
-pub use ocr::OcrLoss;
+pub use ocr::{OcrCrops, OcrLoss};
 pub use points::{ControlPoints, Ring};
 pub use problem::Problem;
 pub use report::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
@@ -108,7 +108,7 @@ impl Default for LocalSettings {
             ocr: true,
             collision: true,
             arap: true,
-            ocr_every: 1,
+            ocr_every: 10,
             learning_rate: 0.05,
             max_segment_px: 12.0,
             samples_per_segment: 3,
@@ -147,7 +147,9 @@ pub fn refine(
     on_progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<Candidate, RefineError> {
     let _ = seed;
-    let mut problem = Problem::new(word, mask, c, s, None)?;
+    let (ocr, note) = if s.ocr { load_ocr() } else { (None, String::new()) };
+    let mut problem = Problem::new(word, mask, c, s, ocr)?;
+    problem.set_ocr_note(note);
     for it in 0..s.iterations {
         let loss = problem.step(it);
         if on_progress(Progress { iteration: it + 1, total: s.iterations, loss }).is_break() {
@@ -155,6 +157,14 @@ pub fn refine(
         }
     }
     Ok(problem.finish())
+}
+
+/// The OCR term when its models are installed, else None and why.
+pub fn load_ocr() -> (Option<Box<dyn OcrLoss>>, String) {
+    match crate::models::OcrModel::load_default() {
+        Ok(m) => (Some(Box::new(OcrCrops::new(m))), String::new()),
+        Err(e) => (None, e.to_string()),
+    }
 }
 
 /// Nearest-pixel resampling of a square 0/1 mask.

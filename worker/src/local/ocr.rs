@@ -13,3 +13,131 @@ pub trait OcrLoss: Send {
     /// `scale · ∂L/∂control points` into `grads` (per glyph, per segment).
     fn evaluate(&mut self, outlines: &[Outline], scale: f32, grads: &mut [Vec<SegmentGrad>]) -> f32;
 }
+
+use crate::geom::{Rect, Vec2};
+use crate::models::{ModelError, OCR_HEIGHT, OcrModel};
+use crate::render::{Raster, edge_gradient};
+
+/// Margin around a glyph in its crop, pixels.
+const CROP_PAD: f32 = 4.0;
+
+/// The OCR term on per-glyph crops: each glyph alone, black on white, fitted
+/// into a 48-pixel crop by the box it had after the global level (the same
+/// transform every iteration, so moving and bending show). The reference
+/// features are the glyphs' own at the first evaluation, which is the
+/// refinement's starting point: the glyphs after the global level.
+pub struct OcrCrops {
+    model: OcrModel,
+    /// Per glyph: crop = (p − centre) · scale + crop centre.
+    frames: Vec<(Vec2, f32)>,
+    f_ref: Vec<Vec<f32>>,
+    raster: Raster,
+    x: Vec<f32>,
+    seg_grad: Vec<SegmentGrad>,
+    /// The last error, when a run failed (the term then contributes nothing).
+    pub error: Option<ModelError>,
+}
+
+impl OcrCrops {
+    pub fn new(model: OcrModel) -> OcrCrops {
+        let side = model.width.max(OCR_HEIGHT) as u32;
+        OcrCrops {
+            model,
+            frames: Vec::new(),
+            f_ref: Vec::new(),
+            raster: Raster::new(side, 1),
+            x: Vec::new(),
+            seg_grad: Vec::new(),
+            error: None,
+        }
+    }
+
+    fn crop(&self, g: usize, o: &Outline) -> Outline {
+        let (c, s) = self.frames[g];
+        let mid = Vec2::new(self.model.width as f32, OCR_HEIGHT as f32) * 0.5;
+        o.map(|p| (p - c) * s + mid)
+    }
+
+    /// Renders the glyphs `range` into `self.x` (a full batch, blank crops after them).
+    fn render(&mut self, outlines: &[Outline], range: std::ops::Range<usize>) {
+        let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.batch);
+        self.x.clear();
+        self.x.resize(b * 3 * h * w, 1.0);
+        let side = self.raster.size() as usize;
+        for (slot, g) in range.enumerate() {
+            let crop = self.crop(g, &outlines[g]);
+            self.raster.draw(std::slice::from_ref(&crop));
+            let cov = self.raster.coverage();
+            for c in 0..3 {
+                let base = ((slot * 3 + c) * h) * w;
+                for y in 0..h {
+                    for x in 0..w {
+                        self.x[base + y * w + x] = 1.0 - 2.0 * cov[y * side + x];
+                    }
+                }
+            }
+        }
+    }
+
+    fn run(&mut self, outlines: &[Outline], scale: f32, grads: &mut [Vec<SegmentGrad>]) -> Result<f32, ModelError> {
+        let n = outlines.len();
+        let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.batch);
+        if self.frames.is_empty() {
+            self.frames = outlines
+                .iter()
+                .map(|o| {
+                    let r: Rect = o.bbox();
+                    let side = r.size().x.max(r.size().y).max(1e-3);
+                    (r.center(), (h as f32 - 2.0 * CROP_PAD) / side)
+                })
+                .collect();
+            for start in (0..n).step_by(b) {
+                self.render(outlines, start..(start + b).min(n));
+                let f = self.model.features_of(&self.x.clone())?;
+                self.f_ref.push(f);
+            }
+        }
+        let mut total = 0.0;
+        for (chunk, start) in (0..n).step_by(b).enumerate() {
+            let end = (start + b).min(n);
+            self.render(outlines, start..end);
+            // L = Σ_chunks B · loss_chunk / n (blank crops match their blank reference).
+            let k = b as f32 / n as f32;
+            let x = std::mem::take(&mut self.x);
+            let (loss, adj) = self.model.loss_grad(&x, &self.f_ref[chunk], scale * k)?;
+            self.x = x;
+            total += k * loss;
+            for (slot, g) in (start..end).enumerate() {
+                let crop = self.crop(g, &outlines[g]);
+                self.seg_grad.clear();
+                self.seg_grad.resize(crop.segment_count(), [Vec2::ZERO; 4]);
+                // x = 1 − 2·coverage on all three channels.
+                let at = |c: usize, y: usize, x: usize| adj[((slot * 3 + c) * h + y) * w + x];
+                edge_gradient(&crop, 0.5, &mut self.seg_grad, |x, y| {
+                    let (x, y) = (x as usize, y as usize);
+                    if x >= w || y >= h { 0.0 } else { -2.0 * (at(0, y, x) + at(1, y, x) + at(2, y, x)) }
+                });
+                // Crop points move `scale` times as far as local ones.
+                let s = self.frames[g].1;
+                for (dst, src) in grads[g].iter_mut().zip(&self.seg_grad) {
+                    for k in 0..4 {
+                        dst[k] += src[k] * s;
+                    }
+                }
+            }
+        }
+        Ok(total)
+    }
+}
+
+impl OcrLoss for OcrCrops {
+    fn evaluate(&mut self, outlines: &[Outline], scale: f32, grads: &mut [Vec<SegmentGrad>]) -> f32 {
+        match self.run(outlines, scale, grads) {
+            Ok(v) => v,
+            Err(e) => {
+                self.error = Some(e);
+                0.0
+            }
+        }
+    }
+}

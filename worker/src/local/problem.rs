@@ -25,6 +25,7 @@ pub struct Problem {
     s: LocalSettings,
     weights: UsedWeights,
     ocr_status: &'static str,
+    ocr_note: String,
     /// Local pixels per canvas pixel.
     k: f32,
     source: Candidate,
@@ -107,6 +108,7 @@ impl Problem {
             s: s.clone(),
             weights,
             ocr_status,
+            ocr_note: String::new(),
             k,
             source: c.clone(),
             mask,
@@ -135,6 +137,11 @@ impl Problem {
             checkpoints: Vec::new(),
             best: None,
         })
+    }
+
+    /// Records why the OCR term is unavailable (shown in the report).
+    pub fn set_ocr_note(&mut self, note: String) {
+        self.ocr_note = note;
     }
 
     /// Writes the current parameters into the outlines and samples.
@@ -285,6 +292,7 @@ impl Problem {
         c.report.local = Some(LocalReport {
             guidance: self.guidance.name().into(),
             ocr: self.ocr_status.into(),
+            ocr_note: self.ocr_note,
             weights: self.weights,
             iterations: self.s.iterations,
             resolution: self.mask.size,

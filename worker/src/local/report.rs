@@ -44,6 +44,9 @@ pub struct LocalReport {
     pub guidance: String,
     /// "on", "off" (switched off) or "unavailable" (no models installed).
     pub ocr: String,
+    /// Why the OCR term is unavailable (empty when it ran).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub ocr_note: String,
     pub weights: UsedWeights,
     pub iterations: u32,
     pub resolution: u32,

@@ -1,0 +1,180 @@
+//! The OCR recognizer's feature and gradient graphs through ONNX Runtime.
+//!
+//! `ocr_features.onnx` maps crops `x` [B, 3, 48, W] to the encoder features
+//! (the input of the CTC head); `ocr_grad.onnx` maps `(x, f_ref, adj_loss)`
+//! to `loss = mean (feat − f_ref)²` and `adj_x = adj_loss · ∂loss/∂x`. Both
+//! are made offline by `deploy/models.sh`; B and W are fixed per graph.
+
+use super::{ModelError, models_dir};
+use ort::session::Session;
+use ort::value::Tensor;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Crop height the recognizer reads.
+pub const HEIGHT: usize = 48;
+
+/// The loaded OCR graphs.
+pub struct OcrModel {
+    features: Session,
+    grad: Session,
+    pub batch: usize,
+    pub width: usize,
+    /// Elements of one crop's feature tensor.
+    pub feature_len: usize,
+}
+
+static RUNTIME: OnceLock<Result<ort::environment::Environment, String>> = OnceLock::new();
+
+/// Loads ONNX Runtime from `lib` once per process (ort panics on first use
+/// without a library, so this is checked before anything else).
+fn runtime(lib: &Path) -> Result<&'static ort::environment::Environment, ModelError> {
+    if !lib.exists() {
+        return Err(ModelError::missing(lib));
+    }
+    RUNTIME
+        .get_or_init(|| {
+            ort::init_from(lib).map_err(|e| e.to_string())?.with_name("mst").build().map_err(|e| e.to_string())
+        })
+        .as_ref()
+        .map_err(|e| ModelError::Runtime(e.clone()))
+}
+
+impl OcrModel {
+    /// Loads the graphs from `$MST_MODELS`.
+    pub fn load_default() -> Result<OcrModel, ModelError> {
+        OcrModel::load(&models_dir())
+    }
+
+    pub fn load(dir: &Path) -> Result<OcrModel, ModelError> {
+        let manifest = dir.join("manifest.json");
+        let text = std::fs::read_to_string(&manifest).map_err(|_| ModelError::missing(&manifest))?;
+        let m: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| ModelError::Runtime(format!("{}: {e}", manifest.display())))?;
+        let num = |k: &str| m["ocr"][k].as_u64().map(|v| v as usize);
+        let (Some(batch), Some(width)) = (num("batch"), num("width")) else {
+            return Err(ModelError::Runtime(format!("{} has no ocr batch/width", manifest.display())));
+        };
+        let lib =
+            std::env::var_os("ORT_DYLIB_PATH").map(PathBuf::from).unwrap_or_else(|| dir.join("libonnxruntime.so"));
+        let env = runtime(&lib)?;
+        let open = |name: &str| -> Result<Session, ModelError> {
+            let p = dir.join(name);
+            if !p.exists() {
+                return Err(ModelError::missing(&p));
+            }
+            let rt = |e: ort::Error| ModelError::Runtime(format!("{}: {e}", p.display()));
+            Session::builder(env)
+                .map_err(rt)?
+                .with_intra_threads(1)
+                .map_err(|e| rt(e.into()))?
+                .commit_from_file(&p)
+                .map_err(rt)
+        };
+        let mut model = OcrModel {
+            features: open("ocr_features.onnx")?,
+            grad: open("ocr_grad.onnx")?,
+            batch,
+            width,
+            feature_len: 0,
+        };
+        let probe = vec![1.0f32; batch * 3 * HEIGHT * width];
+        model.feature_len = model.features_of(&probe)?.len() / batch;
+        Ok(model)
+    }
+
+    fn shape(&self) -> Vec<i64> {
+        vec![self.batch as i64, 3, HEIGHT as i64, self.width as i64]
+    }
+
+    /// Features of a full batch of crops (`batch · 3 · 48 · width` values).
+    pub fn features_of(&mut self, x: &[f32]) -> Result<Vec<f32>, ModelError> {
+        let rt = |e: ort::Error| ModelError::Runtime(e.to_string());
+        let t = Tensor::from_array((self.shape(), x.to_vec())).map_err(rt)?;
+        let out = self.features.run(ort::inputs![t]).map_err(rt)?;
+        let (_, f) = out[0].try_extract_tensor::<f32>().map_err(rt)?;
+        Ok(f.to_vec())
+    }
+
+    /// `loss` and `adj_x = seed · ∂loss/∂x` for a full batch.
+    pub fn loss_grad(&mut self, x: &[f32], f_ref: &[f32], seed: f32) -> Result<(f32, Vec<f32>), ModelError> {
+        let rt = |e: ort::Error| ModelError::Runtime(e.to_string());
+        let fshape = vec![self.batch as i64, (self.feature_len / 120).max(1) as i64, 120];
+        let xs = Tensor::from_array((self.shape(), x.to_vec())).map_err(rt)?;
+        let fr = Tensor::from_array((fshape, f_ref.to_vec())).map_err(rt)?;
+        let sd = Tensor::from_array((vec![1i64], vec![seed])).map_err(rt)?;
+        let out = self.grad.run(ort::inputs!["x" => xs, "f_ref" => fr, "adj_loss" => sd]).map_err(rt)?;
+        let (_, loss) = out["loss"].try_extract_tensor::<f32>().map_err(rt)?;
+        let (_, adj) = out["adj_x"].try_extract_tensor::<f32>().map_err(rt)?;
+        Ok((loss[0], adj.to_vec()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `$MST_MODELS`, else the repository's `models/` (where `deploy/models.sh`
+    /// puts them; `deploy/test.sh` runs it first).
+    pub(crate) fn test_models() -> Option<PathBuf> {
+        let dir = std::env::var_os("MST_MODELS")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../models"));
+        if dir.join("manifest.json").exists() {
+            Some(dir)
+        } else {
+            println!("skipped: no OCR models in {} (run deploy/models.sh)", dir.display());
+            None
+        }
+    }
+
+    /// A smooth crop batch: soft discs of different sizes, white background.
+    fn crops(m: &OcrModel, grow: f32) -> Vec<f32> {
+        let (w, h) = (m.width, HEIGHT);
+        let mut x = vec![0.0; m.batch * 3 * h * w];
+        for b in 0..m.batch {
+            let r = 8.0 + 2.0 * b as f32 + grow;
+            for c in 0..3 {
+                for y in 0..h {
+                    for i in 0..w {
+                        let d = ((i as f32 - 24.0).powi(2) + (y as f32 - 22.0).powi(2) * 0.6).sqrt();
+                        let cov = 1.0 / (1.0 + ((d - r) / 1.5).exp());
+                        x[((b * 3 + c) * h + y) * w + i] = 1.0 - 2.0 * cov;
+                    }
+                }
+            }
+        }
+        x
+    }
+
+    #[test]
+    fn gradient_graph_matches_finite_differences() {
+        let Some(dir) = test_models() else { return };
+        let mut m = OcrModel::load(&dir).expect("the installed models load");
+        let f_ref = m.features_of(&crops(&m, 3.0)).unwrap();
+        let x = crops(&m, 0.0);
+        let (loss, adj) = m.loss_grad(&x, &f_ref, 1.0).unwrap();
+        assert!(loss > 0.0);
+        // The forward loss equals the MSE of the feature graph's output.
+        let f = m.features_of(&x).unwrap();
+        let mse = f.iter().zip(&f_ref).map(|(a, b)| (a - b) * (a - b)).sum::<f32>() / f.len() as f32;
+        assert!((mse - loss).abs() < 1e-4 * loss.max(1e-3), "{mse} vs {loss}");
+        // Directional derivative along a smooth direction: growing the discs.
+        let v: Vec<f32> = crops(&m, 0.5).iter().zip(&x).map(|(a, b)| (a - b) / 0.5).collect();
+        let h = 0.05f32;
+        let at = |m: &mut OcrModel, t: f32| {
+            let xs: Vec<f32> = x.iter().zip(&v).map(|(a, d)| a + t * d).collect();
+            m.loss_grad(&xs, &f_ref, 1.0).unwrap().0 as f64
+        };
+        let fd = (at(&mut m, h) - at(&mut m, -h)) / (2.0 * h as f64);
+        let an: f64 = adj.iter().zip(&v).map(|(a, d)| *a as f64 * *d as f64).sum();
+        println!("OCR graph: finite differences {fd:.6e}, graph {an:.6e}");
+        assert!((fd - an).abs() < 0.05 * fd.abs().max(an.abs()), "finite differences {fd} vs graph {an}");
+    }
+
+    #[test]
+    fn missing_models_name_the_setup_script() {
+        let e = OcrModel::load(Path::new("/nonexistent/models")).err().expect("no models there");
+        assert!(e.to_string().contains("deploy/models.sh"), "{e}");
+    }
+}
