@@ -106,11 +106,12 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
     let c = global::run(word, &mask, g, 0, &mut |_| ControlFlow::Continue(()))?;
     let base = LocalSettings::default();
     let fine = Mask::builtin(shape, base.resolution)?;
-    for ocr in [false, true] {
-        let s = LocalSettings { ocr, ..base.clone() };
+    // OCR off; on every 10 iterations (the default); on every iteration (once: slow).
+    for (ocr, every, reps) in [(false, 10, runs.min(3)), (true, 10, runs.min(3)), (true, 1, 1)] {
+        let s = LocalSettings { ocr, ocr_every: every, ..base.clone() };
         let (mut total, mut guide, mut coll, mut arap, mut ocr_ms) = (vec![], vec![], vec![], vec![], vec![]);
         let mut status = String::new();
-        for _ in 0..runs.min(3) {
+        for _ in 0..reps {
             let t = Instant::now();
             let r = local::refine(word, &fine, &c, &s, 0, &mut |_| ControlFlow::Continue(()))?;
             total.push(t.elapsed().as_secs_f64() * 1e3);
@@ -122,14 +123,16 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
             status = l.ocr;
         }
         println!(
-            "local refinement, {} iterations at {}x{}, one core, OCR {}: median {:.0} ms",
+            "local refinement, {} iterations at {}x{}, one core, OCR {}{}: median {:.0} ms",
             s.iterations,
             s.resolution,
             s.resolution,
             status,
+            if ocr { format!(" (every {every})") } else { String::new() },
             median(total)
         );
         let it = s.iterations as f64;
+        let unavailable = ocr && status == "unavailable";
         println!(
             "  per iteration: guide {:.3} ms, collision {:.3} ms, ARAP {:.3} ms, OCR {:.3} ms",
             median(guide) / it,
@@ -137,6 +140,9 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
             median(arap) / it,
             median(ocr_ms) / it
         );
+        if unavailable {
+            break;
+        }
     }
     Ok(())
 }
