@@ -53,8 +53,12 @@ fn refinement_separates_crossing_glyphs() {
         assert!((a - 576.0).abs() < 0.15 * 576.0, "area {a}");
     }
     assert!(rep.faces > 0 && rep.samples > 0);
-    assert_eq!(rep.ocr, "unavailable", "no OCR models are given here, and the report says so");
-    assert_eq!(rep.weights.ocr, 0.0);
+    // Without models on the search path the report says so and weighs it 0.
+    if load_ocr().0.is_none() {
+        assert_eq!(rep.ocr, "unavailable");
+        assert!(rep.ocr_note.contains("deploy/models.sh"), "{}", rep.ocr_note);
+        assert_eq!(rep.weights.ocr, 0.0);
+    }
     assert!(rep.losses.len() > 10);
 }
 
@@ -97,4 +101,24 @@ fn settings_round_trip_and_per_script_weights() {
     assert_eq!(ocr_weight(Script::Chinese), 0.2);
     assert_eq!(ocr_weight(Script::Korean), 0.2);
     assert_eq!(ocr_weight(Script::Latin), 0.4);
+}
+
+#[test]
+fn ocr_term_runs_and_pulls_back_towards_the_reference() {
+    let Some(dir) = crate::models::test_models() else { return };
+    let model = crate::models::OcrModel::load(&dir).expect("installed models load");
+    let (c, mask) = overlapping_pair();
+    let s = LocalSettings { iterations: 30, ocr_every: 5, ..quick() };
+    let mut p = Problem::new(&word(), &mask, &c, &s, Some(Box::new(OcrCrops::new(model)))).unwrap();
+    for it in 0..s.iterations {
+        p.step(it);
+    }
+    let r = p.finish();
+    let rep = r.report.local.unwrap();
+    assert_eq!(rep.ocr, "on");
+    assert_eq!(rep.weights.ocr, 0.4, "Latin weight");
+    // At the start the glyphs are their own reference; moving them costs.
+    assert!(rep.losses[0].ocr < 1e-8, "{}", rep.losses[0].ocr);
+    assert!(rep.losses.iter().any(|l| l.ocr > 0.0), "{:?}", rep.losses);
+    assert!(rep.timings.ocr_ms > 0.0);
 }

@@ -6,6 +6,8 @@
 
 mod ocr;
 
+#[cfg(test)]
+pub(crate) use ocr::tests::test_models;
 pub use ocr::{HEIGHT as OCR_HEIGHT, OcrModel};
 
 use std::path::{Path, PathBuf};

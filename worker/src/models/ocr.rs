@@ -111,12 +111,12 @@ impl OcrModel {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// `$MST_MODELS`, else the repository's `models/` (where `deploy/models.sh`
     /// puts them; `deploy/test.sh` runs it first).
-    pub(crate) fn test_models() -> Option<PathBuf> {
+    pub fn test_models() -> Option<PathBuf> {
         let dir = std::env::var_os("MST_MODELS")
             .map(PathBuf::from)
             .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../models"));
