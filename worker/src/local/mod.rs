@@ -7,6 +7,15 @@
 //! the structural terms must keep each character legible: collision keeps
 //! strokes apart, ARAP keeps strokes their width, OCR keeps the recogniser's
 //! view of each glyph.
+//!
+//! Scale of the terms (the λ are the paper's; what they multiply is ours):
+//! `L_guide` is the fill loss, a mean over the canvas pixels; collision and
+//! ARAP are sums over a glyph's pairs / faces averaged over the glyphs (a
+//! mean over thousands of faces let the fill term blow glyphs into blobs);
+//! OCR is the mean feature MSE over glyph crops. The control-point gradient
+//! is smoothed along each contour before Adam (edge sampling is noisy from
+//! one point to the next), and the result is the best crossing-free
+//! checkpoint by hull IoU (see [`LocalSettings::check_every`]).
 
 mod arap;
 mod collision;
