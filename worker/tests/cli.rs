@@ -41,11 +41,13 @@ fn run_writes_candidates_sheet_and_report() {
         "2",
         "--iterations",
         "60",
+        "--local-iterations",
+        "60",
         "--out",
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["mask.png", "sheet.png", "best.svg", "best.png", "report.json"] {
+    for f in ["mask.png", "sheet.png", "best.svg", "best.png", "best-refined.png", "report.json"] {
         assert!(out.join(f).is_file(), "{f} written");
     }
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
@@ -64,6 +66,19 @@ fn run_writes_candidates_sheet_and_report() {
     for c in cands {
         assert!(out.join(c["svg"].as_str().unwrap()).is_file());
         assert!(out.join(c["png"].as_str().unwrap()).is_file());
+    }
+    // The top 2 were refined at the local level, every term recorded.
+    let refined = report["refined"].as_array().unwrap();
+    assert_eq!(refined.len(), 2);
+    for r in refined {
+        assert!(out.join(r["png"].as_str().unwrap()).is_file());
+        let l = &r["local"];
+        assert!(["on", "unavailable"].contains(&l["ocr"].as_str().unwrap()), "{l}");
+        let last = l["losses"].as_array().unwrap().last().unwrap().clone();
+        for k in ["guide", "ocr", "collision_self", "collision_inter", "arap", "total"] {
+            assert!(last[k].is_number(), "{k} recorded");
+        }
+        assert!(l["intersections_after"]["glyph_crossings"].is_number());
     }
 }
 
