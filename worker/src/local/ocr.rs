@@ -12,6 +12,11 @@ pub trait OcrLoss: Send {
     /// Returns `L_OCR` for `outlines` (local frame) and adds
     /// `scale · ∂L/∂control points` into `grads` (per glyph, per segment).
     fn evaluate(&mut self, outlines: &[Outline], scale: f32, grads: &mut [Vec<SegmentGrad>]) -> f32;
+
+    /// Why an evaluation failed, if one did (the term then added nothing).
+    fn error(&self) -> Option<String> {
+        None
+    }
 }
 
 use crate::geom::{Rect, Vec2};
@@ -139,5 +144,9 @@ impl OcrLoss for OcrCrops {
                 0.0
             }
         }
+    }
+
+    fn error(&self) -> Option<String> {
+        self.error.as_ref().map(|e| e.to_string())
     }
 }

@@ -286,13 +286,18 @@ impl Problem {
             .map(|(g, o)| PlacedGlyph { text: g.text.clone(), outline: o.map(|p| p * inv) })
             .collect();
         let after = intersections::count(&glyphs.iter().map(|g| g.outline.clone()).collect::<Vec<_>>());
+        let (mut ocr_status, mut ocr_note) = (self.ocr_status.to_string(), self.ocr_note.clone());
+        if let Some(e) = self.ocr.as_ref().and_then(|o| o.error()) {
+            ocr_status = "failed".into();
+            ocr_note = e;
+        }
         let mut c = self.source.clone();
         c.report.pixel_iou = pixel_iou;
         c.report.hull_iou = hull_after;
         c.report.local = Some(LocalReport {
             guidance: self.guidance.name().into(),
-            ocr: self.ocr_status.into(),
-            ocr_note: self.ocr_note,
+            ocr: ocr_status,
+            ocr_note,
             weights: self.weights,
             iterations: self.s.iterations,
             resolution: self.mask.size,

@@ -42,7 +42,8 @@ pub struct UsedWeights {
 pub struct LocalReport {
     /// "fill" or "sds".
     pub guidance: String,
-    /// "on", "off" (switched off) or "unavailable" (no models installed).
+    /// "on", "off" (switched off), "unavailable" (no models installed) or
+    /// "failed" (ONNX Runtime returned an error; see `ocr_note`).
     pub ocr: String,
     /// Why the OCR term is unavailable (empty when it ran).
     #[serde(default, skip_serializing_if = "String::is_empty")]
