@@ -34,7 +34,9 @@ pub async fn thumbnail(State(app): State<SharedApp>, Path(file): Path<String>) -
     let name = file
         .strip_suffix(".png")
         .filter(|n| {
-            !n.is_empty() && n.len() <= 64 && n.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-' || b == b' ')
+            !n.is_empty()
+                && n.len() <= 64
+                && n.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-' || b == b' ')
         })
         // Names may hold spaces ("maple leaf"): the path arrives percent-decoded.
         .ok_or_else(|| ApiError::new(ErrorCode::NotFound, "Thumbnails are named NAME.png."))?

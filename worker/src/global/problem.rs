@@ -298,6 +298,7 @@ impl<'a> Problem<'a> {
                 losses: self.losses,
                 iterations: self.settings.iterations,
                 timings: self.timings,
+                local: None,
             },
         };
         let t = Instant::now();

@@ -7,15 +7,15 @@ use std::time::Instant;
 
 use mst_proto::{CandidateSummary, MaskRef, TaskKind, TaskPayload, TaskProgress};
 
+use crate::candidate::Candidate;
 use crate::global::GlobalSettings;
+use crate::local::{LocalSettings, RefineError};
 use crate::mask::Mask;
 use crate::text::{FontRequest, Script, ShapedWord};
 
-/// Whether this build's engine has a local level.
-// TODO(local level): the one place to switch it on. When `mst::local` lands, set this to
-// true and call `mst::local::refine` in `local()` below; the scheduler then creates N
-// local tasks after culling instead of finishing with `"local": "unavailable"`.
-pub const LOCAL_AVAILABLE: bool = false;
+/// Whether this build's engine has a local level: the scheduler creates N local tasks
+/// after culling only when it does.
+pub const LOCAL_AVAILABLE: bool = true;
 
 pub struct Outcome {
     pub summary: CandidateSummary,
@@ -63,7 +63,18 @@ pub fn execute(
     .map_err(input)?;
     match kind {
         TaskKind::Global => global(&word, &mask, &settings, p.seed, on_progress),
-        TaskKind::Local => local(&word, &mask, p, on_progress),
+        TaskKind::Local => {
+            // The local level renders finer than the canvas: reload the mask at its
+            // resolution (a clean edge, not an upscaled one).
+            let s = LocalSettings::default();
+            let fine = match (&p.mask, mask_bytes) {
+                (MaskRef::Builtin { name }, _) => Mask::builtin(name, s.resolution),
+                (_, Some(bytes)) => Mask::from_bytes(bytes, s.resolution),
+                (_, None) => return Err(input("the uploaded mask is missing")),
+            }
+            .map_err(input)?;
+            local(&word, &mask, &fine, &s, p, on_progress)
+        }
     }
 }
 
@@ -97,13 +108,48 @@ fn global(
     })
 }
 
-/// Local refinement of `p.candidate`. Until the engine has a local level this says so
-/// plainly (the scheduler never creates local tasks while [`LOCAL_AVAILABLE`] is false).
+/// Local refinement of `p.candidate` (the global candidate as JSON). The result is
+/// scored on the canvas, like the global candidates it is ranked with; what the local
+/// level did (OCR on or unavailable, crossings before and after) travels in its report.
 fn local(
-    _word: &ShapedWord,
-    _mask: &Mask,
-    _p: &TaskPayload,
-    _on_progress: &mut dyn FnMut(TaskProgress) -> bool,
+    word: &ShapedWord,
+    mask: &Mask,
+    fine: &Mask,
+    s: &LocalSettings,
+    p: &TaskPayload,
+    on_progress: &mut dyn FnMut(TaskProgress) -> bool,
 ) -> Result<Outcome, Failure> {
-    Err(Failure::Error { message: "This worker's engine has no local level yet.".into(), retryable: false })
+    let t = Instant::now();
+    let value = p.candidate.clone().ok_or_else(|| input("a local task needs the global candidate"))?;
+    let cand: Candidate = serde_json::from_value(value).map_err(input)?;
+    let mut cb = |pr: crate::global::Progress| {
+        if on_progress(TaskProgress { iteration: pr.iteration, total: pr.total, loss: pr.loss }) {
+            ControlFlow::Continue(())
+        } else {
+            ControlFlow::Break(())
+        }
+    };
+    let mut refined = match crate::local::refine(word, fine, &cand, s, p.seed, &mut cb) {
+        Ok(r) => r,
+        Err(RefineError::Cancelled) => return Err(Failure::Stopped),
+        Err(e) => return Err(Failure::Error { message: format!("{e}."), retryable: false }),
+    };
+    refined.report.hull_iou = crate::cull::hull_iou(&refined, mask);
+    let hull_iou = refined.report.hull_iou;
+    let loss = refined.report.losses.last().map(|l| l.total);
+    let candidate = serde_json::to_value(&refined).map_err(|e| Failure::Error {
+        message: format!("The refined candidate could not be encoded: {e}."),
+        retryable: false,
+    })?;
+    Ok(Outcome {
+        summary: CandidateSummary {
+            seed: p.seed,
+            hull_iou,
+            score: hull_iou,
+            loss,
+            elapsed_ms: t.elapsed().as_millis() as u64,
+        },
+        candidate,
+        notes: vec![],
+    })
 }

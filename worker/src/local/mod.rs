@@ -1,0 +1,193 @@
+//! The local level: the best global candidates refined at the level of their
+//! outline control points,
+//! `L_loc = L_guide + λ_OCR L_OCR + λ_coll L_coll + λ_ARAP L_ARAP`.
+//!
+//! The global level can only bend whole glyphs through a lattice; here every
+//! control point moves (long segments are split first for more freedom), so
+//! the structural terms must keep each character legible: collision keeps
+//! strokes apart, ARAP keeps strokes their width, OCR keeps the recogniser's
+//! view of each glyph.
+//!
+//! Scale of the terms (the λ are the paper's; what they multiply is ours):
+//! `L_guide` is the fill loss, a mean over the canvas pixels; collision and
+//! ARAP are sums over a glyph's pairs / faces averaged over the glyphs (a
+//! mean over thousands of faces let the fill term blow glyphs into blobs);
+//! OCR is the mean feature MSE over glyph crops. The control-point gradient
+//! is smoothed along each contour before Adam (edge sampling is noisy from
+//! one point to the next), and the result is the best crossing-free
+//! checkpoint by hull IoU (see [`LocalSettings::check_every`]).
+
+mod arap;
+mod collision;
+mod guidance;
+pub mod intersections;
+mod ocr;
+mod points;
+mod problem;
+mod report;
+
+pub use arap::arap;
+pub use collision::{Collision, CollisionValue, seg_distance};
+pub use guidance::{FillGuidance, Guidance, GuidanceKind, Sds};
+pub use intersections::Intersections;
+pub use ocr::{OcrCrops, OcrLoss};
+pub use points::{ControlPoints, Ring};
+pub use problem::Problem;
+pub use report::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+
+use crate::candidate::Candidate;
+use crate::global::Progress;
+use crate::mask::Mask;
+use crate::text::{Script, ShapedWord};
+use serde::{Deserialize, Serialize};
+use std::ops::ControlFlow;
+
+/// The weights of `L_loc`. `ocr: None` takes the per-script default.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LocalWeights {
+    pub ocr: Option<f32>,
+    pub collision: f32,
+    /// `λ_inter` inside `L_coll = L_self + λ_inter L_inter`.
+    pub inter: f32,
+    pub arap: f32,
+}
+
+impl Default for LocalWeights {
+    fn default() -> Self {
+        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5 }
+    }
+}
+
+/// λ_OCR by script: the paper's 0.2 for Chinese and Korean (dense strokes,
+/// where feature matching would fight every deformation), 0.4 elsewhere
+/// (the middle of its 0.3–0.6).
+pub fn ocr_weight(script: Script) -> f32 {
+    match script {
+        Script::Chinese | Script::Korean => 0.2,
+        _ => 0.4,
+    }
+}
+
+/// Settings of one refinement; the defaults are the paper's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LocalSettings {
+    pub iterations: u32,
+    /// Side of the square canvas the refinement renders at (the global
+    /// canvas ×2 by default: details the global level could not see).
+    pub resolution: u32,
+    pub weights: LocalWeights,
+    pub guidance: GuidanceKind,
+    /// Ablation switches.
+    pub ocr: bool,
+    pub collision: bool,
+    pub arap: bool,
+    /// Evaluate the OCR term every this many iterations (its gradient is
+    /// reused in between).
+    pub ocr_every: u32,
+    /// Adam step for control points, in local-resolution pixels.
+    pub learning_rate: f32,
+    /// Segments longer than this (local pixels) are split before refining.
+    pub max_segment_px: f32,
+    /// Outline samples per segment: collision segments and mesh vertices.
+    pub samples_per_segment: usize,
+    /// Rounds of gradient smoothing along each contour (see
+    /// [`ControlPoints::smooth`]); 0 is the raw gradient.
+    pub smooth_passes: u32,
+    /// Collision threshold τ, local pixels.
+    pub tau_px: f32,
+    /// Samples within this many steps on one contour are neighbours.
+    pub exclude: u32,
+    pub record_every: u32,
+    /// Every this many iterations (and at the end) the outlines are checked
+    /// (hull IoU, exact crossing count) and kept as a checkpoint; the result
+    /// is the crossing-free checkpoint with the best hull IoU (0: the last
+    /// iterate, unchecked).
+    pub check_every: u32,
+}
+
+impl Default for LocalSettings {
+    fn default() -> Self {
+        LocalSettings {
+            iterations: 500,
+            resolution: 512,
+            weights: LocalWeights::default(),
+            guidance: GuidanceKind::Fill,
+            ocr: true,
+            collision: true,
+            arap: true,
+            ocr_every: 10,
+            learning_rate: 0.05,
+            max_segment_px: 12.0,
+            samples_per_segment: 3,
+            smooth_passes: 4,
+            tau_px: 5.0,
+            exclude: 2,
+            record_every: 5,
+            check_every: 100,
+        }
+    }
+}
+
+/// Why a refinement did not produce a result.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RefineError {
+    #[error("the refinement was cancelled")]
+    Cancelled,
+    #[error(
+        "sds guidance needs diffusion models in $MST_MODELS ({models}); none are installed (use the fill guidance)"
+    )]
+    SdsUnavailable { models: String },
+    #[error("the local level cannot start: {0}")]
+    Setup(String),
+}
+
+/// Refines candidate `c` (outlines in its canvas frame) for `mask`. The mask
+/// should be loaded at `s.resolution` (the CLI reloads it); another size is
+/// resampled (nearest pixel). `seed` drives the guidance's noise (SDS; the
+/// fill guidance is deterministic). The result is in `c`'s canvas frame.
+pub fn refine(
+    word: &ShapedWord,
+    mask: &Mask,
+    c: &Candidate,
+    s: &LocalSettings,
+    seed: u64,
+    on_progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+) -> Result<Candidate, RefineError> {
+    let _ = seed;
+    let (ocr, note) = if s.ocr { load_ocr() } else { (None, String::new()) };
+    let mut problem = Problem::new(word, mask, c, s, ocr)?;
+    problem.set_ocr_note(note);
+    for it in 0..s.iterations {
+        let loss = problem.step(it);
+        if on_progress(Progress { iteration: it + 1, total: s.iterations, loss }).is_break() {
+            return Err(RefineError::Cancelled);
+        }
+    }
+    Ok(problem.finish())
+}
+
+/// The OCR term when its models are installed, else None and why.
+pub fn load_ocr() -> (Option<Box<dyn OcrLoss>>, String) {
+    match crate::models::OcrModel::load_default() {
+        Ok(m) => (Some(Box::new(OcrCrops::new(m))), String::new()),
+        Err(e) => (None, e.to_string()),
+    }
+}
+
+/// Nearest-pixel resampling of a square 0/1 mask.
+fn resample(data: &[u8], from: u32, to: u32) -> Vec<u8> {
+    let mut out = vec![0u8; (to * to) as usize];
+    for y in 0..to {
+        let sy = (y * from / to).min(from - 1);
+        for x in 0..to {
+            let sx = (x * from / to).min(from - 1);
+            out[(y * to + x) as usize] = data[(sy * from + sx) as usize];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests;
