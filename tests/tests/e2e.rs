@@ -34,7 +34,7 @@ fn shark_succeeds_and_downloads_are_valid() {
     assert_eq!(results.len(), 2);
     assert!(results[0]["score"].as_f64() >= results[1]["score"].as_f64(), "results ranked by score");
     assert_eq!(done["global_candidates"].as_array().unwrap().len(), 4);
-    assert!(done["local"] == "unavailable" || done["local"] == "done", "local says what happened: {}", done["local"]);
+    assert_eq!(done["local"], "done", "the local level refined the top N: {done}");
 
     let svg = server.call("GET", results[0]["links"]["svg"].as_str().unwrap(), Some(&key), &[], b"");
     assert_eq!(svg.status, 200);

@@ -40,7 +40,8 @@ fn worker_killed_mid_task_the_job_still_succeeds() {
     assert!(again["attempts"].as_i64() >= Some(2), "the killed worker's task was re-leased: {again}");
     assert_eq!(again["worker"].as_str().map(|w| w.starts_with("b")), Some(true), "worker b finished it: {again}");
     let (done, completions) = counts(&server, &id);
-    assert_eq!((done, completions), (2, 2), "every task done exactly once");
+    // K = 2 global tasks and N = 1 local task.
+    assert_eq!((done, completions), (3, 3), "every task done exactly once");
     let m = server.get("/metrics", None).unwrap().text();
     assert!(!m.contains("mst_leases_expired_total 0\n"), "the lease expired:\n{m}");
 }
@@ -67,7 +68,8 @@ fn server_killed_mid_job_and_restarted_the_job_succeeds() {
     let v = server.wait_state(&id, &key, &["succeeded", "failed"], 120.0);
     assert_eq!(v["state"], "succeeded", "{v}");
     let (done, completions) = counts(&server, &id);
-    assert_eq!((done, completions), (3, 3), "nothing lost, nothing done twice");
+    // K = 3 global tasks and N = 1 local task.
+    assert_eq!((done, completions), (4, 4), "nothing lost, nothing done twice");
     assert_eq!(v["results"].as_array().unwrap().len(), 1);
 }
 
@@ -99,8 +101,11 @@ fn a_stale_lease_cannot_complete_a_task() {
     let server = Server::start(ServerOpts { lease_ttl_ms: 60_000, ..ServerOpts::default() });
     let wkey = server.create_user("w", "worker");
     let key = server.create_user("alice", "user");
-    let id = server
-        .submit(&key, &json!({ "word": "SHARK", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }))["id"]
+    let id = server.submit(
+        &key,
+        // No local stage: the job is over when its one global task is.
+        &json!({ "word": "SHARK", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10, "refine": false }),
+    )["id"]
         .as_str()
         .unwrap()
         .to_string();
