@@ -27,12 +27,7 @@ pub fn arap(faces: &[FaceRest], pts: &[Vec2], glyphs: usize, grad: &mut [Vec2]) 
         let r = Mat2::from_angle(theta);
         let diff = j - r;
         value += diff.x_axis.length_squared() + diff.y_axis.length_squared();
-        // J = E · inv  ⇒  ∂L/∂E = ∂L/∂J · invᵀ.
-        let ge = (diff * (2.0 * k)) * f.inv.transpose();
-        let [ia, ib, ic] = f.idx.map(|i| i as usize);
-        grad[ib] += ge.x_axis;
-        grad[ic] += ge.y_axis;
-        grad[ia] -= ge.x_axis + ge.y_axis;
+        f.scatter(diff * (2.0 * k), grad);
     }
     value * k
 }

@@ -21,6 +21,18 @@ impl FaceRest {
         (e.determinant().abs() > 0.05 * longest).then(|| FaceRest { idx, inv: e.inverse() })
     }
 
+    /// Adds `∂L/∂p` of the face's three vertices into `grad`, given `∂L/∂J`:
+    /// `J = E · inv` makes `∂L/∂E = ∂L/∂J · invᵀ`, and E's columns are
+    /// `b − a` and `c − a`.
+    #[inline]
+    pub fn scatter(&self, gj: Mat2, grad: &mut [Vec2]) {
+        let ge = gj * self.inv.transpose();
+        let [ia, ib, ic] = self.idx.map(|i| i as usize);
+        grad[ib] += ge.x_axis;
+        grad[ic] += ge.y_axis;
+        grad[ia] -= ge.x_axis + ge.y_axis;
+    }
+
     /// The face's Jacobian at the deformed positions `pts`.
     #[inline]
     pub fn jacobian(&self, pts: &[Vec2]) -> Mat2 {
@@ -48,13 +60,7 @@ pub fn jacobian(faces: &[FaceRest], pts: &[Vec2], flip: f32, grad: &mut [Vec2]) 
         let gd = -2.0 * (a - d) + ddet * a;
         let gb = 2.0 * (b + c) - ddet * c;
         let gc = 2.0 * (b + c) - ddet * b;
-        // J = E · inv  ⇒  ∂L/∂E = ∂L/∂J · invᵀ.
-        let gj = Mat2::from_cols(Vec2::new(ga, gc), Vec2::new(gb, gd)) * k;
-        let ge = gj * f.inv.transpose();
-        let [ia, ib, ic] = f.idx.map(|i| i as usize);
-        grad[ib] += ge.x_axis;
-        grad[ic] += ge.y_axis;
-        grad[ia] -= ge.x_axis + ge.y_axis;
+        f.scatter(Mat2::from_cols(Vec2::new(ga, gc), Vec2::new(gb, gd)) * k, grad);
     }
     value * k
 }
