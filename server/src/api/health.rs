@@ -29,15 +29,3 @@ pub async fn metrics(State(app): State<SharedApp>) -> Response {
     let queue = app.store.queue_depth().await.unwrap_or_default();
     (StatusCode::OK, [(header::CONTENT_TYPE, "text/plain; version=0.0.4")], app.metrics.render(&queue)).into_response()
 }
-
-/// A minimal studio page: the API is the product; this shows where to start.
-pub async fn studio() -> Html<&'static str> {
-    Html(concat!(
-        "<!doctype html><meta charset=utf-8><title>MSTypography</title>",
-        "<h1>MSTypography</h1><p>Semantic typography: a word shaped as its meaning.</p>",
-        "<p>API: <a href=/v1/openapi.json>/v1/openapi.json</a> · shapes: <a href=/v1/shapes>/v1/shapes</a> · ",
-        "fonts: <a href=/v1/fonts>/v1/fonts</a></p>",
-        "<pre>curl -H 'Authorization: Bearer KEY' -H 'Content-Type: application/json' \\\n",
-        "  -d '{\"word\":\"SHARK\",\"shape\":\"shark\"}' http://127.0.0.1:8080/v1/jobs</pre>"
-    ))
-}
