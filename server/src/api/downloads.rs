@@ -40,6 +40,19 @@ fn parse_file(file: &str) -> Result<(u64, Format), ApiError> {
     Ok((n.parse().map_err(|_| nf())?, fmt))
 }
 
+/// The job (the caller's own), the number and the format a download names.
+async fn requested<'a>(
+    app: &SharedApp,
+    caller: &Caller,
+    id: &'a str,
+    file: &str,
+) -> Result<(&'a str, u64, Format), ApiError> {
+    let id = job_id(id)?;
+    owned(app, caller, id).await?;
+    let (n, fmt) = parse_file(file)?;
+    Ok((id, n, fmt))
+}
+
 async fn owned(app: &SharedApp, caller: &Caller, id: &str) -> Result<(), ApiError> {
     let user = caller.require(CALLERS)?;
     match app.store.job_spec(id).await? {
@@ -82,9 +95,7 @@ pub async fn result(
     caller: Caller,
     Path((id, file)): Path<(String, String)>,
 ) -> Result<Response, ApiError> {
-    let id = job_id(&id)?;
-    owned(&app, &caller, id).await?;
-    let (rank, fmt) = parse_file(&file)?;
+    let (id, rank, fmt) = requested(&app, &caller, &id, &file).await?;
     let rank = u32::try_from(rank).map_err(|_| ApiError::new(ErrorCode::NotReady, "No result of that rank."))?;
     let task = app.store.result_task(id, rank).await?.ok_or_else(|| {
         ApiError::new(ErrorCode::NotReady, "No result of that rank (yet): results appear when the job succeeds.")
@@ -102,9 +113,7 @@ pub async fn candidate(
     caller: Caller,
     Path((id, file)): Path<(String, String)>,
 ) -> Result<Response, ApiError> {
-    let id = job_id(&id)?;
-    owned(&app, &caller, id).await?;
-    let (seed, fmt) = parse_file(&file)?;
+    let (id, seed, fmt) = requested(&app, &caller, &id, &file).await?;
     render(&app, &format!("{id}.g{seed}"), fmt, format!("{id}-candidate-{seed}")).await
 }
 
