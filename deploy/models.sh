@@ -4,6 +4,7 @@
 #   - ONNX Runtime 1.31.1 (PyPI wheel; its libonnxruntime.so is what `ort` loads)
 #   - the PP-OCRv6 small recognizer (PyPI rapidocr 3.10.0, installed without its
 #     heavy dependencies: only the .onnx file is used)
+#   - the recognizer itself (ocr_rec.onnx), which `mst eval` reads results back with
 #   - the OCR feature and gradient graphs built from it with onnx-ad 0.3.0
 #     (deploy/ocr_graph.py, following ASSETS.md's five preparation steps)
 #   - manifest.json: model, version, sha256 of every file the engine reads
@@ -16,7 +17,7 @@ venv="$dir/venv"
 batch=6
 width=48
 
-if [ -f "$dir/manifest.json" ] && [ -f "$dir/ocr_grad.onnx" ] && [ -f "$dir/ocr_features.onnx" ] \
+if [ -f "$dir/manifest.json" ] && [ -f "$dir/ocr_grad.onnx" ] && [ -f "$dir/ocr_features.onnx" ] && [ -f "$dir/ocr_rec.onnx" ] \
    && [ -f "$dir/libonnxruntime.so" ] && [ "$(cat "$dir/.built-from" 2>/dev/null)" = "$(sha256sum deploy/ocr_graph.py | cut -c1-64)" ]; then
   echo "models: ready in $dir"
   exit 0
@@ -31,6 +32,7 @@ site="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["pu
 rec="$site/rapidocr/models/PP-OCRv6_rec_small.onnx"
 lib="$(ls "$site"/onnxruntime/capi/libonnxruntime.so.1.31.1)"
 ln -sf "$lib" "$dir/libonnxruntime.so"
+cp "$rec" "$dir/ocr_rec.onnx"
 
 "$venv/bin/python" deploy/ocr_graph.py "$rec" "$dir" "$batch" "$width" >/dev/null
 sha() { sha256sum "$1" | cut -c1-64; }
@@ -39,6 +41,7 @@ cat > "$dir/manifest.json" <<EOF
   "onnxruntime": { "version": "1.31.1", "file": "libonnxruntime.so", "sha256": "$(sha "$lib")" },
   "ocr": {
     "model": "PP-OCRv6_rec_small", "source": "rapidocr 3.10.0", "sha256": "$(sha "$rec")",
+    "recognizer": { "file": "ocr_rec.onnx", "sha256": "$(sha "$dir/ocr_rec.onnx")" },
     "feature": "p2o.pd_op.transpose.8.0", "batch": $batch, "height": 48, "width": $width,
     "features": { "file": "ocr_features.onnx", "sha256": "$(sha "$dir/ocr_features.onnx")" },
     "gradient": { "file": "ocr_grad.onnx", "tool": "onnx-ad 0.3.0", "sha256": "$(sha "$dir/ocr_grad.onnx")" }

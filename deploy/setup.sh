@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs what the engine needs from the system and is idempotent: fonts for
 # CJK and Arabic words (the repo embeds Latin, Arabic and small CJK subsets;
-# the full CJK fonts come from Debian). Nothing is fetched at run time.
+# the full CJK fonts come from Debian), and tesseract with the five scripts'
+# language packs (`mst eval` reads results back with it). Nothing is fetched
+# at run time.
 set -euo pipefail
 
 need=()
@@ -9,6 +11,11 @@ need=()
 [ -f /usr/share/fonts/truetype/noto/NotoSansArabic-Bold.ttf ] || need+=(fonts-noto-core)
 [ -d /usr/share/fonts/truetype/nanum ] || need+=(fonts-nanum)
 command -v fc-list >/dev/null || need+=(fontconfig)
+command -v tesseract >/dev/null || need+=(tesseract-ocr)
+tessdata=/usr/share/tesseract-ocr/5/tessdata
+for lang in eng chi_sim jpn kor ara; do
+  [ -f "$tessdata/$lang.traineddata" ] || need+=("tesseract-ocr-${lang//_/-}")
+done
 
 if [ ${#need[@]} -gt 0 ]; then
   echo "setup: installing ${need[*]}"
@@ -16,4 +23,4 @@ if [ ${#need[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
 fi
-echo "setup: system fonts ready"
+echo "setup: system fonts and tesseract ready"

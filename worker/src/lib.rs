@@ -11,11 +11,14 @@
 //! - [`global`]: the global level (layout, lattice deformation) producing candidates;
 //! - [`cull`]: concave-hull IoU ranking of candidates;
 //! - [`local`]: the local level, refining the best candidates' control points;
+//! - [`pipeline`]: global → cull → local for one job on one machine;
+//! - [`eval`]: the benchmark suite, reading results back, the report;
 //! - [`models`]: installed models (OCR gradient graph) found through `MST_MODELS`;
 //! - [`export`]: SVG, PNG and contact sheets.
 
 pub mod candidate;
 pub mod cull;
+pub mod eval;
 pub mod export;
 pub mod geom;
 pub mod global;
@@ -24,6 +27,7 @@ pub mod loss;
 pub mod mask;
 pub mod models;
 pub mod optim;
+pub mod pipeline;
 pub mod render;
 pub mod text;
 

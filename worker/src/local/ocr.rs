@@ -84,18 +84,37 @@ impl OcrCrops {
         }
     }
 
+    /// Each glyph's encoder features, its crop framed by its own box (for
+    /// comparing glyphs from different frames; the loss's frames are kept).
+    pub fn glyph_features<O: std::borrow::Borrow<Outline>>(
+        &mut self,
+        glyphs: &[O],
+    ) -> Result<Vec<Vec<f32>>, ModelError> {
+        let outlines: Vec<Outline> = glyphs.iter().map(|o| o.borrow().clone()).collect();
+        let kept = std::mem::replace(&mut self.frames, frames_of(&outlines));
+        let (b, len) = (self.model.batch, self.model.feature_len);
+        let mut out = Vec::with_capacity(outlines.len());
+        let mut result = Ok(());
+        for start in (0..outlines.len()).step_by(b) {
+            let end = (start + b).min(outlines.len());
+            self.render(&outlines, start..end);
+            match self.model.features_of(&self.x) {
+                Ok(f) => out.extend(f.chunks_exact(len).take(end - start).map(<[f32]>::to_vec)),
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        self.frames = kept;
+        result.map(|()| out)
+    }
+
     fn run(&mut self, outlines: &[Outline], scale: f32, grads: &mut [Vec<SegmentGrad>]) -> Result<f32, ModelError> {
         let n = outlines.len();
         let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.batch);
         if self.frames.is_empty() {
-            self.frames = outlines
-                .iter()
-                .map(|o| {
-                    let r: Rect = o.bbox();
-                    let side = r.size().x.max(r.size().y).max(1e-3);
-                    (r.center(), (h as f32 - 2.0 * CROP_PAD) / side)
-                })
-                .collect();
+            self.frames = frames_of(outlines);
             for start in (0..n).step_by(b) {
                 self.render(outlines, start..(start + b).min(n));
                 let f = self.model.features_of(&self.x.clone())?;
@@ -133,6 +152,18 @@ impl OcrCrops {
         }
         Ok(total)
     }
+}
+
+/// Per glyph: its box's centre and the scale that fits the box into a crop.
+fn frames_of(outlines: &[Outline]) -> Vec<(Vec2, f32)> {
+    outlines
+        .iter()
+        .map(|o| {
+            let r: Rect = o.bbox();
+            let side = r.size().x.max(r.size().y).max(1e-3);
+            (r.center(), (OCR_HEIGHT as f32 - 2.0 * CROP_PAD) / side)
+        })
+        .collect()
 }
 
 impl OcrLoss for OcrCrops {

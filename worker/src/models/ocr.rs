@@ -5,11 +5,10 @@
 //! to `loss = mean (feat − f_ref)²` and `adj_x = adj_loss · ∂loss/∂x`. Both
 //! are made offline by `deploy/models.sh`; B and W are fixed per graph.
 
-use super::{ModelError, models_dir};
+use super::{ModelError, models_dir, open_session};
 use ort::session::Session;
 use ort::value::Tensor;
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::path::Path;
 
 /// Crop height the recognizer reads.
 pub const HEIGHT: usize = 48;
@@ -22,22 +21,6 @@ pub struct OcrModel {
     pub width: usize,
     /// Elements of one crop's feature tensor.
     pub feature_len: usize,
-}
-
-static RUNTIME: OnceLock<Result<ort::environment::Environment, String>> = OnceLock::new();
-
-/// Loads ONNX Runtime from `lib` once per process (ort panics on first use
-/// without a library, so this is checked before anything else).
-fn runtime(lib: &Path) -> Result<&'static ort::environment::Environment, ModelError> {
-    if !lib.exists() {
-        return Err(ModelError::missing(lib));
-    }
-    RUNTIME
-        .get_or_init(|| {
-            ort::init_from(lib).map_err(|e| e.to_string())?.with_name("mst").build().map_err(|e| e.to_string())
-        })
-        .as_ref()
-        .map_err(|e| ModelError::Runtime(e.clone()))
 }
 
 impl OcrModel {
@@ -55,25 +38,9 @@ impl OcrModel {
         let (Some(batch), Some(width)) = (num("batch"), num("width")) else {
             return Err(ModelError::Runtime(format!("{} has no ocr batch/width", manifest.display())));
         };
-        let lib =
-            std::env::var_os("ORT_DYLIB_PATH").map(PathBuf::from).unwrap_or_else(|| dir.join("libonnxruntime.so"));
-        let env = runtime(&lib)?;
-        let open = |name: &str| -> Result<Session, ModelError> {
-            let p = dir.join(name);
-            if !p.exists() {
-                return Err(ModelError::missing(&p));
-            }
-            let rt = |e: ort::Error| ModelError::Runtime(format!("{}: {e}", p.display()));
-            Session::builder(env)
-                .map_err(rt)?
-                .with_intra_threads(1)
-                .map_err(|e| rt(e.into()))?
-                .commit_from_file(&p)
-                .map_err(rt)
-        };
         let mut model = OcrModel {
-            features: open("ocr_features.onnx")?,
-            grad: open("ocr_grad.onnx")?,
+            features: open_session(dir, "ocr_features.onnx")?,
+            grad: open_session(dir, "ocr_grad.onnx")?,
             batch,
             width,
             feature_len: 0,
@@ -113,6 +80,7 @@ impl OcrModel {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     /// `$MST_MODELS`, else the repository's `models/` (where `deploy/models.sh`
     /// puts them; `deploy/test.sh` runs it first).

@@ -24,6 +24,19 @@ pub enum FontRequest {
     Named(String),
 }
 
+impl FontRequest {
+    /// A command-line or suite-file font: a path when it names an existing
+    /// file or looks like one, else a name.
+    pub fn from_arg(font: &str, face: u32) -> FontRequest {
+        let looks_like_file = [".ttf", ".otf", ".ttc"].iter().any(|x| font.to_lowercase().ends_with(x));
+        if std::path::Path::new(font).exists() || font.contains('/') || looks_like_file {
+            FontRequest::Path(PathBuf::from(font), face)
+        } else {
+            FontRequest::Named(font.to_owned())
+        }
+    }
+}
+
 /// The font a word was actually typeset with.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FontRef {

@@ -2,9 +2,11 @@
 //!
 //! - `mst run`: candidates for one word and shape, written to a folder;
 //! - `mst shapes` / `mst fonts`: what is built in and installed;
+//! - `mst eval`: the benchmark suite through the whole pipeline, read back, reported;
 //! - `mst bench`: speed figures (medians over repeated runs).
 
 mod bench;
+mod eval;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -25,6 +27,8 @@ enum Command {
     Shapes,
     /// List the fonts the engine can use.
     Fonts,
+    /// Run the evaluation suite: eval/report.md, report.json and a contact sheet per language.
+    Eval(eval::EvalArgs),
     /// Print speed figures (medians of repeated runs).
     Bench(bench::BenchArgs),
 }
@@ -47,6 +51,7 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
+        Command::Eval(a) => eval::eval(a),
         Command::Bench(a) => bench::bench(a),
     };
     match result {

@@ -5,15 +5,13 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use mst::candidate::Candidate;
 use mst::export::{SheetEntry, contact_sheet};
-use mst::global::{self, GlobalSettings};
-use mst::local::{self, LocalSettings};
+use mst::global::GlobalSettings;
+use mst::local::LocalSettings;
 use mst::mask::Mask;
+use mst::pipeline;
 use mst::text::{FontRequest, Script, ShapedWord, shape_word};
-use rayon::prelude::*;
 use serde_json::json;
-use std::ops::ControlFlow;
 use std::path::PathBuf;
-use std::time::Instant;
 
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
@@ -80,14 +78,7 @@ pub fn parse_script(s: &str) -> Result<Script, String> {
 }
 
 pub fn font_request(font: &Option<String>, face: u32) -> FontRequest {
-    match font {
-        None => FontRequest::Default,
-        Some(f) if std::path::Path::new(f).exists() => FontRequest::Path(PathBuf::from(f), face),
-        Some(f) if f.contains('/') || f.ends_with(".ttf") || f.ends_with(".otf") || f.ends_with(".ttc") => {
-            FontRequest::Path(PathBuf::from(f), face)
-        }
-        Some(f) => FontRequest::Named(f.clone()),
-    }
+    font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, face))
 }
 
 /// Shapes the word and loads the mask, or says exactly what is wrong.
@@ -121,27 +112,10 @@ pub fn run(a: RunArgs) -> Result<()> {
             .unwrap_or(ProgressStyle::default_bar()),
     );
     bar.set_message(format!("{} candidates", a.candidates));
-    let started = Instant::now();
-    let mut candidates: Vec<Candidate> = (0..a.candidates as u64)
-        .into_par_iter()
-        .map(|i| {
-            let mut last = 0;
-            let mut tick = |p: global::Progress| {
-                if p.iteration - last >= 25 || p.iteration == p.total {
-                    bar.inc((p.iteration - last) as u64);
-                    last = p.iteration;
-                }
-                ControlFlow::Continue(())
-            };
-            global::run(&word, &mask, &settings, a.seed + i, &mut tick).expect("never cancelled here")
-        })
-        .collect();
+    let tick = |n: u64| bar.inc(n);
+    let (ranked, times) = pipeline::global_ranked(&word, &mask, &settings, a.seed, a.candidates, &tick);
     bar.finish_and_clear();
-    let wall = started.elapsed();
-
-    let order = mst::cull::rank(&candidates);
-    let ranked: Vec<Candidate> = order.iter().map(|&i| candidates[i].clone()).collect();
-    candidates.clear();
+    let wall = std::time::Duration::from_secs_f64((times.global_ms + times.cull_ms) / 1e3);
     std::fs::write(a.out.join("mask.png"), mask.to_png())?;
     let mut entries = Vec::new();
     for (rank, c) in ranked.iter().enumerate() {
@@ -274,29 +248,15 @@ pub fn local_settings(a: &RunArgs) -> Result<LocalSettings> {
     Ok(s)
 }
 
-/// Refines `top` in parallel. The mask is reloaded at the local resolution
-/// (a clean edge, not an upscaled one); each refined candidate's hull IoU is
-/// then measured on the global canvas, like the candidates it is compared with.
+/// Refines `top` in parallel on the mask loaded again at the local resolution.
 fn refine_top(a: &RunArgs, word: &ShapedWord, mask: &Mask, top: &[Candidate]) -> Result<Vec<Candidate>> {
     let s = local_settings(a)?;
     let fine = RunArgs { resolution: s.resolution, ..a.clone() };
     let (_, fine_mask) = prepare(&fine)?;
     let bar = ProgressBar::new(top.len() as u64 * s.iterations as u64);
     bar.set_message(format!("refining {}", top.len()));
-    let out: Result<Vec<Candidate>, local::RefineError> = top
-        .par_iter()
-        .map(|c| {
-            let mut tick = |p: global::Progress| {
-                if p.iteration.is_multiple_of(25) {
-                    bar.inc(25);
-                }
-                ControlFlow::Continue(())
-            };
-            let mut r = local::refine(word, &fine_mask, c, &s, c.seed, &mut tick)?;
-            r.report.hull_iou = mst::cull::hull_iou(&r, mask);
-            Ok(r)
-        })
-        .collect();
+    let tick = |n: u64| bar.inc(n);
+    let (refined, _) = pipeline::refine_each(word, mask, &fine_mask, top, &s, &tick)?;
     bar.finish_and_clear();
-    Ok(out?)
+    Ok(refined)
 }

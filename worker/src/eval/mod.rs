@@ -1,0 +1,217 @@
+//! Evaluation: how recognizable the object is and how legible the word,
+//! with numbers, over a suite of words (see `mst eval`).
+//!
+//! Every entry is run through the whole pipeline (global, cull, local) and
+//! three results are scored: the *baseline* (the undeformed word scaled
+//! into the mask: perfectly legible, not shaped), the best global candidate
+//! and the best final (refined) one. Recognizability is hull and pixel IoU
+//! with the mask; legibility is what two independent recognizers read and
+//! how far the recognizer's features of each glyph moved from the
+//! undeformed glyph.
+
+mod line;
+mod readers;
+mod report;
+mod sheet;
+mod suite;
+
+pub use line::line_image;
+pub use readers::{Read, Readers, Tesseract, char_accuracy, cosine_distance, normalise};
+pub use report::{LanguageSummary, Summary, markdown, summarise};
+pub use sheet::language_sheet;
+pub use suite::{Entry, Language, MaskSource, SuiteError, default_suite, load_suite, with_masks_from};
+
+use crate::candidate::Candidate;
+use crate::global::{self, GlobalSettings, LayoutSettings};
+use crate::local::LocalSettings;
+use crate::mask::Mask;
+use crate::pipeline::{self, StageTimes};
+use crate::render::Raster;
+use crate::text::{FontRequest, shape_word};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// How hard each entry is worked.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct EvalSettings {
+    pub candidates: u32,
+    pub top: u32,
+    pub seed: u64,
+    pub global: GlobalSettings,
+    pub local: LocalSettings,
+}
+
+impl EvalSettings {
+    /// What a job gets by default: 32 candidates, the best 4 refined.
+    pub fn full() -> EvalSettings {
+        EvalSettings {
+            candidates: 32,
+            top: 4,
+            seed: 0,
+            global: GlobalSettings::default(),
+            local: LocalSettings::default(),
+        }
+    }
+
+    /// For CI: 8 candidates of 300 iterations, the best 2 refined for 150.
+    pub fn quick() -> EvalSettings {
+        let mut s = EvalSettings::full();
+        s.candidates = 8;
+        s.top = 2;
+        s.global.iterations = 300;
+        s.local.iterations = 150;
+        s.local.check_every = 50;
+        s
+    }
+}
+
+/// One result's scores.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scores {
+    pub hull_iou: f32,
+    pub pixel_iou: f32,
+    /// None where PP-OCR does not read the script (Korean, Arabic).
+    pub ppocr: Option<Read>,
+    pub tesseract: Read,
+    /// Mean cosine distance of each glyph's recognizer features to the
+    /// undeformed glyph's (0 for the baseline itself).
+    pub feature_distance: f32,
+}
+
+/// Wall time per stage, milliseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EntryTimes {
+    pub global_ms: f64,
+    pub cull_ms: f64,
+    pub local_ms: f64,
+    pub read_ms: f64,
+    pub total_ms: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct EntryResult {
+    pub entry: Entry,
+    pub font: String,
+    pub baseline: Scores,
+    pub global: Scores,
+    pub refined: Scores,
+    /// Seeds of the best global and the best refined candidate.
+    pub global_seed: u64,
+    pub refined_seed: u64,
+    pub times: EntryTimes,
+    #[serde(skip)]
+    pub results: Option<Box<Results>>,
+}
+
+/// The scored results themselves, and the mask, for contact sheets.
+#[derive(Clone, Debug)]
+pub struct Results {
+    pub mask: Mask,
+    pub baseline: Candidate,
+    pub global: Candidate,
+    pub refined: Candidate,
+    /// The text lines the readers saw: baseline, global, refined.
+    pub lines: [image::GrayImage; 3],
+}
+
+/// Why an entry could not be evaluated.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error("{word}: {reason}")]
+    Entry { word: String, reason: String },
+    #[error("{0}")]
+    Readers(String),
+}
+
+/// Runs one entry through the pipeline and scores its three results.
+pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Result<EntryResult, EvalError> {
+    let fail = |reason: String| EvalError::Entry { word: entry.word.clone(), reason };
+    let started = Instant::now();
+    let font = entry.font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, 0));
+    let word = shape_word(&entry.word, Some(entry.language.script()), &font).map_err(|e| fail(e.to_string()))?;
+    let load = |size: u32| match &entry.mask {
+        MaskSource::Shape(name) => Mask::builtin(name, size),
+        MaskSource::Path(p) => Mask::from_path(p, size),
+    };
+    let mask = load(s.global.resolution).map_err(|e| fail(e.to_string()))?;
+    let fine_mask = load(s.local.resolution).map_err(|e| fail(e.to_string()))?;
+
+    let baseline = undeformed(&word, &mask, &s.global);
+    let mut global = s.global.clone();
+    global.resolution = mask.size;
+    let (ranked, StageTimes { global_ms, cull_ms, .. }) =
+        pipeline::global_ranked(&word, &mask, &global, s.seed, s.candidates, &|_| {});
+    let top = &ranked[..(s.top as usize).clamp(1, ranked.len())];
+    let (refined, local_ms) =
+        pipeline::refine_each(&word, &mask, &fine_mask, top, &s.local, &|_| {}).map_err(|e| fail(e.to_string()))?;
+    let best_refined = refined
+        .iter()
+        .max_by(|a, b| a.report.hull_iou.total_cmp(&b.report.hull_iou).then(b.seed.cmp(&a.seed)))
+        .cloned()
+        .expect("at least one refined");
+    let best_global = ranked[0].clone();
+
+    let t_read = Instant::now();
+    let undeformed_glyphs: Vec<_> = baseline.outlines().collect();
+    let mut lines = Vec::new();
+    let mut score = |c: &Candidate| -> Result<Scores, EvalError> {
+        let glyphs: Vec<_> = c.outlines().collect();
+        let line = line_image(&glyphs, word.rtl);
+        let (ppocr, tesseract) = readers.read(&line, entry.language, &word.word).map_err(&fail)?;
+        lines.push(line);
+        let feature_distance =
+            readers.feature_distance(&glyphs, &undeformed_glyphs).map_err(|e| EvalError::Readers(e.to_string()))?;
+        Ok(Scores {
+            feature_distance: feature_distance.max(0.0),
+            hull_iou: crate::cull::hull_iou(c, &mask),
+            pixel_iou: pixel_iou(c, &mask),
+            ppocr,
+            tesseract,
+        })
+    };
+    let (b, g, r) = (score(&baseline)?, score(&best_global)?, score(&best_refined)?);
+    let read_ms = t_read.elapsed().as_secs_f64() * 1e3;
+    let lines: [image::GrayImage; 3] = lines.try_into().expect("three results scored");
+    Ok(EntryResult {
+        entry: entry.clone(),
+        font: word.font.name.clone(),
+        baseline: b,
+        global: g,
+        refined: r,
+        global_seed: best_global.seed,
+        refined_seed: best_refined.seed,
+        times: EntryTimes { global_ms, cull_ms, local_ms, read_ms, total_ms: started.elapsed().as_secs_f64() * 1e3 },
+        results: Some(Box::new(Results { mask, baseline, global: best_global, refined: best_refined, lines })),
+    })
+}
+
+/// The word laid out as the global level starts it, but neither stretched
+/// nor jittered nor optimised: the undeformed word scaled into the mask,
+/// on the row whose hull fits best.
+pub fn undeformed(word: &crate::text::ShapedWord, mask: &Mask, s: &GlobalSettings) -> Candidate {
+    let plain = GlobalSettings {
+        iterations: 0,
+        resolution: mask.size,
+        layout: LayoutSettings {
+            max_stretch: 1.0,
+            jitter_along: 0.0,
+            jitter_across: 0.0,
+            jitter_scale: 0.0,
+            ..s.layout
+        },
+        lattice_noise: 0.0,
+        ..s.clone()
+    };
+    let mut c =
+        global::run(word, mask, &plain, 0, &mut |_| std::ops::ControlFlow::Continue(())).expect("not cancelled");
+    c.report.hull_iou = crate::cull::hull_iou(&c, mask);
+    c
+}
+
+/// Plain pixel IoU of `c` rendered on the mask's canvas.
+fn pixel_iou(c: &Candidate, mask: &Mask) -> f32 {
+    let outlines: Vec<_> = c.outlines().cloned().collect();
+    let mut raster = Raster::new(mask.size, outlines.len());
+    raster.draw(&outlines);
+    crate::cull::pixel_iou(raster.coverage(), &mask.data)
+}

@@ -1,0 +1,182 @@
+//! Averages per language and the Markdown report.
+
+use super::{EntryResult, EvalSettings, Language, Read, Scores};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+
+/// Means of one result kind (baseline, global, refined) over entries.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageSummary {
+    pub hull_iou: f32,
+    pub pixel_iou: f32,
+    /// Share of words read exactly; None where PP-OCR reads none of them.
+    pub ppocr_exact: Option<f32>,
+    pub ppocr_char_accuracy: Option<f32>,
+    pub tesseract_exact: f32,
+    pub tesseract_char_accuracy: f32,
+    pub feature_distance: f32,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LanguageSummary {
+    /// None: every entry.
+    pub language: Option<Language>,
+    pub entries: usize,
+    pub baseline: StageSummary,
+    pub global: StageSummary,
+    pub refined: StageSummary,
+    pub seconds_per_entry: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub languages: Vec<LanguageSummary>,
+    pub all: LanguageSummary,
+}
+
+fn mean(v: impl Iterator<Item = f32>) -> Option<f32> {
+    let (s, n) = v.fold((0.0, 0), |(s, n), x| (s + x, n + 1));
+    (n > 0).then(|| s / n as f32)
+}
+
+fn stage(rs: &[&EntryResult], pick: impl Fn(&EntryResult) -> &Scores) -> StageSummary {
+    let m = |f: &dyn Fn(&Scores) -> f32| mean(rs.iter().map(|r| f(pick(r)))).unwrap_or(0.0);
+    let pp = |f: &dyn Fn(&Read) -> f32| mean(rs.iter().filter_map(|r| pick(r).ppocr.as_ref().map(f)));
+    StageSummary {
+        hull_iou: m(&|s| s.hull_iou),
+        pixel_iou: m(&|s| s.pixel_iou),
+        ppocr_exact: pp(&|r| r.exact as u8 as f32),
+        ppocr_char_accuracy: pp(&|r| r.char_accuracy),
+        tesseract_exact: m(&|s| s.tesseract.exact as u8 as f32),
+        tesseract_char_accuracy: m(&|s| s.tesseract.char_accuracy),
+        feature_distance: m(&|s| s.feature_distance),
+    }
+}
+
+fn language(rs: &[&EntryResult], language: Option<Language>) -> LanguageSummary {
+    LanguageSummary {
+        language,
+        entries: rs.len(),
+        baseline: stage(rs, |r| &r.baseline),
+        global: stage(rs, |r| &r.global),
+        refined: stage(rs, |r| &r.refined),
+        seconds_per_entry: rs.iter().map(|r| r.times.total_ms).sum::<f64>() / rs.len().max(1) as f64 / 1e3,
+    }
+}
+
+pub fn summarise(results: &[EntryResult]) -> Summary {
+    let languages = Language::ALL
+        .iter()
+        .filter_map(|&l| {
+            let rs: Vec<&EntryResult> = results.iter().filter(|r| r.entry.language == l).collect();
+            (!rs.is_empty()).then(|| language(&rs, Some(l)))
+        })
+        .collect();
+    let all: Vec<&EntryResult> = results.iter().collect();
+    Summary { languages, all: language(&all, None) }
+}
+
+fn opt(v: Option<f32>) -> String {
+    v.map_or("—".into(), |v| format!("{v:.2}"))
+}
+
+fn read_cell(r: &Read) -> String {
+    let text = if r.text.is_empty() { "∅".to_owned() } else { r.text.replace('|', "\\|").replace('`', "'") };
+    format!("{text} {} {:.2}", if r.exact { "✓" } else { "✗" }, r.char_accuracy)
+}
+
+/// The report: how it was made, means per language, every entry, the cost.
+pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, readers: &str) -> String {
+    let sum = summarise(results);
+    let mut md = String::new();
+    let _ = writeln!(md, "# Evaluation report\n");
+    let _ = writeln!(md, "Made by `{command}`.\n");
+    let _ = writeln!(
+        md,
+        "Settings: {} global candidates × {} iterations at {}², the best {} refined for {} iterations at {}² \
+         (OCR term every {} iterations), first seed {}. Readers: {readers}. {} entries, {:.1} s per entry.\n",
+        s.candidates,
+        s.global.iterations,
+        s.global.resolution,
+        s.top,
+        s.local.iterations,
+        s.local.resolution,
+        s.local.ocr_every,
+        s.seed,
+        results.len(),
+        sum.all.seconds_per_entry
+    );
+    let _ = writeln!(
+        md,
+        "Each entry scores three results: **baseline**, the undeformed word scaled into the mask (legible, not \
+         shaped); **global**, the best global candidate by hull IoU; **final**, the best refined candidate. \
+         *read* is the share of words read exactly (after removing spaces and case), *char* is 1 − edit distance / \
+         length; PP-OCRv6 does not read Korean or Arabic (—). *feature dist* is the mean cosine distance of each \
+         glyph's PP-OCR encoder features to the undeformed glyph's.\n"
+    );
+    let _ = writeln!(md, "## Means per language\n");
+    let _ = writeln!(
+        md,
+        "| language | result | hull IoU | pixel IoU | PP-OCR read | PP-OCR char | tesseract read | tesseract char | feature dist |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for l in sum.languages.iter().chain([&sum.all]) {
+        let name = l.language.map_or("**all**", Language::name);
+        for (kind, st) in [("baseline", &l.baseline), ("global", &l.global), ("final", &l.refined)] {
+            let _ = writeln!(
+                md,
+                "| {name} | {kind} | {:.3} | {:.3} | {} | {} | {:.2} | {:.2} | {:.3} |",
+                st.hull_iou,
+                st.pixel_iou,
+                opt(st.ppocr_exact),
+                opt(st.ppocr_char_accuracy),
+                st.tesseract_exact,
+                st.tesseract_char_accuracy,
+                st.feature_distance
+            );
+        }
+    }
+    let _ = writeln!(md, "\n## Entries\n");
+    let _ = writeln!(md, "What each reader read, ✓ when exact, and its character accuracy.\n");
+    let _ = writeln!(
+        md,
+        "| language | word | concept | font | result | hull IoU | pixel IoU | PP-OCR | tesseract | feature dist |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in results {
+        for (kind, sc) in [("baseline", &r.baseline), ("global", &r.global), ("final", &r.refined)] {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {kind} | {:.3} | {:.3} | {} | {} | {:.3} |",
+                r.entry.language.name(),
+                r.entry.word,
+                r.entry.concept,
+                r.font,
+                sc.hull_iou,
+                sc.pixel_iou,
+                sc.ppocr.as_ref().map_or("—".into(), read_cell),
+                read_cell(&sc.tesseract),
+                sc.feature_distance
+            );
+        }
+    }
+    let _ = writeln!(md, "\n## Cost\n");
+    let _ = writeln!(md, "Wall time per stage (the machine's cores shared by the candidates).\n");
+    let _ = writeln!(md, "| language | word | global s | cull ms | local s | reading s | total s |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for r in results {
+        let t = &r.times;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.1} | {:.0} | {:.1} | {:.1} | {:.1} |",
+            r.entry.language.name(),
+            r.entry.word,
+            t.global_ms / 1e3,
+            t.cull_ms,
+            t.local_ms / 1e3,
+            t.read_ms / 1e3,
+            t.total_ms / 1e3
+        );
+    }
+    md
+}
