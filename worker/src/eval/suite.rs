@@ -125,7 +125,10 @@ fn parse(text: &str, format: &str, base: &Path) -> Result<Vec<Entry>, String> {
     let raw: RawSuite = if format == "json" {
         serde_json::from_str(text).map_err(|e| e.to_string())?
     } else {
-        toml::from_str(text).map_err(|e| e.to_string())?
+        toml::from_str(text).map_err(|e| match e.span() {
+            Some(span) => format!("line {}: {}", text[..span.start].lines().count().max(1), e.message()),
+            None => e.message().to_owned(),
+        })?
     };
     if raw.entry.is_empty() {
         return Err("it has no entries".into());

@@ -1,0 +1,107 @@
+//! `mst eval --quick` on the CI subset (eval/ci-suite.toml: the engine
+//! issue's five words, one per language) must keep the floors the README
+//! states; bad suites and mask folders are refused before anything runs.
+//!
+//! Needs the models (deploy/models.sh) and tesseract (deploy/setup.sh):
+//! the README's test command installs both, so their absence fails here.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn mst(args: &[&str]) -> Output {
+    let models = std::env::var_os("MST_MODELS").map(PathBuf::from).unwrap_or_else(|| repo().join("models"));
+    Command::new(env!("CARGO_BIN_EXE_mst")).args(args).env("MST_MODELS", models).output().expect("mst runs")
+}
+
+fn num(v: &Value, path: &[&str]) -> f64 {
+    let mut v = v;
+    for k in path {
+        v = &v[*k];
+    }
+    v.as_f64().unwrap_or_else(|| panic!("{path:?} is not a number: {v}"))
+}
+
+#[test]
+fn quick_eval_keeps_its_floors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eval");
+    let suite = repo().join("eval/ci-suite.toml");
+    let o = mst(&["eval", "--quick", "--suite", suite.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success(),
+        "mst eval failed (models from deploy/models.sh, tesseract from deploy/setup.sh?): {stderr}"
+    );
+    println!("{stderr}");
+    for f in ["report.md", "report.json"] {
+        assert!(out.join(f).is_file(), "{f} written");
+    }
+    for lang in ["english", "chinese", "japanese", "korean", "arabic"] {
+        let sheet = image::open(out.join(format!("sheet-{lang}.png"))).expect("a sheet per language");
+        assert!(sheet.width() > 400 && sheet.height() > 100);
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("| **all** | baseline |") && md.contains("| Korean | 고양이 |"), "{md}");
+
+    let r: Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let all = &r["summary"]["all"];
+    let f = |stage: &str, metric: &str| num(all, &[stage, metric]);
+    println!("summary: {all:#}");
+    // The floors of README.md's "Evaluation" section.
+    assert!(f("refined", "hull_iou") >= 0.70, "final hull IoU {}", f("refined", "hull_iou"));
+    assert!(f("refined", "hull_iou") >= f("baseline", "hull_iou") + 0.25, "shaping moves toward the object");
+    assert!(f("refined", "hull_iou") >= f("global", "hull_iou") - 0.03, "refinement keeps the shape");
+    assert!(f("refined", "ppocr_exact") >= 0.66, "PP-OCR reads the final words: {}", f("refined", "ppocr_exact"));
+    assert!(f("refined", "ppocr_char_accuracy") >= 0.85);
+    assert!(f("refined", "tesseract_char_accuracy") >= 0.35);
+    assert!(f("refined", "feature_distance") <= 0.35);
+    // The recognizers themselves: the undeformed words are read.
+    assert!(f("baseline", "ppocr_exact") >= 0.99);
+    assert!(f("baseline", "tesseract_char_accuracy") >= 0.8);
+    assert!(f("baseline", "feature_distance") < 1e-3);
+    for e in r["entries"].as_array().unwrap() {
+        let word = e["entry"]["word"].as_str().unwrap();
+        assert!(num(e, &["refined", "hull_iou"]) >= 0.6, "{word}: {}", e["refined"]);
+        assert!(num(e, &["times", "total_ms"]) > 0.0);
+    }
+}
+
+/// Runs a command that must fail before anything is written.
+fn refused(args: &[&str], out: &Path) -> String {
+    let o = mst(args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    assert!(!out.exists(), "a refused eval writes nothing");
+    String::from_utf8_lossy(&o.stderr).trim().to_string()
+}
+
+#[test]
+fn bad_suites_and_mask_folders_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eval");
+    let o = out.to_str().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[[entry]]\nword = \"CAT\"\nlanguage = \"klingon\"\nconcept = \"cat\"\n").unwrap();
+    let e = refused(&["eval", "--suite", bad.to_str().unwrap(), "--out", o], &out);
+    assert!(e.starts_with("error: ") && e.contains("klingon") && e.lines().count() == 1, "{e}");
+
+    let uncovered = dir.path().join("uncovered.toml");
+    std::fs::write(&uncovered, "[[entry]]\nword = \"A\u{10FFFD}\"\nlanguage = \"english\"\nconcept = \"cat\"\n")
+        .unwrap();
+    let e = refused(&["eval", "--suite", uncovered.to_str().unwrap(), "--out", o], &out);
+    assert!(e.contains("suite entry") && e.contains("U+10FFFD"), "{e}");
+
+    let masks = dir.path().join("masks");
+    std::fs::create_dir(&masks).unwrap();
+    let e = refused(&["eval", "--masks", masks.to_str().unwrap(), "--out", o], &out);
+    assert!(e.contains("shark, cat, rabbit, camel, horse, bird"), "{e}");
+
+    let e = refused(&["eval", "--language", "klingon", "--out", o], &out);
+    assert!(e.contains("klingon"), "{e}");
+    let e = refused(&["eval", "--quick", "--top", "9", "--out", o], &out);
+    assert!(e.contains("--top"), "{e}");
+}
