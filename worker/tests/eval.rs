@@ -105,3 +105,28 @@ fn bad_suites_and_mask_folders_are_refused() {
     let e = refused(&["eval", "--quick", "--top", "9", "--out", o], &out);
     assert!(e.contains("--top"), "{e}");
 }
+
+#[test]
+fn ablation_refines_each_variant_and_reads_it_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = dir.path().join("one.toml");
+    std::fs::write(&suite, "[[entry]]\nword = \"SHARK\"\nlanguage = \"english\"\nconcept = \"shark\"\n").unwrap();
+    let out = dir.path().join("ablation");
+    let o =
+        mst(&["ablate", "--quick", "--seeds", "2", "--suite", suite.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("ablation.md")).unwrap();
+    assert!(md.contains("| SHARK | PP-OCR |") && md.contains("no collision"), "{md}");
+    let r: Value = serde_json::from_slice(&std::fs::read(out.join("ablation.json")).unwrap()).unwrap();
+    let seeds = r["rows"][0]["seeds"].as_array().unwrap();
+    assert_eq!(seeds.len(), 2);
+    for s in seeds {
+        let variants = s["refined"].as_array().unwrap();
+        assert_eq!(variants.len(), 4, "all terms, no OCR, no collision, no ARAP");
+        // The refinement keeps the shape, whichever term is off.
+        for v in variants {
+            assert!(num(v, &["hull_iou"]) >= num(s, &["global_hull_iou"]) - 0.05, "{v}");
+        }
+    }
+    assert_eq!(r["local"]["ocr"], true);
+}

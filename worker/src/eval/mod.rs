@@ -9,17 +9,19 @@
 //! how far the recognizer's features of each glyph moved from the
 //! undeformed glyph.
 
+mod ablation;
 mod line;
 mod readers;
 mod report;
 mod sheet;
 mod suite;
 
+pub use ablation::{AblationRow, SeedResult, VARIANTS, VariantResult, ablate, ablation_markdown};
 pub use line::line_image;
 pub use readers::{Read, Readers, Tesseract, char_accuracy, cosine_distance, normalise};
 pub use report::{LanguageSummary, Summary, markdown, summarise};
 pub use sheet::language_sheet;
-pub use suite::{Entry, Language, MaskSource, SuiteError, default_suite, load_suite, with_masks_from};
+pub use suite::{Entry, Language, MaskSource, SuiteError, default_suite, engine_words, load_suite, with_masks_from};
 
 use crate::candidate::Candidate;
 use crate::global::{self, GlobalSettings, LayoutSettings};

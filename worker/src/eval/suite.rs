@@ -112,6 +112,12 @@ pub fn default_suite() -> Vec<Entry> {
     parse(DEFAULT_SUITE, "toml", Path::new(".")).expect("the built-in suite parses")
 }
 
+/// The engine issue's five words, one per language, from the default suite.
+pub fn engine_words() -> Vec<Entry> {
+    let five = ["SHARK", "鲨鱼", "うさぎ", "고양이", "جمل"];
+    default_suite().into_iter().filter(|e| five.contains(&e.word.as_str())).collect()
+}
+
 /// Reads a suite file (`.json`, else TOML); mask paths are relative to it.
 pub fn load_suite(path: &Path) -> Result<Vec<Entry>, SuiteError> {
     let text = std::fs::read_to_string(path)

@@ -3,8 +3,10 @@
 //! - `mst run`: candidates for one word and shape, written to a folder;
 //! - `mst shapes` / `mst fonts`: what is built in and installed;
 //! - `mst eval`: the benchmark suite through the whole pipeline, read back, reported;
+//! - `mst ablate`: the local level with and without each constraint, read back;
 //! - `mst bench`: speed figures (medians over repeated runs).
 
+mod ablate;
 mod bench;
 mod eval;
 mod run;
@@ -29,6 +31,8 @@ enum Command {
     Fonts,
     /// Run the evaluation suite: eval/report.md, report.json and a contact sheet per language.
     Eval(eval::EvalArgs),
+    /// Refine with every local term and without each: read-back, IoU and crossings per variant.
+    Ablate(ablate::AblateArgs),
     /// Print speed figures (medians of repeated runs).
     Bench(bench::BenchArgs),
 }
@@ -52,6 +56,7 @@ fn main() -> ExitCode {
             Ok(())
         }
         Command::Eval(a) => eval::eval(a),
+        Command::Ablate(a) => ablate::ablate(a),
         Command::Bench(a) => bench::bench(a),
     };
     match result {
