@@ -129,15 +129,18 @@ pub(crate) mod tests {
         assert!((mse - loss).abs() < 1e-4 * loss.max(1e-3), "{mse} vs {loss}");
         // Directional derivative along a smooth direction: growing the discs.
         let v: Vec<f32> = crops(&m, 0.5).iter().zip(&x).map(|(a, b)| (a - b) / 0.5).collect();
-        let h = 0.05f32;
         let at = |m: &mut OcrModel, t: f32| {
             let xs: Vec<f32> = x.iter().zip(&v).map(|(a, d)| a + t * d).collect();
             m.loss_grad(&xs, &f_ref, 1.0).unwrap().0 as f64
         };
-        let fd = (at(&mut m, h) - at(&mut m, -h)) / (2.0 * h as f64);
+        let central = |m: &mut OcrModel, h: f32| (at(m, h) - at(m, -h)) / (2.0 * h as f64);
+        // Richardson: (4 D(h/2) − D(h)) / 3 cancels the O(h²) term, which at
+        // h = 0.05 alone was a 4% error; a smaller h meets float32 noise.
+        let (d1, d2) = (central(&mut m, 0.02), central(&mut m, 0.01));
+        let fd = (4.0 * d2 - d1) / 3.0;
         let an: f64 = adj.iter().zip(&v).map(|(a, d)| *a as f64 * *d as f64).sum();
-        println!("OCR graph: finite differences {fd:.6e}, graph {an:.6e}");
-        assert!((fd - an).abs() < 0.05 * fd.abs().max(an.abs()), "finite differences {fd} vs graph {an}");
+        println!("OCR graph: finite differences {fd:.6e} (h=0.02: {d1:.6e}, h=0.01: {d2:.6e}), graph {an:.6e}");
+        assert!((fd - an).abs() < 0.02 * fd.abs().max(an.abs()), "finite differences {fd} vs graph {an}");
     }
 
     #[test]
