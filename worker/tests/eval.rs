@@ -98,7 +98,7 @@ fn bad_suites_and_mask_folders_are_refused() {
     let masks = dir.path().join("masks");
     std::fs::create_dir(&masks).unwrap();
     let e = refused(&["eval", "--masks", masks.to_str().unwrap(), "--out", o], &out);
-    assert!(e.contains("shark, cat, rabbit, camel, horse, bird"), "{e}");
+    assert!(e.contains("no mask for any concept") && e.contains("shark, cat, rabbit, camel, horse, bird"), "{e}");
 
     let e = refused(&["eval", "--language", "klingon", "--out", o], &out);
     assert!(e.contains("klingon"), "{e}");

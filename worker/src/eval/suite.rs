@@ -103,7 +103,9 @@ pub enum SuiteError {
     Read { path: String, reason: String },
     #[error("the suite {path} is not valid: {reason}")]
     Invalid { path: String, reason: String },
-    #[error("--masks {dir} has no mask for {missing} (looked for <concept>.png, .jpg, .jpeg, .webp)")]
+    #[error(
+        "--masks {dir} has no mask for any concept of the suite ({missing}; looked for <concept>.png, .jpg, .jpeg, .webp)"
+    )]
     MissingMasks { dir: String, missing: String },
 }
 
@@ -154,24 +156,31 @@ fn parse(text: &str, format: &str, base: &Path) -> Result<Vec<Entry>, String> {
         .collect()
 }
 
-/// Points every entry at `dir/<concept>.<png|jpg|jpeg|webp>`; names every
-/// concept without one rather than running part of the suite.
-pub fn with_masks_from(entries: &mut [Entry], dir: &Path) -> Result<(), SuiteError> {
-    let mut missing = Vec::new();
-    for e in entries.iter_mut() {
+/// Points every entry at `dir/<concept>.<png|jpg|jpeg|webp>` and drops the
+/// entries whose concept has no mask there; returns those concepts (a
+/// folder with none of them is an error that names them all).
+pub fn with_masks_from(entries: &mut Vec<Entry>, dir: &Path) -> Result<Vec<String>, SuiteError> {
+    let mut missing: Vec<String> = Vec::new();
+    entries.retain_mut(|e| {
         let found =
             ["png", "jpg", "jpeg", "webp"].iter().map(|x| dir.join(format!("{}.{x}", e.concept))).find(|p| p.is_file());
         match found {
-            Some(p) => e.mask = MaskSource::Path(p),
-            None if !missing.contains(&e.concept) => missing.push(e.concept.clone()),
-            None => {}
+            Some(p) => {
+                e.mask = MaskSource::Path(p);
+                true
+            }
+            None => {
+                if !missing.contains(&e.concept) {
+                    missing.push(e.concept.clone());
+                }
+                false
+            }
         }
+    });
+    if entries.is_empty() {
+        return Err(SuiteError::MissingMasks { dir: dir.display().to_string(), missing: missing.join(", ") });
     }
-    if missing.is_empty() {
-        Ok(())
-    } else {
-        Err(SuiteError::MissingMasks { dir: dir.display().to_string(), missing: missing.join(", ") })
-    }
+    Ok(missing)
 }
 
 #[cfg(test)]
@@ -226,12 +235,17 @@ mod tests {
     #[test]
     fn masks_from_a_folder_name_what_is_missing() {
         let dir = tempfile::tempdir().unwrap();
-        std::fs::write(dir.path().join("shark.png"), b"x").unwrap();
         let mut s = default_suite();
         let e = with_masks_from(&mut s, dir.path()).unwrap_err().to_string();
-        assert!(e.contains("cat, rabbit, camel, horse, bird") && !e.contains("shark,"), "{e}");
-        let mut sharks: Vec<Entry> = default_suite().into_iter().filter(|e| e.concept == "shark").collect();
-        with_masks_from(&mut sharks, dir.path()).unwrap();
-        assert!(sharks.iter().all(|e| e.mask == MaskSource::Path(dir.path().join("shark.png"))));
+        assert!(e.contains("shark, cat, rabbit, camel, horse, bird"), "{e}");
+        std::fs::write(dir.path().join("shark.png"), b"x").unwrap();
+        std::fs::write(dir.path().join("cat.webp"), b"x").unwrap();
+        let mut s = default_suite();
+        let skipped = with_masks_from(&mut s, dir.path()).unwrap();
+        assert_eq!(skipped, ["rabbit", "camel", "horse", "bird"]);
+        assert_eq!(s.len(), 10, "shark and cat in five languages");
+        assert!(
+            s.iter().filter(|e| e.concept == "cat").all(|e| e.mask == MaskSource::Path(dir.path().join("cat.webp")))
+        );
     }
 }

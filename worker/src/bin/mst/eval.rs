@@ -52,8 +52,12 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             bail!("the suite has no entries in the languages asked for");
         }
     }
+    let mut skipped = Vec::new();
     if let Some(dir) = &a.masks {
-        eval::with_masks_from(&mut entries, dir)?;
+        skipped = eval::with_masks_from(&mut entries, dir)?;
+        if !skipped.is_empty() {
+            eprintln!("note: {} has no mask for {}; those entries are skipped", dir.display(), skipped.join(", "));
+        }
     }
     let mut s = if a.quick { EvalSettings::quick() } else { EvalSettings::full() };
     s.candidates = a.candidates.unwrap_or(s.candidates);
@@ -104,7 +108,11 @@ pub fn eval(a: EvalArgs) -> Result<()> {
 
     let command = std::iter::once("mst".to_owned()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let readers_note = format!("PP-OCRv6 small (rapidocr 3.10.0) through ONNX Runtime; {}", tesseract_version());
-    std::fs::write(a.out.join("report.md"), eval::markdown(&results, &s, &command, &readers_note))?;
+    let mut md = eval::markdown(&results, &s, &command, &readers_note);
+    if !skipped.is_empty() {
+        md.push_str(&format!("\nSkipped (no mask in --masks): {}.\n", skipped.join(", ")));
+    }
+    std::fs::write(a.out.join("report.md"), md)?;
     let summary = eval::summarise(&results);
     let report = json!({ "command": command, "settings": s, "summary": summary, "entries": results });
     std::fs::write(a.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
