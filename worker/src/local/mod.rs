@@ -16,6 +16,10 @@
 //! is smoothed along each contour before Adam (edge sampling is noisy from
 //! one point to the next), and the result is the best crossing-free
 //! checkpoint by hull IoU (see [`LocalSettings::check_every`]).
+//!
+//! Before refining, the folds the global level left (a contour crossing
+//! itself in a small loop, a collapsed contour crossing its own glyph) are
+//! cut off ([`untangle`]): no gradient of these terms can undo them.
 
 mod arap;
 mod collision;
@@ -25,6 +29,7 @@ mod ocr;
 mod points;
 mod problem;
 mod report;
+pub mod untangle;
 
 pub use arap::arap;
 pub use collision::{Collision, CollisionValue, seg_distance};

@@ -9,6 +9,7 @@ use super::intersections::{self, Intersections};
 use super::ocr::OcrLoss;
 use super::points::ControlPoints;
 use super::report::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+use super::untangle::{drop_collapsed, untangle};
 use super::{LocalSettings, RefineError, ocr_weight, resample};
 use crate::candidate::{Candidate, PlacedGlyph};
 use crate::cull;
@@ -51,6 +52,8 @@ pub struct Problem {
     smooth_scratch: Vec<Vec2>,
     hull_before: f32,
     before: Intersections,
+    loops_cut: u32,
+    contours_dropped: u32,
     losses: Vec<LocalLossSample>,
     timings: LocalTimings,
     checkpoints: Vec<Checkpoint>,
@@ -77,8 +80,23 @@ impl Problem {
         let n = c.glyphs.len();
         let guidance = guidance::build(s.guidance, &mask.data, size, n)?;
         let k = size as f32 / c.canvas.max(1) as f32;
-        let outlines: Vec<Outline> =
-            c.glyphs.iter().map(|g| g.outline.map(|p| p * k).subdivided(s.max_segment_px)).collect();
+        // Folds are cut in the candidate's frame: the one the crossings are
+        // counted in at the end. The font's glyphs say which contours collapsed.
+        let (mut loops_cut, mut contours_dropped) = (0, 0);
+        let same_word = word.glyphs.len() == n;
+        let outlines: Vec<Outline> = c
+            .glyphs
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let mut o = g.outline.clone();
+                loops_cut += untangle(&mut o);
+                if same_word {
+                    contours_dropped += drop_collapsed(&mut o, &word.glyphs[i].outline);
+                }
+                o.map(|p| p * k).subdivided(s.max_segment_px)
+            })
+            .collect();
         let m = s.samples_per_segment.max(1);
         let points = ControlPoints::new(&outlines, m);
         let mut samples = Vec::new();
@@ -132,6 +150,8 @@ impl Problem {
             param_grad: vec![Vec2::ZERO; np],
             hull_before,
             before,
+            loops_cut,
+            contours_dropped,
             losses: Vec::new(),
             timings: LocalTimings::default(),
             checkpoints: Vec::new(),
@@ -305,6 +325,8 @@ impl Problem {
             hull_iou_after: hull_after,
             intersections_before: self.before,
             intersections_after: after,
+            loops_cut: self.loops_cut,
+            contours_dropped: self.contours_dropped,
             kept_iteration: kept,
             checkpoints: self.checkpoints,
             control_points: self.points.params.len() as u32,

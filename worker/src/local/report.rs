@@ -56,6 +56,13 @@ pub struct LocalReport {
     pub hull_iou_after: f32,
     pub intersections_before: Intersections,
     pub intersections_after: Intersections,
+    /// Folds (self-crossing loops of a contour) cut off before refining
+    /// (see `local::untangle`).
+    #[serde(default)]
+    pub loops_cut: u32,
+    /// Collapsed contours that crossed their own glyph, dropped before refining.
+    #[serde(default)]
+    pub contours_dropped: u32,
     /// The iteration whose outlines were kept (see `LocalSettings::check_every`).
     pub kept_iteration: u32,
     /// Every checkpoint: iteration, hull IoU, crossings.

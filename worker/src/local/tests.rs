@@ -63,6 +63,24 @@ fn refinement_separates_crossing_glyphs() {
 }
 
 #[test]
+fn folds_from_the_global_level_are_cut_before_refining() {
+    // The first square's top-right corner overshoots into a small loop (a
+    // swallowtail, as a squeezed lattice leaves them): a self-intersection
+    // the gradients cannot undo.
+    let (mut c, mask) = overlapping_pair();
+    let pts = [(8.0, 20.0), (30.0, 20.0), (28.0, 18.0), (28.0, 44.0), (8.0, 44.0)];
+    let pts: Vec<Vec2> = pts.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+    c.glyphs[0].outline = Outline { contours: vec![Contour::from_polygon(&pts)] };
+    c.glyphs[1].outline = square(34.0, 21.3, 24.0);
+    let before = intersections::count(&c.outlines().cloned().collect::<Vec<_>>());
+    assert!(before.self_intersections > 0, "{before:?}");
+    let r = refine(&word(), &mask, &c, &quick(), 0, &mut |_| ControlFlow::Continue(())).unwrap();
+    let rep = r.report.local.as_ref().unwrap();
+    assert_eq!(rep.loops_cut, 1);
+    assert_eq!(rep.intersections_after, Intersections::default(), "{rep:?}");
+}
+
+#[test]
 fn without_collision_the_crossing_stays() {
     let (c, mask) = overlapping_pair();
     let s = LocalSettings { collision: false, ocr: false, ..quick() };

@@ -237,7 +237,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     for (g, r) in ranked.iter().zip(&refined) {
         let l = r.report.local.as_ref().expect("refined candidates carry their local report");
         println!(
-            "refined seed {}: hull IoU {:.3} -> {:.3}; self-intersections {} -> {}, glyph crossings {} -> {}; ocr {}; {:.0} ms",
+            "refined seed {}: hull IoU {:.3} -> {:.3}; self-intersections {} -> {}, glyph crossings {} -> {}; folds cut {}, collapsed contours dropped {}; ocr {}; {:.0} ms",
             r.seed,
             g.report.hull_iou,
             r.report.hull_iou,
@@ -245,6 +245,8 @@ pub fn run(a: RunArgs) -> Result<()> {
             l.intersections_after.self_intersections,
             l.intersections_before.glyph_crossings,
             l.intersections_after.glyph_crossings,
+            l.loops_cut,
+            l.contours_dropped,
             l.ocr,
             l.timings.total_ms
         );
