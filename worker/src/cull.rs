@@ -8,8 +8,11 @@ use crate::mask::Mask;
 use geo::{ConcaveHull, Coord, MultiPoint, Point, concave_hull::ConcaveHullOptions};
 use tiny_skia::{FillRule, PathBuilder, Transform};
 
-/// Samples per Bézier segment for the hull.
-const HULL_SAMPLES: usize = 3;
+/// Spacing of the outline samples the hull is built on, as a share of the
+/// canvas (≈ 2.7 px at 256²). By length, not per segment: the local level
+/// splits segments, and more samples on the same curve let the concave hull
+/// hug it closer, which read as an IoU drop that no change of shape made.
+const HULL_SPACING: f32 = 1.0 / 96.0;
 /// geo's concavity: lower is more concave; 2 follows silhouettes closely
 /// while bridging the gaps between glyphs.
 const CONCAVITY: f64 = 2.0;
@@ -24,8 +27,9 @@ pub fn hull_mask(c: &Candidate) -> Vec<u8> {
 
 /// The filled concave hull of `outlines` on a `size`×`size` canvas.
 pub fn hull_mask_of<'a>(outlines: impl Iterator<Item = &'a Outline>, size: u32) -> Vec<u8> {
+    let spacing = HULL_SPACING * size as f32;
     let pts: Vec<Point<f64>> = outlines
-        .flat_map(|o| o.contours.iter().flat_map(|ct| ct.sample(HULL_SAMPLES)))
+        .flat_map(|o| o.contours.iter().flat_map(|ct| ct.sample_spaced(spacing)))
         .map(|p| Point(Coord { x: p.x as f64, y: p.y as f64 }))
         .collect();
     let mut out = vec![0u8; (size * size) as usize];
@@ -91,4 +95,28 @@ pub fn rank(candidates: &[Candidate]) -> Vec<usize> {
         cb.report.hull_iou.total_cmp(&ca.report.hull_iou).then(ca.seed.cmp(&cb.seed))
     });
     idx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::global::{self, GlobalSettings};
+
+    #[test]
+    fn splitting_segments_leaves_the_hull_iou_alone() {
+        let word = crate::text::shape_word("SHARK", None, &crate::text::FontRequest::Default).unwrap();
+        let mask = Mask::builtin("shark", 256).unwrap();
+        let s = GlobalSettings { iterations: 40, ..GlobalSettings::default() };
+        let c = global::run(&word, &mask, &s, 3, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
+        let mut split = c.clone();
+        for g in &mut split.glyphs {
+            g.outline = g.outline.subdivided(3.0);
+        }
+        assert!(
+            split.outlines().map(Outline::segment_count).sum::<usize>()
+                > 2 * c.outlines().map(Outline::segment_count).sum::<usize>()
+        );
+        let (a, b) = (hull_iou(&c, &mask), hull_iou(&split, &mask));
+        assert!((a - b).abs() < 0.01, "hull IoU {a} before splitting, {b} after");
+    }
 }

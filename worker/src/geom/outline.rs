@@ -70,6 +70,18 @@ impl Contour {
         out
     }
 
+    /// Points along the contour about `spacing` apart (by each segment's
+    /// control-polygon length), so the same curve gives the same density
+    /// however finely it is split.
+    pub fn sample_spaced(&self, spacing: f32) -> Vec<Vec2> {
+        let mut out = Vec::new();
+        for s in &self.segments {
+            let n = (s.hull_length() / spacing.max(1e-3)).ceil().clamp(1.0, 64.0) as usize;
+            out.extend((0..n).map(|k| s.eval(k as f32 / n as f32)));
+        }
+        out
+    }
+
     /// Splits every segment longer than `max_len` into equal halves until none is.
     pub fn subdivided(&self, max_len: f32) -> Contour {
         let mut out = Vec::with_capacity(self.segments.len());
