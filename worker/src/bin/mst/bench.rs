@@ -106,8 +106,9 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
     let c = global::run(word, &mask, g, 0, &mut |_| ControlFlow::Continue(()))?;
     let base = LocalSettings::default();
     let fine = Mask::builtin(shape, base.resolution)?;
-    // OCR off; on every 10 iterations (the default); on every iteration (once: slow).
-    for (ocr, every, reps) in [(false, 10, runs.min(3)), (true, 10, runs.min(3)), (true, 1, 1)] {
+    // OCR off; on every 10 iterations (the default); every 3 (the densest
+    // that fits 20 s); on every iteration (once: slow).
+    for (ocr, every, reps) in [(false, 10, runs.min(3)), (true, 10, runs.min(3)), (true, 3, 1), (true, 1, 1)] {
         let s = LocalSettings { ocr, ocr_every: every, ..base.clone() };
         let (mut total, mut guide, mut coll, mut arap, mut ocr_ms) = (vec![], vec![], vec![], vec![], vec![]);
         let mut status = String::new();
