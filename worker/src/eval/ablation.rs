@@ -127,84 +127,75 @@ pub fn ablate(
     Ok(AblationRow { entry: entry.clone(), reader: judge(entry.language).into(), seeds: out })
 }
 
-/// Three tables: read-back rate, worst hull-IoU change, crossings left.
+/// One table: a row per word, its global cell, then a cell per variant.
+fn table(
+    md: &mut String,
+    title: &str,
+    reader: bool,
+    rows: &[AblationRow],
+    cell: impl Fn(&AblationRow, Option<usize>) -> String,
+) {
+    let _ = writeln!(md, "\n## {title}\n");
+    let _ = writeln!(md, "| word | {}global | {} |", if reader { "reader | " } else { "" }, VARIANTS.join(" | "));
+    let _ = writeln!(md, "|---|{}---|{}", if reader { "---|" } else { "" }, "---|".repeat(VARIANTS.len()));
+    for r in rows {
+        let cells: Vec<String> = (0..VARIANTS.len()).map(|v| cell(r, Some(v))).collect();
+        let who = if reader { format!("{} | ", r.reader) } else { String::new() };
+        let _ = writeln!(md, "| {} | {who}{} | {} |", r.entry.word, cell(r, None), cells.join(" | "));
+    }
+}
+
+/// The seed's result for variant `v`, or the global result for None.
+fn pick(s: &SeedResult, v: Option<usize>) -> (&Read, f32, Intersections) {
+    match v {
+        Some(v) => (&s.refined[v].read, s.refined[v].hull_iou, s.refined[v].intersections),
+        None => (&s.global_read, s.global_hull_iou, s.global_intersections),
+    }
+}
+
+/// The tables: read-back rate, character accuracy, hull IoU and its worst
+/// change, crossings left, local time.
 pub fn ablation_markdown(rows: &[AblationRow], command: &str) -> String {
     let mut md = String::new();
     let n = rows.first().map_or(0, |r| r.seeds.len());
     let _ = writeln!(
         md,
-        "# Local-level ablation\n\nMade by `{command}`: per word, {n} seeds, one global candidate each, refined with every term and without each in turn.\n"
+        "# Local-level ablation\n\nMade by `{command}`: per word, {n} seeds, one global candidate each, refined \
+         with every term and without each in turn. Reader: PP-OCRv6 for Latin, Chinese and Japanese, tesseract for \
+         Korean and Arabic."
     );
-    let header = |md: &mut String, first: &str| {
-        let _ = writeln!(md, "| word | {first} | global | {} |", VARIANTS.join(" | "));
-        let _ = writeln!(md, "|---|---|---|{}", "---|".repeat(VARIANTS.len()));
+    let mean = |r: &AblationRow, f: &dyn Fn(&SeedResult) -> f32| {
+        r.seeds.iter().map(f).sum::<f32>() / r.seeds.len().max(1) as f32
     };
-    let _ = writeln!(md, "## Read back exactly (of {n} seeds)\n");
-    header(&mut md, "reader");
-    for r in rows {
-        let count = |f: &dyn Fn(&SeedResult) -> bool| r.seeds.iter().filter(|s| f(s)).count();
-        let cells: Vec<String> =
-            (0..VARIANTS.len()).map(|v| format!("{}/{n}", count(&|s| s.refined[v].read.exact))).collect();
-        let _ = writeln!(
-            md,
-            "| {} | {} | {}/{n} | {} |",
-            r.entry.word,
-            r.reader,
-            count(&|s| s.global_read.exact),
-            cells.join(" | ")
-        );
-    }
-    let _ = writeln!(md, "\n## Mean character accuracy\n");
-    header(&mut md, "reader");
-    for r in rows {
-        let mean = |f: &dyn Fn(&SeedResult) -> f32| r.seeds.iter().map(f).sum::<f32>() / r.seeds.len().max(1) as f32;
-        let cells: Vec<String> =
-            (0..VARIANTS.len()).map(|v| format!("{:.2}", mean(&|s| s.refined[v].read.char_accuracy))).collect();
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.2} | {} |",
-            r.entry.word,
-            r.reader,
-            mean(&|s| s.global_read.char_accuracy),
-            cells.join(" | ")
-        );
-    }
-    let _ = writeln!(md, "\n## Hull IoU: mean, and the worst change from the global result\n");
-    header(&mut md, "—");
-    for r in rows {
-        let g = r.seeds.iter().map(|s| s.global_hull_iou).sum::<f32>() / r.seeds.len().max(1) as f32;
-        let cells: Vec<String> = (0..VARIANTS.len())
-            .map(|v| {
-                let mean = r.seeds.iter().map(|s| s.refined[v].hull_iou).sum::<f32>() / r.seeds.len().max(1) as f32;
-                let worst =
-                    r.seeds.iter().map(|s| s.refined[v].hull_iou - s.global_hull_iou).fold(f32::INFINITY, f32::min);
-                format!("{mean:.3} ({worst:+.3})")
-            })
-            .collect();
-        let _ = writeln!(md, "| {} | | {g:.3} | {} |", r.entry.word, cells.join(" | "));
-    }
-    let _ = writeln!(md, "\n## Self-intersections + glyph crossings left (sum over seeds)\n");
-    header(&mut md, "—");
-    for r in rows {
-        let sum = |f: &dyn Fn(&SeedResult) -> Intersections| {
-            let (a, b) =
-                r.seeds.iter().map(f).fold((0, 0), |(a, b), i| (a + i.self_intersections, b + i.glyph_crossings));
-            format!("{a} + {b}")
-        };
-        let cells: Vec<String> = (0..VARIANTS.len()).map(|v| sum(&|s| s.refined[v].intersections)).collect();
-        let _ = writeln!(md, "| {} | | {} | {} |", r.entry.word, sum(&|s| s.global_intersections), cells.join(" | "));
-    }
-    let _ = writeln!(md, "\n## Median local time per refinement, seconds (all refinements run side by side)\n");
-    header(&mut md, "—");
-    for r in rows {
-        let cells: Vec<String> = (0..VARIANTS.len())
-            .map(|v| {
-                let mut t: Vec<f64> = r.seeds.iter().map(|s| s.refined[v].local_ms).collect();
-                t.sort_by(f64::total_cmp);
-                format!("{:.1}", t.get(t.len() / 2).copied().unwrap_or(0.0) / 1e3)
-            })
-            .collect();
-        let _ = writeln!(md, "| {} | | | {} |", r.entry.word, cells.join(" | "));
-    }
+    table(&mut md, &format!("Read back exactly (of {n} seeds)"), true, rows, |r, v| {
+        format!("{}/{n}", r.seeds.iter().filter(|s| pick(s, v).0.exact).count())
+    });
+    table(&mut md, "Mean character accuracy", true, rows, |r, v| {
+        format!("{:.2}", mean(r, &|s| pick(s, v).0.char_accuracy))
+    });
+    table(&mut md, "Hull IoU: mean, and the worst change from the global result", false, rows, |r, v| {
+        let m = mean(r, &|s| pick(s, v).1);
+        match v {
+            None => format!("{m:.3}"),
+            Some(_) => {
+                let worst = r.seeds.iter().map(|s| pick(s, v).1 - s.global_hull_iou).fold(f32::INFINITY, f32::min);
+                format!("{m:.3} ({worst:+.3})")
+            }
+        }
+    });
+    table(&mut md, "Self-intersections + glyph crossings left (sum over seeds)", false, rows, |r, v| {
+        let (a, b) = r
+            .seeds
+            .iter()
+            .map(|s| pick(s, v).2)
+            .fold((0, 0), |(a, b), i| (a + i.self_intersections, b + i.glyph_crossings));
+        format!("{a} + {b}")
+    });
+    table(&mut md, "Median local time per refinement, seconds (two at a time, one core each)", false, rows, |r, v| {
+        let Some(v) = v else { return String::new() };
+        let mut t: Vec<f64> = r.seeds.iter().map(|s| s.refined[v].local_ms).collect();
+        t.sort_by(f64::total_cmp);
+        format!("{:.1}", t.get(t.len() / 2).copied().unwrap_or(0.0) / 1e3)
+    });
     md
 }
