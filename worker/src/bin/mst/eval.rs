@@ -31,6 +31,12 @@ pub struct EvalArgs {
     pub top: Option<u32>,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Global-level settings as JSON, merged over the defaults (as for `mst run`).
+    #[arg(long)]
+    pub settings: Option<String>,
+    /// Local-level settings as JSON, merged over the defaults.
+    #[arg(long)]
+    pub local_settings: Option<String>,
     /// Output folder: report.md, report.json, sheet-<language>.png, and lines/ (what the readers saw).
     #[arg(long, default_value = "eval")]
     pub out: PathBuf,
@@ -63,6 +69,12 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     s.candidates = a.candidates.unwrap_or(s.candidates);
     s.top = a.top.unwrap_or(s.top);
     s.seed = a.seed;
+    if let Some(j) = &a.settings {
+        s.global = merged(&s.global, j).context("--settings is not valid global-settings JSON")?;
+    }
+    if let Some(j) = &a.local_settings {
+        s.local = merged(&s.local, j).context("--local-settings is not valid local-settings JSON")?;
+    }
     if s.top > s.candidates {
         bail!("--top must be between 1 and the number of candidates ({})", s.candidates);
     }
@@ -143,4 +155,21 @@ fn tesseract_version() -> String {
         .ok()
         .and_then(|o| String::from_utf8_lossy(&o.stdout).lines().next().map(str::to_owned))
         .unwrap_or_else(|| "tesseract".into())
+}
+
+/// `base` with the JSON object `patch` merged over it, key by key.
+fn merged<T: serde::Serialize + serde::de::DeserializeOwned>(base: &T, patch: &str) -> Result<T> {
+    fn merge(a: &mut serde_json::Value, b: serde_json::Value) {
+        match (a, b) {
+            (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
+                for (k, v) in b {
+                    merge(a.entry(k).or_insert(serde_json::Value::Null), v);
+                }
+            }
+            (a, b) => *a = b,
+        }
+    }
+    let mut v = serde_json::to_value(base)?;
+    merge(&mut v, serde_json::from_str(patch)?);
+    Ok(serde_json::from_value(v)?)
 }
