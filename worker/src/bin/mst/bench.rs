@@ -107,8 +107,9 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
     let base = LocalSettings::default();
     let fine = Mask::builtin(shape, base.resolution)?;
     // OCR off; on every 10 iterations (the default); every 3 (the densest
-    // that fits 20 s); on every iteration (once: slow).
-    for (ocr, every, reps) in [(false, 10, runs.min(3)), (true, 10, runs.min(3)), (true, 3, 1), (true, 1, 1)] {
+    // that fits 20 s); on every iteration. Three runs each at most: slow.
+    let reps = runs.min(3);
+    for (ocr, every) in [(false, 10), (true, 10), (true, 3), (true, 1)] {
         let s = LocalSettings { ocr, ocr_every: every, ..base.clone() };
         let (mut total, mut guide, mut coll, mut arap, mut ocr_ms) = (vec![], vec![], vec![], vec![], vec![]);
         let mut status = String::new();
@@ -124,7 +125,7 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
             status = l.ocr;
         }
         println!(
-            "local refinement, {} iterations at {}x{}, one core, OCR {}{}: median {:.0} ms",
+            "local refinement, {} iterations at {}x{}, one core, OCR {}{}: median of {reps} {:.0} ms",
             s.iterations,
             s.resolution,
             s.resolution,
