@@ -12,6 +12,7 @@ use mst::candidate::Candidate;
 use mst::mask::{Mask, MaskError, shapes};
 use mst::text::{FontRequest, Script, TextError};
 use mst_proto::{ErrorCode, FontView};
+use serde::Deserialize;
 
 use crate::api::error::ApiError;
 
@@ -152,6 +153,27 @@ impl Engine {
             tracing::error!("stored candidate unreadable: {e}");
             ApiError::new(ErrorCode::Internal, "The stored candidate could not be read.")
         })
+    }
+
+    /// Checks a worker's candidate before it is stored: it must be the
+    /// engine's `Candidate`, with glyphs, a sane canvas and finite control
+    /// points near it (a malformed one would make every download of it fail).
+    pub fn check_candidate(value: &serde_json::Value) -> Result<(), ApiError> {
+        let bad = |why: String| ApiError::new(ErrorCode::InvalidField, format!("The candidate is not valid: {why}."));
+        let c = Candidate::deserialize(value).map_err(|e| bad(e.to_string()))?;
+        if !(16..=4096).contains(&c.canvas) {
+            return Err(bad(format!("its canvas is {} pixels (16 to 4096)", c.canvas)));
+        }
+        if c.glyphs.is_empty() || c.glyphs.len() > mst::text::MAX_CHARS {
+            return Err(bad(format!("it has {} glyphs (1 to {})", c.glyphs.len(), mst::text::MAX_CHARS)));
+        }
+        let reach = 2.0 * c.canvas as f32;
+        let far =
+            c.outlines().flat_map(|o| o.points()).any(|p| !p.is_finite() || p.x.abs() > reach || p.y.abs() > reach);
+        if far {
+            return Err(bad("a control point is not a finite number near the canvas".into()));
+        }
+        Ok(())
     }
 
     pub fn svg(&self, candidate: &str) -> Result<String, ApiError> {

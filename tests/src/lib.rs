@@ -17,6 +17,25 @@ pub mod procs;
 pub use http::{Response, multipart};
 pub use procs::{Server, ServerOpts, Worker};
 
+/// The engine's candidate JSON for one square glyph, its left edge at `x`
+/// on a 256² canvas: what a worker that did not run the engine could send.
+pub fn square_candidate(x: f64) -> serde_json::Value {
+    let line = |a: [f64; 2], b: [f64; 2]| {
+        let at = |t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        serde_json::json!([a, at(1.0 / 3.0), at(2.0 / 3.0), b])
+    };
+    let (p, q, r, t) = ([x, 10.0], [x + 20.0, 10.0], [x + 20.0, 30.0], [x, 30.0]);
+    serde_json::json!({
+        "seed": 0,
+        "canvas": 256,
+        "glyphs": [{ "text": "O", "outline": { "contours": [{ "segments": [line(p, q), line(q, r), line(r, t), line(t, p)] }] } }],
+        "report": {
+            "hull_iou": 0.5, "pixel_iou": 0.5, "area_ratios": [1.0], "overlaps": [0.0], "losses": [], "iterations": 0,
+            "timings": { "render_ms": 0, "backward_ms": 0, "losses_ms": 0, "optimise_ms": 0, "cull_ms": 0 }
+        }
+    })
+}
+
 /// A PNG mask: a filled ellipse (the object) on black, `size`×`size`.
 pub fn ellipse_png(size: u32) -> Vec<u8> {
     let mut img = image::GrayImage::new(size, size);

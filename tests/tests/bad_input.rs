@@ -2,7 +2,7 @@
 //! a sentence, and leaves the store exactly as it was.
 
 use mst_tests::http::request;
-use mst_tests::{Server, ServerOpts, ellipse_png, multipart};
+use mst_tests::{Server, ServerOpts, ellipse_png, multipart, square_candidate};
 use serde_json::json;
 
 struct Case {
@@ -321,10 +321,34 @@ fn hostile_requests_get_the_right_4xx_and_change_nothing() {
                 &format!("/v1/worker/tasks/{id}.g0/complete"),
                 Some(&worker),
                 &json_h,
-                br#"{"lease_id":"deadbeef","candidate":{},"summary":{"seed":0,"hull_iou":1,"score":1}}"#,
+                completion(&square_candidate(10.0)).as_bytes(),
             ),
             status: 409,
             code: "stale_lease",
+        },
+        Case {
+            name: "worker sends a candidate that is not one",
+            bytes: request(
+                "POST",
+                &format!("/v1/worker/tasks/{id}.g0/complete"),
+                Some(&worker),
+                &json_h,
+                completion(&json!({ "seed": 0, "glyphs": "none" })).as_bytes(),
+            ),
+            status: 422,
+            code: "invalid_field",
+        },
+        Case {
+            name: "worker sends a candidate far off its canvas",
+            bytes: request(
+                "POST",
+                &format!("/v1/worker/tasks/{id}.g0/complete"),
+                Some(&worker),
+                &json_h,
+                completion(&square_candidate(1e9)).as_bytes(),
+            ),
+            status: 422,
+            code: "invalid_field",
         },
         Case {
             name: "unknown path",
@@ -355,4 +379,10 @@ fn hostile_requests_get_the_right_4xx_and_change_nothing() {
     assert_eq!(server.stats(), before, "the store is unchanged");
     assert_eq!(server.job(&id, &alice)["state"], "queued");
     assert_eq!(server.get("/healthz", None).unwrap().status, 200, "and the server is still up");
+}
+
+/// A task completion with a forged lease carrying `candidate`.
+fn completion(candidate: &serde_json::Value) -> String {
+    json!({ "lease_id": "deadbeef", "candidate": candidate, "summary": { "seed": 0, "hull_iou": 1, "score": 1 } })
+        .to_string()
 }

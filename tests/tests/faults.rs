@@ -114,7 +114,7 @@ fn a_stale_lease_cannot_complete_a_task() {
     let task = lease["task_id"].as_str().unwrap();
     let good = lease["lease_id"].as_str().unwrap();
     let result = |lease_id: &str| {
-        json!({ "lease_id": lease_id, "candidate": { "seed": 0 },
+        json!({ "lease_id": lease_id, "candidate": mst_tests::square_candidate(10.0),
                 "summary": { "seed": 0, "hull_iou": 0.5, "score": 0.5 } })
     };
     let hb =
@@ -130,4 +130,8 @@ fn a_stale_lease_cannot_complete_a_task() {
     let tasks = server.tasks(&id);
     assert_eq!(tasks[0]["completions"], 1);
     assert_eq!(server.job(&id, &key)["state"], "succeeded");
+    // What was accepted downloads as an image.
+    let svg = server.get(&format!("/v1/jobs/{id}/results/1.svg"), Some(&key)).unwrap();
+    assert_eq!(svg.status, 200, "{}", svg.text());
+    assert!(svg.text().contains("<path"), "{}", svg.text());
 }

@@ -92,7 +92,8 @@ pub async fn lease(
 /// `POST /v1/worker/tasks/{id}/{heartbeat|complete|fail|release}`
 #[utoipa::path(post, path = "/v1/worker/tasks/{id}/{action}", tag = "worker",
     params(("id" = String, Path), ("action" = String, Path, description = "heartbeat (Heartbeat → HeartbeatReply), complete (TaskResult → Ack), fail (TaskFailure → Ack), release (Release → Ack)")),
-    responses((status = 200, body = mst_proto::Ack), (status = 409, description = "stale_lease: ignored", body = mst_proto::ErrorBody)),
+    responses((status = 200, body = mst_proto::Ack), (status = 409, description = "stale_lease: ignored", body = mst_proto::ErrorBody),
+        (status = 422, description = "invalid_field: the completion's candidate is not an engine candidate", body = mst_proto::ErrorBody)),
     security(("bearer" = [])))]
 pub async fn task_call(
     State(app): State<SharedApp>,
@@ -120,6 +121,7 @@ pub async fn task_call(
         }
         "complete" => {
             let r: TaskResult = json_body(req, limit).await?;
+            crate::engine::Engine::check_candidate(&r.candidate)?;
             let (under, fx) = app.store.complete(&id, &r.lease_id, &r.summary, &r.candidate, p).await?;
             app.effects(&fx);
             ack(&app, under, || app.metrics.tasks_completed.fetch_add(1, Relaxed))
