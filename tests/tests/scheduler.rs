@@ -2,8 +2,8 @@
 //! tasks → culling by hull IoU → N local tasks → results ranked by final score; and
 //! fairness (round-robin across users, local work before new global work).
 //!
-//! The server runs with `--force-local-tasks`, so local tasks exist even while the
-//! engine has no local level; this test plays the worker.
+//! The server runs with `--force-local-tasks`, so local tasks exist whatever the
+//! engine's build; this test plays the worker, completing with a small real candidate.
 
 use mst_tests::{Server, ServerOpts};
 use serde_json::{Value, json};
@@ -18,7 +18,9 @@ fn lease(server: &Server, key: &str, kinds: &[&str]) -> Option<Value> {
 
 fn complete(server: &Server, key: &str, t: &Value, hull: f64, score: f64) {
     let seed = t["payload"]["seed"].clone();
-    let body = json!({ "lease_id": t["lease_id"], "candidate": { "seed": seed, "by": t["kind"] },
+    let mut candidate = mst_tests::square_candidate(10.0);
+    candidate["seed"] = seed.clone();
+    let body = json!({ "lease_id": t["lease_id"], "candidate": candidate,
                        "summary": { "seed": seed, "hull_iou": hull, "score": score } });
     let r = server.post_json(&format!("/v1/worker/tasks/{}/complete", t["task_id"].as_str().unwrap()), key, &body);
     assert_eq!(r.status, 200, "{}", r.text());
