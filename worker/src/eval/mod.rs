@@ -139,10 +139,8 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
     let fine_mask = load(s.local.resolution).map_err(|e| fail(e.to_string()))?;
 
     let baseline = undeformed(&word, &mask, &s.global);
-    let mut global = s.global.clone();
-    global.resolution = mask.size;
     let (ranked, StageTimes { global_ms, cull_ms, .. }) =
-        pipeline::global_ranked(&word, &mask, &global, s.seed, s.candidates, &|_| {});
+        pipeline::global_ranked(&word, &mask, &s.global, s.seed, s.candidates, &|_| {});
     let top = &ranked[..(s.top as usize).clamp(1, ranked.len())];
     let (refined, local_ms) =
         pipeline::refine_each(&word, &mask, &fine_mask, top, &s.local, &|_| {}).map_err(|e| fail(e.to_string()))?;
