@@ -22,9 +22,12 @@ const THUMBNAIL: u32 = 128;
 #[derive(Clone, Default)]
 pub struct Engine(Arc<Inner>);
 
+/// A checked word: the word, its script and its font as requested.
+type WordKey = (String, Option<String>, Option<String>);
+
 #[derive(Default)]
 struct Inner {
-    words: Mutex<HashMap<(String, Option<String>, Option<String>), Result<(), ApiError>>>,
+    words: Mutex<HashMap<WordKey, Result<(), ApiError>>>,
     thumbs: Mutex<HashMap<String, Vec<u8>>>,
 }
 
