@@ -2,13 +2,11 @@
 //! candidate per seed, refined with every term and without each in turn,
 //! each result read back and checked for crossings (`mst ablate`).
 
-use super::{Entry, Language, MaskSource, Read, Readers, line_image};
+use super::{Entry, Language, Read, Readers, line_image};
 use crate::candidate::Candidate;
 use crate::global::{self, GlobalSettings};
 use crate::local::{Intersections, LocalSettings};
-use crate::mask::Mask;
 use crate::pipeline;
-use crate::text::{FontRequest, shape_word};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
@@ -73,14 +71,9 @@ pub fn ablate(
     l: &LocalSettings,
     readers: &mut Readers,
 ) -> Result<AblationRow, String> {
-    let font = entry.font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, 0));
-    let word = shape_word(&entry.word, Some(entry.language.script()), &font).map_err(|e| e.to_string())?;
-    let load = |size: u32| match &entry.mask {
-        MaskSource::Shape(name) => Mask::builtin(name, size),
-        MaskSource::Path(p) => Mask::from_path(p, size),
-    };
-    let mask = load(g.resolution).map_err(|e| e.to_string())?;
-    let fine = load(l.resolution).map_err(|e| e.to_string())?;
+    let word = entry.shape().map_err(|e| e.to_string())?;
+    let mask = entry.load_mask(g.resolution).map_err(|e| e.to_string())?;
+    let fine = entry.load_mask(l.resolution).map_err(|e| e.to_string())?;
     let globals: Vec<Candidate> = (0..seeds)
         .into_par_iter()
         .map(|s| global::run(&word, &mask, g, s, &mut |_| std::ops::ControlFlow::Continue(())).expect("not cancelled"))

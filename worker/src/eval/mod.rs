@@ -29,7 +29,6 @@ use crate::local::LocalSettings;
 use crate::mask::Mask;
 use crate::pipeline::{self, StageTimes};
 use crate::render::Raster;
-use crate::text::{FontRequest, shape_word};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -129,14 +128,9 @@ pub enum EvalError {
 pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Result<EntryResult, EvalError> {
     let fail = |reason: String| EvalError::Entry { word: entry.word.clone(), reason };
     let started = Instant::now();
-    let font = entry.font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, 0));
-    let word = shape_word(&entry.word, Some(entry.language.script()), &font).map_err(|e| fail(e.to_string()))?;
-    let load = |size: u32| match &entry.mask {
-        MaskSource::Shape(name) => Mask::builtin(name, size),
-        MaskSource::Path(p) => Mask::from_path(p, size),
-    };
-    let mask = load(s.global.resolution).map_err(|e| fail(e.to_string()))?;
-    let fine_mask = load(s.local.resolution).map_err(|e| fail(e.to_string()))?;
+    let word = entry.shape().map_err(|e| fail(e.to_string()))?;
+    let mask = entry.load_mask(s.global.resolution).map_err(|e| fail(e.to_string()))?;
+    let fine_mask = entry.load_mask(s.local.resolution).map_err(|e| fail(e.to_string()))?;
 
     let baseline = undeformed(&word, &mask, &s.global);
     let (ranked, StageTimes { global_ms, cull_ms, .. }) =

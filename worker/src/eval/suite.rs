@@ -3,7 +3,8 @@
 //! (`worker/assets/eval/suite.toml`); `--suite` reads another (TOML or
 //! JSON), `--masks` swaps every mask for `DIR/<concept>.png`.
 
-use crate::text::Script;
+use crate::mask::{Mask, MaskError};
+use crate::text::{FontRequest, Script, ShapedWord, TextError, shape_word};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -77,6 +78,22 @@ pub struct Entry {
     pub mask: MaskSource,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub font: Option<String>,
+}
+
+impl Entry {
+    /// The word shaped in the entry's language and font.
+    pub fn shape(&self) -> Result<ShapedWord, TextError> {
+        let font = self.font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, 0));
+        shape_word(&self.word, Some(self.language.script()), &font)
+    }
+
+    /// The entry's mask on a `size`² canvas.
+    pub fn load_mask(&self, size: u32) -> Result<Mask, MaskError> {
+        match &self.mask {
+            MaskSource::Shape(name) => Mask::builtin(name, size),
+            MaskSource::Path(p) => Mask::from_path(p, size),
+        }
+    }
 }
 
 /// An entry as written in a suite file.

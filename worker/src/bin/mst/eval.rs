@@ -2,9 +2,7 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use mst::eval::{self, EntryResult, EvalSettings, Language, MaskSource, Readers};
-use mst::mask::Mask;
-use mst::text::{FontRequest, shape_word};
+use mst::eval::{self, EntryResult, EvalSettings, Language, Readers};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -80,13 +78,8 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     }
     // Every word and mask is checked before anything runs or is written.
     for e in &entries {
-        let font = e.font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, 0));
-        shape_word(&e.word, Some(e.language.script()), &font).with_context(|| format!("suite entry {}", e.word))?;
-        match &e.mask {
-            MaskSource::Shape(n) => Mask::builtin(n, s.global.resolution),
-            MaskSource::Path(p) => Mask::from_path(p, s.global.resolution),
-        }
-        .with_context(|| format!("suite entry {}", e.word))?;
+        e.shape().with_context(|| format!("suite entry {}", e.word))?;
+        e.load_mask(s.global.resolution).with_context(|| format!("suite entry {}", e.word))?;
     }
     let mut readers = Readers::load().map_err(anyhow::Error::msg).context("mst eval reads results back")?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
