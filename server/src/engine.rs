@@ -9,8 +9,9 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use mst::candidate::Candidate;
+use mst::input::WordInput;
 use mst::mask::{Mask, MaskError, shapes};
-use mst::text::{FontRequest, Script, TextError};
+use mst::text::TextError;
 use mst_proto::{ErrorCode, FontView};
 use serde::Deserialize;
 
@@ -69,10 +70,6 @@ fn font_names() -> &'static [String] {
     NAMES.get_or_init(|| mst::text::available_fonts().into_iter().map(|f| f.name).collect())
 }
 
-pub fn parse_script(s: &str) -> Option<Script> {
-    Script::ALL.into_iter().find(|k| k.name() == s)
-}
-
 impl Engine {
     pub fn new() -> Self {
         Engine::default()
@@ -111,29 +108,19 @@ impl Engine {
     }
 
     fn shape(&self, word: &str, script: Option<&str>, font: Option<&str>) -> Result<(), ApiError> {
-        let script = match script {
-            None => None,
-            Some(s) => Some(parse_script(s).ok_or_else(|| {
-                ApiError::field("'script' must be one of latin, chinese, japanese, korean, arabic, other.")
-            })?),
-        };
-        let font = match font {
-            None => FontRequest::Default,
-            Some(name) => {
-                if !font_names().iter().any(|n| n == name) {
-                    let some: Vec<&str> = font_names().iter().take(6).map(String::as_str).collect();
-                    return Err(ApiError::new(
-                        ErrorCode::UnknownFont,
-                        format!(
-                            "No installed font is named '{name}'; see /v1/fonts (for example: {}).",
-                            some.join(", ")
-                        ),
-                    ));
-                }
-                FontRequest::Named(name.to_string())
-            }
-        };
-        mst::text::shape_word(word, script, &font).map(|_| ()).map_err(text_error)
+        let word = WordInput::parse(word, script, font).map_err(|_| {
+            ApiError::field("'script' must be one of latin, chinese, japanese, korean, arabic, other (any case).")
+        })?;
+        if let Some(name) = font
+            && !font_names().iter().any(|n| n == name)
+        {
+            let some: Vec<&str> = font_names().iter().take(6).map(String::as_str).collect();
+            return Err(ApiError::new(
+                ErrorCode::UnknownFont,
+                format!("No installed font is named '{name}'; see /v1/fonts (for example: {}).", some.join(", ")),
+            ));
+        }
+        word.shape().map(|_| ()).map_err(text_error)
     }
 
     /// Decodes an upload as the worker will (same size, same thresholding).

@@ -32,6 +32,18 @@ impl Adam {
     }
 }
 
+/// The learning-rate factor at `progress` (0 → 1 through the run): a cosine
+/// from 1 down to 0.1, so late steps refine instead of overshooting.
+///
+/// ```
+/// use mst::optim::cosine_schedule;
+/// assert_eq!(cosine_schedule(0.0), 1.0);
+/// assert!((cosine_schedule(1.0) - 0.1).abs() < 1e-6);
+/// ```
+pub fn cosine_schedule(progress: f32) -> f32 {
+    0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,9 +1,12 @@
-//! A whole job on one machine: K global candidates in parallel, ranked by
-//! hull IoU, the best N refined at the local level. The CLI's `run` and
-//! `eval` use it; the service spreads the same stages over its workers.
+//! A job's stages as functions of one candidate, and the whole job on one
+//! machine as loops over them: K global candidates in parallel, ranked by
+//! [`cull::rank`], the best N refined at the local level. `mst run` and
+//! `mst eval` run the loops; the service runs one stage function a task, so
+//! every front end scores and ranks a candidate the same way.
 
-use crate::candidate::Candidate;
-use crate::global::{self, GlobalSettings};
+use crate::candidate::{Candidate, Progress};
+use crate::cull;
+use crate::global::{self, Cancelled, GlobalSettings};
 use crate::local::{self, LocalSettings, RefineError};
 use crate::mask::Mask;
 use crate::text::ShapedWord;
@@ -14,6 +17,9 @@ use std::time::Instant;
 /// Called from the worker threads with iterations done since the last call.
 pub type Tick<'a> = &'a (dyn Fn(u64) + Sync);
 
+/// A stage's progress callback: `Break` stops it.
+pub type OnProgress<'a> = &'a mut dyn FnMut(Progress) -> ControlFlow<()>;
+
 /// Wall time of each stage, in milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StageTimes {
@@ -22,8 +28,60 @@ pub struct StageTimes {
     pub local_ms: f64,
 }
 
-/// Candidates for seeds `seed..seed + k`, best hull IoU first, and the
-/// time the global level and the ranking took.
+/// Sets the candidate's ranking key from its measured figures.
+fn scored(mut c: Candidate) -> Candidate {
+    c.report.score = cull::score(&c);
+    c
+}
+
+/// One global candidate for `seed`, scored for ranking.
+pub fn global_candidate(
+    word: &ShapedWord,
+    mask: &Mask,
+    settings: &GlobalSettings,
+    seed: u64,
+    on_progress: OnProgress,
+) -> Result<Candidate, Cancelled> {
+    global::run(word, mask, settings, seed, on_progress).map(scored)
+}
+
+/// One refinement of `c` on `fine_mask` (the mask loaded again at the local
+/// resolution), scored on `mask`, the global canvas, like the candidates it
+/// is ranked with.
+pub fn refined_candidate(
+    word: &ShapedWord,
+    mask: &Mask,
+    fine_mask: &Mask,
+    c: &Candidate,
+    settings: &LocalSettings,
+    on_progress: OnProgress,
+) -> Result<Candidate, RefineError> {
+    let mut r = local::refine(word, fine_mask, c, settings, c.seed, on_progress)?;
+    r.report.hull_iou = crate::metric::hull_iou(&r, mask);
+    Ok(scored(r))
+}
+
+/// `candidates` in ranking order, best first.
+pub fn ranked(candidates: Vec<Candidate>) -> Vec<Candidate> {
+    let order = cull::rank(&candidates);
+    let mut slots: Vec<Option<Candidate>> = candidates.into_iter().map(Some).collect();
+    order.iter().filter_map(|&i| slots[i].take()).collect()
+}
+
+/// Reports to `tick` every 25 iterations and at the end; never stops.
+fn ticking(tick: Tick<'_>) -> impl FnMut(Progress) -> ControlFlow<()> + '_ {
+    let mut last = 0;
+    move |p: Progress| {
+        if p.iteration - last >= 25 || p.iteration == p.total {
+            tick((p.iteration - last) as u64);
+            last = p.iteration;
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// Candidates for seeds `seed..seed + k`, best first, and the time the
+/// global level and the ranking took.
 pub fn global_ranked(
     word: &ShapedWord,
     mask: &Mask,
@@ -35,22 +93,10 @@ pub fn global_ranked(
     let t0 = Instant::now();
     let candidates: Vec<Candidate> = (0..k as u64)
         .into_par_iter()
-        .map(|i| {
-            let mut last = 0;
-            let mut progress = |p: global::Progress| {
-                if p.iteration - last >= 25 || p.iteration == p.total {
-                    tick((p.iteration - last) as u64);
-                    last = p.iteration;
-                }
-                ControlFlow::Continue(())
-            };
-            global::run(word, mask, settings, seed + i, &mut progress).expect("never cancelled here")
-        })
+        .map(|i| global_candidate(word, mask, settings, seed + i, &mut ticking(tick)).expect("never cancelled here"))
         .collect();
     let t1 = Instant::now();
-    let order = crate::cull::rank(&candidates);
-    let mut slots: Vec<Option<Candidate>> = candidates.into_iter().map(Some).collect();
-    let ranked = order.iter().filter_map(|&i| slots[i].take()).collect();
+    let ranked = ranked(candidates);
     let times = StageTimes {
         global_ms: (t1 - t0).as_secs_f64() * 1e3,
         cull_ms: t1.elapsed().as_secs_f64() * 1e3,
@@ -59,10 +105,8 @@ pub fn global_ranked(
     (ranked, times)
 }
 
-/// Refines `top` in parallel on `fine_mask` (the mask loaded again at the
-/// local resolution: a clean edge, not an upscaled one). Each result's hull
-/// IoU is then measured on `mask`, the global canvas, like the candidates
-/// it is compared with.
+/// Refines each of `top` in parallel; the results in ranking order, best
+/// first, and the time it took.
 pub fn refine_each(
     word: &ShapedWord,
     mask: &Mask,
@@ -74,17 +118,7 @@ pub fn refine_each(
     let t0 = Instant::now();
     let refined = top
         .par_iter()
-        .map(|c| {
-            let mut progress = |p: global::Progress| {
-                if p.iteration.is_multiple_of(25) {
-                    tick(25);
-                }
-                ControlFlow::Continue(())
-            };
-            let mut r = local::refine(word, fine_mask, c, settings, c.seed, &mut progress)?;
-            r.report.hull_iou = crate::cull::hull_iou(&r, mask);
-            Ok(r)
-        })
+        .map(|c| refined_candidate(word, mask, fine_mask, c, settings, &mut ticking(tick)))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok((refined, t0.elapsed().as_secs_f64() * 1e3))
+    Ok((ranked(refined), t0.elapsed().as_secs_f64() * 1e3))
 }

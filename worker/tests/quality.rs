@@ -4,21 +4,15 @@
 //! change that makes results clearly worse.
 
 use mst::candidate::Candidate;
-use mst::global::{self, GlobalSettings};
+use mst::global::GlobalSettings;
 use mst::mask::Mask;
 use mst::text::{FontRequest, shape_word};
-use rayon::prelude::*;
-use std::ops::ControlFlow;
 
 fn best_of(word: &str, mask: &Mask, k: u64) -> Candidate {
     let w = shape_word(word, None, &FontRequest::Default).unwrap();
     let s = GlobalSettings::default();
-    let mut cs: Vec<Candidate> = (0..k)
-        .into_par_iter()
-        .map(|seed| global::run(&w, mask, &s, seed, &mut |_| ControlFlow::Continue(())).unwrap())
-        .collect();
-    let order = mst::cull::rank(&cs);
-    cs.swap_remove(order[0])
+    let (ranked, _) = mst::pipeline::global_ranked(&w, mask, &s, 0, k as u32, &|_| {});
+    ranked.into_iter().next().unwrap()
 }
 
 fn assert_legible_layout(c: &Candidate) {

@@ -231,6 +231,12 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     if let Some(shape) = &spec.shape {
         spec.shape = Some(app.engine.check_shape(shape)?);
     }
+    // Stored as validated: the script under its canonical name (a bad one is refused below).
+    if let Some(script) = &spec.script
+        && let Ok(s) = script.parse::<mst::text::Script>()
+    {
+        spec.script = Some(s.name().to_string());
+    }
     if upload.is_none()
         && let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref())
     {

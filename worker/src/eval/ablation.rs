@@ -2,10 +2,12 @@
 //! candidate per seed, refined with every term and without each in turn,
 //! each result read back and checked for crossings (`mst ablate`).
 
-use super::{Entry, Language, Read, Readers, line_image};
+use super::{Entry, Language, Read, Readers};
+use crate::legibility::line_image;
 use crate::candidate::Candidate;
-use crate::global::{self, GlobalSettings};
-use crate::local::{Intersections, LocalSettings};
+use crate::geom::Intersections;
+use crate::global::GlobalSettings;
+use crate::local::LocalSettings;
 use crate::pipeline;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -71,15 +73,14 @@ pub fn ablate(
     l: &LocalSettings,
     readers: &mut Readers,
 ) -> Result<AblationRow, String> {
-    let word = entry.shape().map_err(|e| e.to_string())?;
-    let mask = entry.load_mask(g.resolution).map_err(|e| e.to_string())?;
-    let fine = entry.load_mask(l.resolution).map_err(|e| e.to_string())?;
+    let input = entry.input().validate(g.resolution).map_err(|e| e.to_string())?;
+    let fine = input.mask_at(l.resolution).map_err(|e| e.to_string())?;
+    let (word, mask) = (input.word, input.mask);
     let globals: Vec<Candidate> = (0..seeds)
         .into_par_iter()
-        .map(|s| global::run(&word, &mask, g, s, &mut |_| std::ops::ControlFlow::Continue(())).expect("not cancelled"))
-        .map(|mut c| {
-            c.report.hull_iou = crate::cull::hull_iou(&c, &mask);
-            c
+        .map(|s| {
+            pipeline::global_candidate(&word, &mask, g, s, &mut |_| std::ops::ControlFlow::Continue(()))
+                .expect("not cancelled")
         })
         .collect();
     // Every (seed, variant) refinement is independent: all of them in parallel.

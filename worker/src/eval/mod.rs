@@ -10,21 +10,21 @@
 //! undeformed glyph.
 
 mod ablation;
-mod line;
 mod readers;
 mod report;
 mod sheet;
 mod suite;
 
 pub use ablation::{AblationRow, SeedResult, VARIANTS, VariantResult, ablate, ablation_markdown};
-pub use line::line_image;
 pub use readers::{Read, Readers, Tesseract, char_accuracy, cosine_distance, normalise};
 pub use report::{LanguageSummary, Summary, markdown, summarise};
 pub use sheet::language_sheet;
-pub use suite::{Entry, Language, MaskSource, SuiteError, default_suite, engine_words, load_suite, with_masks_from};
+pub use suite::{Entry, Language, SuiteError, default_suite, engine_words, load_suite, with_masks_from};
 
 use crate::candidate::Candidate;
 use crate::global::{self, GlobalSettings, LayoutSettings};
+use crate::input::ValidInput;
+use crate::legibility::line_image;
 use crate::local::LocalSettings;
 use crate::mask::Mask;
 use crate::pipeline::{self, StageTimes};
@@ -128,9 +128,9 @@ pub enum EvalError {
 pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Result<EntryResult, EvalError> {
     let fail = |reason: String| EvalError::Entry { word: entry.word.clone(), reason };
     let started = Instant::now();
-    let word = entry.shape().map_err(|e| fail(e.to_string()))?;
-    let mask = entry.load_mask(s.global.resolution).map_err(|e| fail(e.to_string()))?;
-    let fine_mask = entry.load_mask(s.local.resolution).map_err(|e| fail(e.to_string()))?;
+    let input = entry.input().validate(s.global.resolution).map_err(|e| fail(e.to_string()))?;
+    let fine_mask = input.mask_at(s.local.resolution).map_err(|e| fail(e.to_string()))?;
+    let ValidInput { word, mask, .. } = input;
 
     let baseline = undeformed(&word, &mask, &s.global);
     let (ranked, StageTimes { global_ms, cull_ms, .. }) =
@@ -138,11 +138,7 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
     let top = &ranked[..(s.top as usize).clamp(1, ranked.len())];
     let (refined, local_ms) =
         pipeline::refine_each(&word, &mask, &fine_mask, top, &s.local, &|_| {}).map_err(|e| fail(e.to_string()))?;
-    let best_refined = refined
-        .iter()
-        .max_by(|a, b| a.report.hull_iou.total_cmp(&b.report.hull_iou).then(b.seed.cmp(&a.seed)))
-        .cloned()
-        .expect("at least one refined");
+    let best_refined = refined.into_iter().next().expect("at least one refined");
     let best_global = ranked[0].clone();
 
     let t_read = Instant::now();
@@ -157,7 +153,7 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
             readers.feature_distance(&glyphs, &undeformed_glyphs).map_err(|e| EvalError::Readers(e.to_string()))?;
         Ok(Scores {
             feature_distance: feature_distance.max(0.0),
-            hull_iou: crate::cull::hull_iou(c, &mask),
+            hull_iou: crate::metric::hull_iou(c, &mask),
             pixel_iou: pixel_iou(c, &mask),
             ppocr,
             tesseract,
@@ -198,7 +194,7 @@ pub fn undeformed(word: &crate::text::ShapedWord, mask: &Mask, s: &GlobalSetting
     };
     let mut c =
         global::run(word, mask, &plain, 0, &mut |_| std::ops::ControlFlow::Continue(())).expect("not cancelled");
-    c.report.hull_iou = crate::cull::hull_iou(&c, mask);
+    c.report.hull_iou = crate::metric::hull_iou(&c, mask);
     c
 }
 
@@ -207,5 +203,5 @@ fn pixel_iou(c: &Candidate, mask: &Mask) -> f32 {
     let outlines: Vec<_> = c.outlines().cloned().collect();
     let mut raster = Raster::new(mask.size, outlines.len());
     raster.draw(&outlines);
-    crate::cull::pixel_iou(raster.coverage(), &mask.data)
+    crate::metric::pixel_iou(raster.coverage(), &mask.data)
 }

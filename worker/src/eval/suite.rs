@@ -3,8 +3,8 @@
 //! (`worker/assets/eval/suite.toml`); `--suite` reads another (TOML or
 //! JSON), `--masks` swaps every mask for `DIR/<concept>.png`.
 
-use crate::mask::{Mask, MaskError};
-use crate::text::{FontRequest, Script, ShapedWord, TextError, shape_word};
+use crate::input::{JobInput, MaskSource, WordInput};
+use crate::text::{FontRequest, Script};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -62,14 +62,6 @@ impl Language {
     }
 }
 
-/// Where an entry's mask comes from.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum MaskSource {
-    Shape(String),
-    Path(PathBuf),
-}
-
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Entry {
     pub word: String,
@@ -81,18 +73,11 @@ pub struct Entry {
 }
 
 impl Entry {
-    /// The word shaped in the entry's language and font.
-    pub fn shape(&self) -> Result<ShapedWord, TextError> {
+    /// The entry as a job's input: the word in its language and font, its mask.
+    pub fn input(&self) -> JobInput {
         let font = self.font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, 0));
-        shape_word(&self.word, Some(self.language.script()), &font)
-    }
-
-    /// The entry's mask on a `size`² canvas.
-    pub fn load_mask(&self, size: u32) -> Result<Mask, MaskError> {
-        match &self.mask {
-            MaskSource::Shape(name) => Mask::builtin(name, size),
-            MaskSource::Path(p) => Mask::from_path(p, size),
-        }
+        let word = WordInput { word: self.word.clone(), script: Some(self.language.script()), font };
+        JobInput { word, mask: self.mask.clone() }
     }
 }
 

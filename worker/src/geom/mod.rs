@@ -3,11 +3,13 @@
 //! lattice and the glyph mesh built on them.
 
 mod cubic;
+pub mod intersections;
 mod lattice;
 mod mesh;
 mod outline;
 
 pub use cubic::Cubic;
+pub use intersections::Intersections;
 pub use lattice::{LATTICE_POINTS, Lattice, apply as lattice_apply};
 pub use mesh::{Mesh, winding};
 pub use outline::{Contour, Outline, Rect};

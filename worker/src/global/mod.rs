@@ -10,7 +10,7 @@ pub use deform::{Bound, Deformation, LearningRates};
 pub use layout::{LayoutSettings, Row, candidate_rows, initial_layout};
 pub use problem::Problem;
 
-use crate::candidate::Candidate;
+use crate::candidate::{Candidate, Progress};
 use crate::loss::GlobalWeights;
 use crate::mask::Mask;
 use crate::text::ShapedWord;
@@ -51,14 +51,6 @@ impl Default for GlobalSettings {
             lattice_noise: 4.0,
         }
     }
-}
-
-/// Reported to the caller every iteration.
-#[derive(Clone, Copy, Debug)]
-pub struct Progress {
-    pub iteration: u32,
-    pub total: u32,
-    pub loss: f32,
 }
 
 /// The caller asked the run to stop.

@@ -5,10 +5,10 @@ use super::GlobalSettings;
 use super::deform::{Bound, Deformation};
 use super::layout::{candidate_rows, initial_layout};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
-use crate::cull;
 use crate::geom::{Mesh, Outline, Rect, Vec2};
 use crate::loss::{self, FaceRest};
 use crate::mask::Mask;
+use crate::metric;
 use crate::optim::Adam;
 use crate::render::{Raster, SegmentGrad, edge_gradient};
 use crate::text::ShapedWord;
@@ -68,7 +68,7 @@ impl<'a> Problem<'a> {
             .iter()
             .map(|row| {
                 let placed = initial_layout(&em, mask, row, &settings.layout, &jitter, scale_jitter);
-                (cull::hull_iou_of(placed.iter(), mask), row.dir, placed)
+                (metric::hull_iou_of(placed.iter(), mask), row.dir, placed)
             })
             .max_by(|a, b| a.0.total_cmp(&b.0))
             .expect("at least one row");
@@ -157,7 +157,7 @@ impl<'a> Problem<'a> {
         let sample = self.evaluate(it);
         let t3 = Instant::now();
         let progress = it as f32 / self.settings.iterations.max(1) as f32;
-        let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
+        let lr_scale = crate::optim::cosine_schedule(progress);
         self.adam.step(&mut self.deform.params, &self.param_grad, &self.deform.lr, lr_scale);
         self.deform.clamp(0.3, 3.0);
         self.timings.backward_ms += t3.elapsed().as_secs_f64() * 1e3;
@@ -278,7 +278,7 @@ impl<'a> Problem<'a> {
             overlaps[p.i] = overlaps[p.i].max(p.iou);
             overlaps[p.j] = overlaps[p.j].max(p.iou);
         }
-        let pixel_iou = cull::pixel_iou(self.raster.coverage(), &self.mask.data);
+        let pixel_iou = metric::pixel_iou(self.raster.coverage(), &self.mask.data);
         self.timings.optimise_ms = self.timings.render_ms + self.timings.losses_ms + self.timings.backward_ms;
         let glyphs = self
             .glyphs
@@ -292,6 +292,7 @@ impl<'a> Problem<'a> {
             glyphs,
             report: CandidateReport {
                 hull_iou: 0.0,
+                score: 0.0,
                 pixel_iou,
                 area_ratios,
                 overlaps,
@@ -302,7 +303,7 @@ impl<'a> Problem<'a> {
             },
         };
         let t = Instant::now();
-        c.report.hull_iou = cull::hull_iou(&c, self.mask);
+        c.report.hull_iou = metric::hull_iou(&c, self.mask);
         c.report.timings.cull_ms = t.elapsed().as_secs_f64() * 1e3;
         c
     }

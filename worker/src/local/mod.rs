@@ -24,24 +24,20 @@
 mod arap;
 mod collision;
 mod guidance;
-pub mod intersections;
 mod ocr;
 mod points;
 mod problem;
-mod report;
 pub mod untangle;
 
 pub use arap::arap;
 pub use collision::{Collision, CollisionValue, seg_distance};
 pub use guidance::{FillGuidance, Guidance, GuidanceKind, Sds};
-pub use intersections::Intersections;
 pub use ocr::{OcrCrops, OcrLoss};
 pub use points::{ControlPoints, Ring};
 pub use problem::Problem;
-pub use report::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
 
 use crate::candidate::Candidate;
-use crate::global::Progress;
+use crate::candidate::Progress;
 use crate::mask::Mask;
 use crate::text::{Script, ShapedWord};
 use serde::{Deserialize, Serialize};

@@ -5,17 +5,17 @@
 use super::arap::arap;
 use super::collision::Collision;
 use super::guidance::{self, Guidance};
-use super::intersections::{self, Intersections};
 use super::ocr::OcrLoss;
 use super::points::ControlPoints;
-use super::report::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
 use super::untangle::{drop_collapsed, untangle};
 use super::{LocalSettings, RefineError, ocr_weight, resample};
 use crate::candidate::{Candidate, PlacedGlyph};
-use crate::cull;
+use crate::candidate::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+use crate::geom::intersections::{self, Intersections};
 use crate::geom::{Mesh, Outline, Vec2};
 use crate::loss::FaceRest;
 use crate::mask::Mask;
+use crate::metric;
 use crate::optim::Adam;
 use crate::render::SegmentGrad;
 use crate::text::ShapedWord;
@@ -118,7 +118,7 @@ impl Problem {
         let x: Vec<f32> = points.params.iter().flat_map(|p| [p.x, p.y]).collect();
         let seg_grads: Vec<Vec<SegmentGrad>> =
             outlines.iter().map(|o| vec![[Vec2::ZERO; 4]; o.segment_count()]).collect();
-        let hull_before = cull::hull_iou_of(outlines.iter(), &mask);
+        let hull_before = metric::hull_iou_of(outlines.iter(), &mask);
         let before = intersections::count(&c.glyphs.iter().map(|g| g.outline.clone()).collect::<Vec<_>>());
         let np = points.params.len();
         let ns = samples.len();
@@ -227,7 +227,7 @@ impl Problem {
             f[1] = g.y;
         }
         let progress = it as f32 / self.s.iterations.max(1) as f32;
-        let lr_scale = 0.1 + 0.9 * 0.5 * (1.0 + (std::f32::consts::PI * progress).cos());
+        let lr_scale = crate::optim::cosine_schedule(progress);
         self.adam.step(&mut self.x, &self.flat_grad, &self.lr, lr_scale);
         let t5 = Instant::now();
 
@@ -256,7 +256,7 @@ impl Problem {
     /// Checks the current outlines and keeps them if they are the best
     /// crossing-free state so far (fewest crossings while none is free).
     fn checkpoint(&mut self, iteration: u32) {
-        let hull_iou = cull::hull_iou_of(self.outlines.iter(), &self.mask);
+        let hull_iou = metric::hull_iou_of(self.outlines.iter(), &self.mask);
         let inv = 1.0 / self.k;
         let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();
         let intersections = intersections::count(&canvas);
@@ -290,13 +290,13 @@ impl Problem {
                 self.forward();
             }
         }
-        let hull_after = cull::hull_iou_of(self.outlines.iter(), &self.mask);
+        let hull_after = metric::hull_iou_of(self.outlines.iter(), &self.mask);
         let mut empty = vec![Vec::new(); self.outlines.len()];
         for (e, o) in empty.iter_mut().zip(&self.outlines) {
             e.resize(o.segment_count(), [Vec2::ZERO; 4]);
         }
         self.guidance.evaluate(&self.outlines, &mut empty);
-        let pixel_iou = self.guidance.coverage().map(|x| cull::pixel_iou(x, &self.mask.data)).unwrap_or(0.0);
+        let pixel_iou = self.guidance.coverage().map(|x| metric::pixel_iou(x, &self.mask.data)).unwrap_or(0.0);
         let inv = 1.0 / self.k;
         let glyphs: Vec<PlacedGlyph> = self
             .source

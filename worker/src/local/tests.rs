@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::candidate::{Candidate, CandidateReport, PlacedGlyph};
-use crate::geom::{Contour, Outline, Vec2};
+use crate::geom::{Contour, Intersections, Outline, Vec2, intersections};
 use crate::text::{FontRequest, shape_word};
 
 fn square(x: f32, y: f32, s: f32) -> Outline {

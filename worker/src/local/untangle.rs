@@ -22,7 +22,7 @@
 //! its crossings, all inside a few pixels, give the collision term no
 //! direction to push.
 
-use super::intersections;
+use crate::geom::intersections;
 use crate::geom::{Contour, Cubic, Outline, Vec2};
 
 /// A lobe is cut only when its area is at most this share of the lobe kept.

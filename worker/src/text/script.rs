@@ -9,7 +9,7 @@ use unicode_script::{Script as Us, UnicodeScript};
 /// Japanese and Chinese share Han characters, so a word is Japanese as soon as
 /// it contains kana, and Chinese when it is Han only.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "lowercase", try_from = "String")]
 pub enum Script {
     Latin,
     Chinese,
@@ -84,6 +84,14 @@ impl std::str::FromStr for Script {
     }
 }
 
+impl TryFrom<String> for Script {
+    type Error = String;
+
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        s.parse()
+    }
+}
+
 /// Guesses the script of a word from its characters.
 ///
 /// Kana make it Japanese, Hangul Korean, Han alone Chinese; Arabic letters
@@ -136,6 +144,8 @@ mod tests {
         assert_eq!(detect_script("한국漢字"), Script::Korean);
         assert_eq!(detect_script("2024"), Script::Latin);
         assert_eq!("Arabic".parse::<Script>(), Ok(Script::Arabic));
+        assert_eq!(serde_json::from_str::<Script>("\"Korean\"").unwrap(), Script::Korean);
+        assert!(serde_json::from_str::<Script>("\"kor\"").is_err());
         assert_eq!(serde_json::to_string(&Script::Korean).unwrap(), "\"korean\"");
     }
 }

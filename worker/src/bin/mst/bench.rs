@@ -36,7 +36,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     let word = shape_word(&a.word, None, &FontRequest::Default)?;
     let settings = GlobalSettings { iterations: a.iterations, ..GlobalSettings::default() };
     let mask = Mask::builtin(&a.shape, settings.resolution)?;
-    let mut go = |_: global::Progress| ControlFlow::Continue(());
+    let mut go = |_: mst::candidate::Progress| ControlFlow::Continue(());
     let runs = a.runs.max(1);
     println!(
         "word {} ({} glyphs), shape {}, {} iterations at {}x{}, {} runs each",

@@ -78,8 +78,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
     }
     // Every word and mask is checked before anything runs or is written.
     for e in &entries {
-        e.shape().with_context(|| format!("suite entry {}", e.word))?;
-        e.load_mask(s.global.resolution).with_context(|| format!("suite entry {}", e.word))?;
+        e.input().validate(s.global.resolution).with_context(|| format!("suite entry {}", e.word))?;
     }
     let mut readers = Readers::load().map_err(anyhow::Error::msg).context("mst eval reads results back")?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;

@@ -1,4 +1,4 @@
-//! `mst run`: K global candidates in parallel, ranked by hull IoU.
+//! `mst run`: K global candidates in parallel, ranked, the best N refined.
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -6,10 +6,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use mst::candidate::Candidate;
 use mst::export::{SheetEntry, contact_sheet};
 use mst::global::GlobalSettings;
+use mst::input::{JobInput, MaskSource, ValidInput, WordInput};
 use mst::local::LocalSettings;
-use mst::mask::Mask;
 use mst::pipeline;
-use mst::text::{FontRequest, Script, ShapedWord, shape_word};
+use mst::text::{FontRequest, Script};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -31,7 +31,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 0)]
     pub face: u32,
     /// The word's script, when the guess from its characters is wrong.
-    #[arg(long, value_parser = parse_script)]
+    #[arg(long, value_parser = clap::builder::ValueParser::new(str::parse::<Script>))]
     pub script: Option<Script>,
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=256))]
     pub candidates: u32,
@@ -72,24 +72,20 @@ pub struct RunArgs {
     pub out: PathBuf,
 }
 
-pub fn parse_script(s: &str) -> Result<Script, String> {
-    serde_json::from_value(json!(s.to_lowercase()))
-        .map_err(|_| format!("unknown script '{s}' (latin, chinese, japanese, korean, arabic)"))
-}
-
-pub fn font_request(font: &Option<String>, face: u32) -> FontRequest {
-    font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, face))
+/// The flags as a job's input.
+pub fn job_input(a: &RunArgs) -> Result<JobInput> {
+    let font = a.font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, a.face));
+    let mask = match (&a.shape, &a.mask) {
+        (_, Some(p)) => MaskSource::Path(p.clone()),
+        (Some(s), None) => MaskSource::Shape(s.clone()),
+        (None, None) => bail!("give a built-in shape with --shape or a mask image with --mask"),
+    };
+    Ok(JobInput { word: WordInput { word: a.word.clone(), script: a.script, font }, mask })
 }
 
 /// Shapes the word and loads the mask, or says exactly what is wrong.
-pub fn prepare(a: &RunArgs) -> Result<(ShapedWord, Mask)> {
-    let word = shape_word(&a.word, a.script, &font_request(&a.font, a.face))?;
-    let mask = match (&a.shape, &a.mask) {
-        (_, Some(p)) => Mask::from_path(p, a.resolution)?,
-        (Some(s), None) => Mask::builtin(s, a.resolution)?,
-        (None, None) => bail!("give a built-in shape with --shape or a mask image with --mask"),
-    };
-    Ok((word, mask))
+pub fn prepare(a: &RunArgs) -> Result<ValidInput> {
+    Ok(job_input(a)?.validate(a.resolution)?)
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
@@ -97,7 +93,8 @@ pub fn run(a: RunArgs) -> Result<()> {
     if top == 0 || top > a.candidates {
         bail!("--top must be between 1 and --candidates ({})", a.candidates);
     }
-    let (word, mask) = prepare(&a)?;
+    let input = prepare(&a)?;
+    let (word, mask) = (&input.word, &input.mask);
     std::fs::create_dir_all(a.out.join("candidates")).with_context(|| format!("cannot create {}", a.out.display()))?;
     let mut settings: GlobalSettings = match &a.settings {
         Some(j) => serde_json::from_str(j).context("--settings is not valid global-settings JSON")?,
@@ -113,7 +110,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     );
     bar.set_message(format!("{} candidates", a.candidates));
     let tick = |n: u64| bar.inc(n);
-    let (ranked, times) = pipeline::global_ranked(&word, &mask, &settings, a.seed, a.candidates, &tick);
+    let (ranked, times) = pipeline::global_ranked(word, mask, &settings, a.seed, a.candidates, &tick);
     bar.finish_and_clear();
     let wall = std::time::Duration::from_secs_f64((times.global_ms + times.cull_ms) / 1e3);
     std::fs::write(a.out.join("mask.png"), mask.to_png())?;
@@ -139,12 +136,16 @@ pub fn run(a: RunArgs) -> Result<()> {
             "losses": c.report.losses,
         }));
     }
-    let refined = if a.local { refine_top(&a, &word, &mask, &ranked[..top as usize])? } else { Vec::new() };
+    let refined = if a.local { refine_top(&a, &input, &ranked[..top as usize])? } else { Vec::new() };
     let mut refined_entries = Vec::new();
     if !refined.is_empty() {
         std::fs::create_dir_all(a.out.join("refined"))?;
     }
-    for (rank, (g, r)) in ranked.iter().zip(&refined).enumerate() {
+    // Refined results are ranked among themselves; each is paired with the
+    // global candidate it came from (same seed).
+    let source = |r: &Candidate| ranked.iter().find(|g| g.seed == r.seed).expect("refined from a ranked candidate");
+    for (rank, r) in refined.iter().enumerate() {
+        let g = source(r);
         let stem = format!("refined/rank{:02}-seed{}", rank + 1, r.seed);
         std::fs::write(a.out.join(format!("{stem}.svg")), mst::export::svg(r))?;
         std::fs::write(a.out.join(format!("{stem}.png")), mst::export::png(r, 512))?;
@@ -208,7 +209,8 @@ pub fn run(a: RunArgs) -> Result<()> {
         "refined": refined_entries,
     });
     std::fs::write(a.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
-    for (g, r) in ranked.iter().zip(&refined) {
+    for r in &refined {
+        let g = source(r);
         let l = r.report.local.as_ref().expect("refined candidates carry their local report");
         println!(
             "refined seed {}: hull IoU {:.3} -> {:.3}; self-intersections {} -> {}, glyph crossings {} -> {}; folds cut {}, collapsed contours dropped {}; ocr {}; {:.0} ms",
@@ -250,11 +252,12 @@ pub fn local_settings(a: &RunArgs) -> Result<LocalSettings> {
     Ok(s)
 }
 
-/// Refines `top` in parallel on the mask loaded again at the local resolution.
-fn refine_top(a: &RunArgs, word: &ShapedWord, mask: &Mask, top: &[Candidate]) -> Result<Vec<Candidate>> {
+/// Refines `top` in parallel on the mask loaded again at the local
+/// resolution; the results best first.
+fn refine_top(a: &RunArgs, input: &ValidInput, top: &[Candidate]) -> Result<Vec<Candidate>> {
     let s = local_settings(a)?;
-    let fine = RunArgs { resolution: s.resolution, ..a.clone() };
-    let (_, fine_mask) = prepare(&fine)?;
+    let fine_mask = input.mask_at(s.resolution)?;
+    let (word, mask) = (&input.word, &input.mask);
     let bar = ProgressBar::new(top.len() as u64 * s.iterations as u64);
     bar.set_message(format!("refining {}", top.len()));
     let tick = |n: u64| bar.inc(n);

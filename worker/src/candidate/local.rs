@@ -1,7 +1,7 @@
 //! What one refinement records: every loss term over time, the weights it
 //! ran with, whether OCR was really on, and the before/after checks.
 
-use super::intersections::Intersections;
+use crate::geom::Intersections;
 use serde::{Deserialize, Serialize};
 
 /// The loss terms at one iteration (unweighted values; `total` is weighted).

@@ -1,9 +1,22 @@
-//! A candidate: the deformed glyphs one global (or local) run produced, and
-//! the figures that describe it. This is what travels from workers to the
-//! server and what every exporter reads.
+//! The engine's vocabulary: a candidate (the deformed glyphs one global or
+//! local run produced), the figures that describe it, and the progress a
+//! long stage reports. This is what travels from workers to the server and
+//! what every exporter reads; it depends on nothing but `geom`.
+
+mod local;
+
+pub use local::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
 
 use crate::geom::Outline;
 use serde::{Deserialize, Serialize};
+
+/// Reported by a long stage (global run, refinement) every iteration.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    pub iteration: u32,
+    pub total: u32,
+    pub loss: f32,
+}
 
 /// One glyph in the canvas frame (pixels, y down), with the character(s) it came from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -46,8 +59,12 @@ pub struct Timings {
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CandidateReport {
-    /// Concave-hull IoU with the mask: the culling score.
+    /// Concave-hull IoU with the mask (on the candidate's canvas).
     pub hull_iou: f32,
+    /// The ranking key every stage sorts by (see `cull::score`): culling,
+    /// the best result of `mst run` and `mst eval`, and the service's results.
+    #[serde(default)]
+    pub score: f32,
     /// Plain pixel IoU of the rendered word with the mask.
     pub pixel_iou: f32,
     /// Each glyph's area over its area in the initial layout.
@@ -60,7 +77,7 @@ pub struct CandidateReport {
     pub timings: Timings,
     /// What the local level did, for refined candidates only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub local: Option<crate::local::LocalReport>,
+    pub local: Option<LocalReport>,
 }
 
 impl Candidate {
