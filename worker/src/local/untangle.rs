@@ -165,7 +165,7 @@ fn close(chain: Vec<Cubic>, at: Vec2) -> Option<Vec<Cubic>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::local::Intersections;
+    use crate::geom::Intersections;
 
     fn poly(pts: &[(f32, f32)]) -> Contour {
         Contour::from_polygon(&pts.iter().map(|&(x, y)| Vec2::new(x, y)).collect::<Vec<_>>())
