@@ -1,6 +1,8 @@
 //! The global level: many fast candidates, each fitting the word to the
 //! mask's silhouette by translation, scale and Coons-lattice deformation
-//! under `L_glob = L_fill + 2 L_ord + 0.002 L_pix + 0.02 L_Jac`.
+//! under `L_glob = L_fill + λ_ord L_ord + λ_pix L_pix + λ_Jac L_Jac + L_bounds`
+//! (the paper's 2, 0.002 and 0.02 are [`crate::loss::GlobalWeights::paper`]; the defaults
+//! differ, see `docs/method.md`).
 
 mod deform;
 mod layout;
@@ -17,7 +19,10 @@ use crate::text::ShapedWord;
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
 
-/// Settings of one global run; the defaults are the paper's.
+/// Settings of one global run. The defaults are not the paper's: stronger
+/// uniformity, overlap and Jacobian weights, area bounds, the Jacobian over
+/// counters and gaps, a chosen row (see `docs/method.md`, "Where this project
+/// departs from the paper").
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default)]
 pub struct GlobalSettings {

@@ -74,7 +74,10 @@ pub fn ocr_weight(script: Script) -> f32 {
     }
 }
 
-/// Settings of one refinement; the defaults are the paper's.
+/// Settings of one refinement. The paper's iterations and λ, but not all its
+/// defaults: fill guidance instead of SDS, terms summed per glyph, smoothed
+/// gradients, crossing-free checkpoints (see `docs/method.md`, "Where this
+/// project departs from the paper").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct LocalSettings {

@@ -1,5 +1,6 @@
 //! Loss terms, one per file, each returning its value and writing its
-//! analytic gradient. Weights are the paper's (see [`GlobalWeights`]).
+//! analytic gradient. [`GlobalWeights::paper`] has the paper's weights; the
+//! defaults differ (see [`GlobalWeights`] and `docs/method.md`).
 
 mod fill;
 mod jacobian;
