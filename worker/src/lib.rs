@@ -31,6 +31,10 @@ pub mod pipeline;
 pub mod render;
 pub mod text;
 
+/// Test helpers: a test needing models, fonts or tesseract skips loudly, or fails under CI.
+#[doc(hidden)]
+pub mod testing;
+
 /// The worker process loop (lease, heartbeat, run, report); off in a lean engine build.
 #[cfg(feature = "service")]
 pub mod service;

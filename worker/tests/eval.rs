@@ -2,8 +2,10 @@
 //! issue's five words, one per language) must keep the floors the README
 //! states; bad suites and mask folders are refused before anything runs.
 //!
-//! Needs the models (deploy/models.sh) and tesseract (deploy/setup.sh):
-//! the README's test command installs both, so their absence fails here.
+//! The eval and ablation runs need the models (deploy/models.sh) and
+//! tesseract (deploy/setup.sh): the README's test command installs both;
+//! without them these tests fail under CI and skip loudly elsewhere
+//! ([`mst::testing::needs`]).
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -18,6 +20,11 @@ fn mst(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mst")).args(args).env("MST_MODELS", models).output().expect("mst runs")
 }
 
+/// The models and tesseract with its language packs, as the readers need them.
+fn readers_installed() -> bool {
+    mst::testing::models().is_some() && mst::testing::needs(mst::eval::Tesseract::find()).is_some()
+}
+
 fn num(v: &Value, path: &[&str]) -> f64 {
     let mut v = v;
     for k in path {
@@ -28,6 +35,9 @@ fn num(v: &Value, path: &[&str]) -> f64 {
 
 #[test]
 fn quick_eval_keeps_its_floors() {
+    if !readers_installed() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("eval");
     let suite = repo().join("eval/ci-suite.toml");
@@ -108,6 +118,9 @@ fn bad_suites_and_mask_folders_are_refused() {
 
 #[test]
 fn ablation_refines_each_variant_and_reads_it_back() {
+    if !readers_installed() {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let suite = dir.path().join("one.toml");
     std::fs::write(&suite, "[[entry]]\nword = \"SHARK\"\nlanguage = \"english\"\nconcept = \"shark\"\n").unwrap();

@@ -7,8 +7,6 @@
 mod ocr;
 mod recognizer;
 
-#[cfg(test)]
-pub(crate) use ocr::tests::test_models;
 pub use ocr::{HEIGHT as OCR_HEIGHT, OcrModel};
 pub use recognizer::{Reading, TextRecognizer};
 

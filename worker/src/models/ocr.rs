@@ -78,23 +78,8 @@ impl OcrModel {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-    use std::path::PathBuf;
-
-    /// `$MST_MODELS`, else the repository's `models/` (where `deploy/models.sh`
-    /// puts them; `deploy/test.sh` runs it first).
-    pub fn test_models() -> Option<PathBuf> {
-        let dir = std::env::var_os("MST_MODELS")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../models"));
-        if dir.join("manifest.json").exists() {
-            Some(dir)
-        } else {
-            println!("skipped: no OCR models in {} (run deploy/models.sh)", dir.display());
-            None
-        }
-    }
 
     /// A smooth crop batch: soft discs of different sizes, white background.
     fn crops(m: &OcrModel, grow: f32) -> Vec<f32> {
@@ -117,7 +102,7 @@ pub(crate) mod tests {
 
     #[test]
     fn gradient_graph_matches_finite_differences() {
-        let Some(dir) = test_models() else { return };
+        let Some(dir) = crate::testing::models() else { return };
         let mut m = OcrModel::load(&dir).expect("the installed models load");
         let f_ref = m.features_of(&crops(&m, 3.0)).unwrap();
         let x = crops(&m, 0.0);

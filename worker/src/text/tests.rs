@@ -250,12 +250,12 @@ fn bad_font_requests_are_errors() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Debian's fonts-noto-cjk collection, installed by deploy/setup.sh.
+const CJK_TTC: &str = "/usr/share/fonts/opentype/noto/NotoSansCJK-Bold.ttc";
+
 #[test]
 fn font_from_a_path_and_a_collection_face() {
-    let ttc = std::path::PathBuf::from("/usr/share/fonts/opentype/noto/NotoSansCJK-Bold.ttc");
-    if !ttc.exists() {
-        return;
-    }
+    let Some(ttc) = crate::testing::system_font(CJK_TTC) else { return };
     let w = shape_word("상어", None, &FontRequest::Path(ttc.clone(), 1)).unwrap();
     assert_eq!(w.font.face_index, 1);
     assert_eq!(texts(&w), ["상", "어"]);
@@ -272,9 +272,9 @@ fn embedded_fonts_are_listed_with_their_scripts() {
     assert!(find("NotoSansCJKKR-Bold-subset").scripts.contains(&Script::Korean));
     assert!(find("NotoSansCJKSC-Bold-subset").scripts.contains(&Script::Chinese));
     assert!(find("NotoSansCJKJP-Bold-subset").scripts.contains(&Script::Japanese));
-    // With the Debian CJK font installed: its faces are listed and found by family.
-    let ttc = std::path::Path::new("/usr/share/fonts/opentype/noto/NotoSansCJK-Bold.ttc");
-    if ttc.exists() {
+    // The Debian CJK font (deploy/setup.sh): its faces are listed and found by family.
+    if let Some(ttc) = crate::testing::system_font(CJK_TTC) {
+        let ttc = ttc.as_path();
         let sc = fonts.iter().find(|f| f.path.as_deref() == Some(ttc) && f.face_index == 2).unwrap();
         assert!(sc.scripts.contains(&Script::Chinese), "{sc:?}");
         let w = shape_word("鱼", None, &FontRequest::Named("noto sans cjk sc".into())).unwrap();
