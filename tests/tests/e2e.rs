@@ -152,29 +152,46 @@ fn cancel_mid_run_stops_the_work() {
     let key = server.create_user("alice", "user");
     let long = json!({ "word": "SHARK", "shape": "shark", "candidates": 2, "top": 1, "iterations": 2000 });
     let id = server.submit(&key, &long)["id"].as_str().unwrap().to_string();
-    wait_for(60.0, "a running task", || {
+    // Mid-run: a task has started and reported iterations in a heartbeat.
+    wait_for(60.0, "a running task that reported progress", || {
         let v = server.job(&id, &key);
-        (v["progress"]["global"]["running"].as_u64() >= Some(1)).then_some(())
+        let running = v["progress"]["global"]["running"].as_u64() >= Some(1);
+        (running && v["progress"]["fraction"].as_f64() > Some(0.0)).then_some(())
     });
     let r = server.call("POST", &format!("/v1/jobs/{id}/cancel"), Some(&key), &[], b"");
     assert_eq!(r.status, 200, "{}", r.text());
     assert_eq!(r.json()["state"], "cancelled");
     let tasks = server.tasks(&id);
     assert!(tasks.iter().all(|t| t["state"] == "cancelled"), "no task left queued or running: {tasks:?}");
-    // The worker learns on its next heartbeat and is free again: a new small job runs at once.
-    let t0 = std::time::Instant::now();
+    // The worker learns on its next heartbeat (every 200 ms here) and the engine stops at its
+    // next iteration, which frees the only worker slot: a new small job can then start.
     let small =
         server.submit(&key, &json!({ "word": "AB", "shape": "shark", "candidates": 1, "top": 1, "iterations": 10 }));
     let sid = small["id"].as_str().unwrap();
-    // The only worker slot was busy with the cancelled task: the new job can only start
-    // once that task has stopped (heartbeats every 200 ms here).
-    let started = server.wait_state(sid, &key, &["global", "succeeded", "failed"], 60.0);
-    let took = t0.elapsed();
-    assert!(took.as_secs_f64() < 1.5, "the cancelled task stopped within a second ({took:?}): {started}");
+    // No bound on how soon: on a loaded two-core CI machine a wall-clock bound flakes. The
+    // wait's 60 s only keeps a cancel that never arrives from hanging the test; the worker's
+    // own account below is what shows the cancel worked.
     let v = server.wait_state(sid, &key, &["succeeded", "failed"], 60.0);
     assert_eq!(v["state"], "succeeded");
+    // The cancel reached the worker while the task ran, and the engine stopped there: long
+    // before its 2000 iterations, and without reporting a result.
     let log = std::fs::read_to_string(server.data.join("worker-w1.log")).unwrap_or_default();
-    assert!(log.contains("stopped by the server"), "the worker stopped the cancelled task:\n{log}");
+    let ids: Vec<&str> = tasks.iter().filter_map(|t| t["id"].as_str()).collect();
+    let stop = log
+        .lines()
+        .find(|l| l.contains("stopped by the server") && ids.iter().any(|t| l.contains(t)))
+        .unwrap_or_else(|| panic!("the worker did not stop a task of the cancelled job {ids:?}:\n{log}"));
+    // "… stopped by the server at iteration N of M task=… reason=cancelled"
+    let number = |s: &str| s.chars().take_while(char::is_ascii_digit).collect::<String>().parse::<u32>().ok();
+    let at = stop.split("stopped by the server at iteration ").nth(1).unwrap_or_default();
+    let (iteration, total) = at
+        .split_once(" of ")
+        .and_then(|(i, t)| Some((number(i)?, number(t)?)))
+        .unwrap_or_else(|| panic!("no iteration in the worker's stop line: {stop}"));
+    assert_eq!(total, 2000, "{stop}");
+    assert!(iteration < total, "the cancelled task ran to its end: {stop}");
+    let tasks = server.tasks(&id);
+    assert!(tasks.iter().all(|t| t["completions"] == 0), "a cancelled task reported a result: {tasks:?}");
     // Cancelling again is harmless; cancelling a finished job is a 409.
     assert_eq!(server.call("POST", &format!("/v1/jobs/{id}/cancel"), Some(&key), &[], b"").status, 200);
     let r = server.call("POST", &format!("/v1/jobs/{sid}/cancel"), Some(&key), &[], b"");

@@ -119,7 +119,9 @@ async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::R
     };
     match why {
         Why::Revoked(reason) => {
-            tracing::info!(%task, %reason, "stopped by the server");
+            // Where the engine stopped: the last progress it reported.
+            let (iteration, total) = progress.lock().unwrap().map_or((0, 0), |p| (p.iteration, p.total));
+            tracing::info!(%task, %reason, "stopped by the server at iteration {iteration} of {total}");
             return;
         }
         Why::Shutdown => {
