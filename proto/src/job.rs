@@ -120,8 +120,27 @@ pub enum LocalStatus {
     Done,
     /// The job asked for no refinement (`refine: false`).
     Skipped,
-    /// This build's engine has no local level: results are the culled global candidates.
+    /// The engine had no local level: results are the culled global candidates. Only
+    /// jobs finished by such a build carry it; it stays so their views still read.
     Unavailable,
+}
+
+impl LocalStatus {
+    pub const ALL: [LocalStatus; 4] =
+        [LocalStatus::Pending, LocalStatus::Done, LocalStatus::Skipped, LocalStatus::Unavailable];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LocalStatus::Pending => "pending",
+            LocalStatus::Done => "done",
+            LocalStatus::Skipped => "skipped",
+            LocalStatus::Unavailable => "unavailable",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.as_str() == s)
+    }
 }
 
 /// Task counts of one kind.
@@ -159,9 +178,10 @@ pub struct Links {
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct CandidateSummary {
     pub seed: u64,
-    /// Concave-hull IoU with the mask (the culling score).
+    /// Concave-hull IoU with the mask (recognizability, shown; not the ranking key).
     pub hull_iou: f32,
-    /// The final score results are ranked by (higher is better).
+    /// The ranking key, defined by the engine (higher is better): the server culls
+    /// global candidates and ranks results by it, ties by seed.
     pub score: f32,
     /// The last total loss of the stage that produced it, when known.
     #[serde(default)]
@@ -177,8 +197,8 @@ pub struct CandidateSummary {
 pub struct ResultView {
     /// 1 = best.
     pub rank: u32,
-    /// `global` or `local`: which level produced this geometry.
-    pub level: String,
+    /// Which level produced this geometry.
+    pub level: crate::TaskKind,
     #[serde(flatten)]
     pub summary: CandidateSummary,
     pub links: Links,
@@ -279,5 +299,10 @@ mod tests {
             assert_eq!(serde_json::to_value(s).unwrap(), s.as_str());
         }
         assert!(JobState::Cancelled.is_terminal() && !JobState::Culling.is_terminal());
+        for l in LocalStatus::ALL {
+            assert_eq!(LocalStatus::parse(l.as_str()), Some(l));
+            assert_eq!(serde_json::to_value(l).unwrap(), l.as_str());
+        }
+        assert_eq!(LocalStatus::parse("Pending"), None);
     }
 }

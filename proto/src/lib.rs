@@ -23,4 +23,9 @@ pub use task::*;
 /// The HTTP API version prefix.
 pub const API_VERSION: &str = "v1";
 /// The worker protocol version (bumped on any incompatible change to [`task`]).
-pub const PROTOCOL_VERSION: u32 = 1;
+///
+/// - 1: the first.
+/// - 2: `CandidateSummary::score` is the ranking key: the server culls global candidates
+///   by it (protocol 1 servers culled by `hull_iou`), so the scores of one job's
+///   candidates must come from workers that define it alike. Paths and bodies are as in 1.
+pub const PROTOCOL_VERSION: u32 = 2;

@@ -37,8 +37,4 @@ pub struct Config {
     /// Mask and canvas side, in pixels.
     #[arg(long, default_value_t = 256)]
     pub canvas: u32,
-    /// Create local tasks after culling even though this build's engine has no local
-    /// level (for workers that bring their own, and for testing the scheduler).
-    #[arg(long, hide = true)]
-    pub force_local_tasks: bool,
 }

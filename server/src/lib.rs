@@ -2,6 +2,8 @@
 //!
 //! Layout, one concept per module:
 //! - [`config`]: command-line flags and limits;
+//! - [`lifecycle`]: the job state machine, pure functions over plain data;
+//! - [`ranking`]: the one order candidates are culled and results ranked by;
 //! - [`store`]: SQLite (WAL) through sqlx — users, jobs, tasks, leases, events;
 //! - [`auth`]: bearer API keys (sha256 in the store) and roles;
 //! - [`api`]: the axum router: `/v1` for clients and workers, health, metrics, OpenAPI;
@@ -17,7 +19,9 @@ pub mod auth;
 pub mod config;
 pub mod embedded;
 pub mod engine;
+pub mod lifecycle;
 pub mod metrics;
+pub mod ranking;
 pub mod scheduler;
 pub mod store;
 
@@ -48,17 +52,16 @@ pub struct App {
 pub type SharedApp = Arc<App>;
 
 impl App {
-    pub fn policy(&self) -> store::tasks::Policy {
-        store::tasks::Policy {
+    pub fn policy(&self) -> store::leases::Policy {
+        store::leases::Policy {
             ttl_ms: self.cfg.lease_ttl_ms as i64,
             max_attempts: self.cfg.max_attempts as i64,
-            local_available: mst::service::LOCAL_AVAILABLE || self.cfg.force_local_tasks,
             canvas: self.cfg.canvas,
         }
     }
 
     /// Records what a store call did: metrics, and wake-ups for workers and streams.
-    pub fn effects(&self, fx: &store::tasks::Effects) {
+    pub fn effects(&self, fx: &store::advance::Effects) {
         for (state, ms) in &fx.finished {
             self.metrics.job_finished(*state, *ms);
         }

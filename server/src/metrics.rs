@@ -51,12 +51,12 @@ impl Metrics {
         h.sum_ms.fetch_add(ms.max(0) as u64, Relaxed);
     }
 
-    pub fn render(&self, queue: &[(String, i64)]) -> String {
+    pub fn render(&self, queue: &[(mst_proto::TaskKind, i64)]) -> String {
         let mut s = String::new();
         s.push_str("# HELP mst_queue_depth Tasks waiting for a worker, per kind.\n# TYPE mst_queue_depth gauge\n");
-        for kind in ["global", "local"] {
-            let n = queue.iter().find(|(k, _)| k == kind).map_or(0, |(_, n)| *n);
-            let _ = writeln!(s, "mst_queue_depth{{kind=\"{kind}\"}} {n}");
+        for kind in [mst_proto::TaskKind::Global, mst_proto::TaskKind::Local] {
+            let n = queue.iter().find(|(k, _)| *k == kind).map_or(0, |(_, n)| *n);
+            let _ = writeln!(s, "mst_queue_depth{{kind=\"{}\"}} {n}", kind.as_str());
         }
         let counters = [
             ("mst_jobs_submitted_total", "Jobs accepted.", &self.jobs_submitted),

@@ -28,7 +28,7 @@ pub async fn run(app: SharedApp) {
             Err(e) => tracing::warn!("lease expiry: {e}"),
         }
         if n % 20 == 1 {
-            match app.store.reconcile(app.policy()).await {
+            match app.store.reconcile().await {
                 Ok(fx) => {
                     if !fx.finished.is_empty() || fx.queued {
                         app.effects(&fx);

@@ -1,6 +1,7 @@
 //! Malformed and hostile requests: each gets the right 4xx, a machine-readable code and
 //! a sentence, and leaves the store exactly as it was.
 
+use mst_proto::PROTOCOL_VERSION;
 use mst_tests::http::request;
 use mst_tests::{Server, ServerOpts, ellipse_png, multipart, square_candidate};
 use serde_json::json;
@@ -262,13 +263,7 @@ fn hostile_requests_get_the_right_4xx_and_change_nothing() {
         },
         Case {
             name: "user key leases",
-            bytes: request(
-                "POST",
-                "/v1/worker/lease",
-                a,
-                &json_h,
-                br#"{"worker":"x","protocol":1,"capabilities":{"kinds":["global"]}}"#,
-            ),
+            bytes: request("POST", "/v1/worker/lease", a, &json_h, lease_body(PROTOCOL_VERSION).as_bytes()),
             status: 403,
             code: "forbidden",
         },
@@ -351,6 +346,42 @@ fn hostile_requests_get_the_right_4xx_and_change_nothing() {
             code: "invalid_field",
         },
         Case {
+            name: "worker of an older protocol leases",
+            bytes: request(
+                "POST",
+                "/v1/worker/lease",
+                Some(&worker),
+                &json_h,
+                lease_body(PROTOCOL_VERSION - 1).as_bytes(),
+            ),
+            status: 422,
+            code: "invalid_field",
+        },
+        Case {
+            name: "unknown task action",
+            bytes: request("POST", &format!("/v1/worker/tasks/{id}.g0/finish"), Some(&worker), &json_h, b"{}"),
+            status: 404,
+            code: "not_found",
+        },
+        Case {
+            name: "task action on a malformed task id",
+            bytes: request("POST", "/v1/worker/tasks/..%2Fjobs/heartbeat", Some(&worker), &json_h, b"{}"),
+            status: 400,
+            code: "invalid_id",
+        },
+        Case {
+            name: "user key heartbeats",
+            bytes: request(
+                "POST",
+                &format!("/v1/worker/tasks/{id}.g0/heartbeat"),
+                a,
+                &json_h,
+                br#"{"lease_id":"deadbeef"}"#,
+            ),
+            status: 403,
+            code: "forbidden",
+        },
+        Case {
             name: "unknown path",
             bytes: request("GET", "/v1/nothing-here", a, &[], b""),
             status: 404,
@@ -376,9 +407,19 @@ fn hostile_requests_get_the_right_4xx_and_change_nothing() {
         }
     }
     assert!(failures.is_empty(), "{} of {} cases wrong:\n{}", failures.len(), cases.len(), failures.join("\n"));
+    // The old worker's refusal says which protocols (it logs this sentence and backs off).
+    let old = PROTOCOL_VERSION - 1;
+    let r = server.call("POST", "/v1/worker/lease", Some(&worker), &json_h, lease_body(old).as_bytes());
+    let message = r.json()["error"]["message"].as_str().unwrap_or_default().to_string();
+    assert!(message.contains(&format!("protocol {PROTOCOL_VERSION}, not {old}")), "{message}");
     assert_eq!(server.stats(), before, "the store is unchanged");
     assert_eq!(server.job(&id, &alice)["state"], "queued");
     assert_eq!(server.get("/healthz", None).unwrap().status, 200, "and the server is still up");
+}
+
+/// A lease request speaking worker protocol `protocol`.
+fn lease_body(protocol: u32) -> String {
+    json!({ "worker": "x", "protocol": protocol, "capabilities": { "kinds": ["global"] } }).to_string()
 }
 
 /// A task completion with a forged lease carrying `candidate`.

@@ -109,7 +109,7 @@ fn a_stale_lease_cannot_complete_a_task() {
         .as_str()
         .unwrap()
         .to_string();
-    let lease_req = json!({ "worker": "manual", "protocol": 1, "capabilities": { "kinds": ["global"] }, "wait_ms": 0 });
+    let lease_req = json!({ "worker": "manual", "protocol": mst_proto::PROTOCOL_VERSION, "capabilities": { "kinds": ["global"] }, "wait_ms": 0 });
     let lease = server.post_json("/v1/worker/lease", &wkey, &lease_req).json()["task"].clone();
     let task = lease["task_id"].as_str().unwrap();
     let good = lease["lease_id"].as_str().unwrap();

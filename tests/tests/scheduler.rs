@@ -1,15 +1,16 @@
 //! The scheduler's two-level flow over the worker protocol, driven by hand: K global
-//! tasks → culling by hull IoU → N local tasks → results ranked by final score; and
-//! fairness (round-robin across users, local work before new global work).
+//! tasks → culling by score → N local tasks → results ranked by score; and fairness
+//! (round-robin across users, local work before new global work).
 //!
-//! The server runs with `--force-local-tasks`, so local tasks exist whatever the
-//! engine's build; this test plays the worker, completing with a small real candidate.
+//! This test plays the worker, completing with a small real candidate.
 
+use mst_proto::PROTOCOL_VERSION;
 use mst_tests::{Server, ServerOpts};
 use serde_json::{Value, json};
 
 fn lease(server: &Server, key: &str, kinds: &[&str]) -> Option<Value> {
-    let req = json!({ "worker": "hand", "protocol": 1, "capabilities": { "kinds": kinds }, "wait_ms": 0 });
+    let req =
+        json!({ "worker": "hand", "protocol": PROTOCOL_VERSION, "capabilities": { "kinds": kinds }, "wait_ms": 0 });
     let r = server.post_json("/v1/worker/lease", key, &req);
     assert_eq!(r.status, 200, "{}", r.text());
     let t = r.json()["task"].clone();
@@ -28,7 +29,7 @@ fn complete(server: &Server, key: &str, t: &Value, hull: f64, score: f64) {
 
 #[test]
 fn global_then_cull_then_local_then_ranked_results() {
-    let server = Server::start(ServerOpts { extra: vec!["--force-local-tasks".into()], ..ServerOpts::default() });
+    let server = Server::start(ServerOpts::default());
     let w = server.create_user("w", "worker");
     let alice = server.create_user("alice", "user");
     let id =
@@ -38,13 +39,14 @@ fn global_then_cull_then_local_then_ranked_results() {
             .as_str()
             .unwrap()
             .to_string();
-    // Global IoUs by seed: 0.1, 0.9, 0.5, 0.7 → culling keeps seeds 1 and 3.
-    let hull = [0.1, 0.9, 0.5, 0.7];
+    // Global scores by seed: 0.1, 0.9, 0.5, 0.7 → culling keeps seeds 1 and 3. Hull IoU
+    // runs the other way, so a cull by hull IoU would keep seeds 0 and 2.
+    let score = [0.1, 0.9, 0.5, 0.7];
     for _ in 0..4 {
         let t = lease(&server, &w, &["global", "local"]).expect("a global task");
         assert_eq!(t["kind"], "global");
         let seed = t["payload"]["seed"].as_u64().unwrap() as usize;
-        complete(&server, &w, &t, hull[seed], hull[seed]);
+        complete(&server, &w, &t, 1.0 - score[seed], score[seed]);
     }
     let v = server.job(&id, &alice);
     assert_eq!(v["state"], "local", "{v}");
@@ -60,7 +62,7 @@ fn global_then_cull_then_local_then_ranked_results() {
         complete(&server, &w, &t, 0.5, if seed == 1 { 0.2 } else { 0.8 });
     }
     seeds.sort();
-    assert_eq!(seeds, vec![1, 3], "the top 2 by hull IoU were refined");
+    assert_eq!(seeds, vec![1, 3], "the top 2 by score were refined");
     let v = server.job(&id, &alice);
     assert_eq!(v["state"], "succeeded", "{v}");
     assert_eq!(v["local"], "done");
@@ -75,7 +77,7 @@ fn global_then_cull_then_local_then_ranked_results() {
 
 #[test]
 fn leasing_is_fair_across_users_and_finishes_started_jobs_first() {
-    let server = Server::start(ServerOpts { extra: vec!["--force-local-tasks".into()], ..ServerOpts::default() });
+    let server = Server::start(ServerOpts::default());
     let w = server.create_user("w", "worker");
     let alice = server.create_user("alice", "user");
     let bob = server.create_user("bob", "user");
@@ -107,7 +109,7 @@ fn leasing_is_fair_across_users_and_finishes_started_jobs_first() {
 
 #[test]
 fn local_work_waits_for_gpu_workers_when_there_are_any() {
-    let server = Server::start(ServerOpts { extra: vec!["--force-local-tasks".into()], ..ServerOpts::default() });
+    let server = Server::start(ServerOpts::default());
     let w = server.create_user("w", "worker");
     let alice = server.create_user("alice", "user");
     let id =
@@ -121,14 +123,12 @@ fn local_work_waits_for_gpu_workers_when_there_are_any() {
     complete(&server, &w, &t, 0.5, 0.5);
     assert_eq!(server.job(&id, &alice)["state"], "local");
     // A GPU worker announces itself (and finds nothing else to do)...
-    let gpu =
-        json!({ "worker": "gpu", "protocol": 1, "capabilities": { "kinds": ["global"], "gpu": true }, "wait_ms": 0 });
+    let gpu = json!({ "worker": "gpu", "protocol": PROTOCOL_VERSION, "capabilities": { "kinds": ["global"], "gpu": true }, "wait_ms": 0 });
     assert!(server.post_json("/v1/worker/lease", &w, &gpu).json()["task"].is_null());
     // ...so a CPU worker is not given the local task,
     assert!(lease(&server, &w, &["global", "local"]).is_none(), "local work is kept for the GPU pool");
     // and a GPU worker that takes local work is.
-    let gpu =
-        json!({ "worker": "gpu", "protocol": 1, "capabilities": { "kinds": ["local"], "gpu": true }, "wait_ms": 0 });
+    let gpu = json!({ "worker": "gpu", "protocol": PROTOCOL_VERSION, "capabilities": { "kinds": ["local"], "gpu": true }, "wait_ms": 0 });
     let t = server.post_json("/v1/worker/lease", &w, &gpu).json()["task"].clone();
     assert_eq!(t["kind"], "local");
 }

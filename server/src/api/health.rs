@@ -26,6 +26,9 @@ pub async fn readyz(State(app): State<SharedApp>) -> Result<&'static str, ApiErr
 
 #[utoipa::path(get, path = "/metrics", tag = "operations", responses((status = 200, description = "Prometheus text format")))]
 pub async fn metrics(State(app): State<SharedApp>) -> Response {
-    let queue = app.store.queue_depth().await.unwrap_or_default();
+    let queue = app.store.queue_depth().await.unwrap_or_else(|e| {
+        tracing::warn!("queue depth for /metrics: {e}");
+        Vec::new()
+    });
     (StatusCode::OK, [(header::CONTENT_TYPE, "text/plain; version=0.0.4")], app.metrics.render(&queue)).into_response()
 }

@@ -63,8 +63,7 @@ pub async fn submit(
             ApiError::new(ErrorCode::Internal, "The upload could not be stored; please retry.")
         })?;
     }
-    // Pending until culling: then local tasks run, or the view says "unavailable" when
-    // this build's engine has no local level (see store::tasks::advance).
+    // Pending until culling, when the top N go to local refinement (lifecycle::next_step).
     let local = if spec.refine { LocalStatus::Pending } else { LocalStatus::Skipped };
     let mask = match &spec.shape {
         Some(name) => format!("shape:{name}"),

@@ -8,7 +8,7 @@ use axum::Json;
 use axum::body::Body;
 use axum::extract::{Path, Request, State};
 use axum::http::header;
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use mst_proto::{
     Ack, Directive, ErrorCode, Heartbeat, HeartbeatReply, Lease, LeaseRequest, LeaseResponse, PROTOCOL_VERSION,
     Release, TaskFailure, TaskResult,
@@ -18,7 +18,7 @@ use super::error::{ApiError, json_body};
 use super::job_id;
 use crate::SharedApp;
 use crate::auth::Caller;
-use crate::store::tasks::Under;
+use crate::store::leases::Under;
 use crate::store::users::Role;
 
 const WORKERS: &[Role] = &[Role::Worker, Role::Admin];
@@ -29,7 +29,9 @@ const MAX_WAIT: Duration = Duration::from_secs(20);
 
 /// Lease one task this worker can run; waits up to `wait_ms` for one.
 #[utoipa::path(post, path = "/v1/worker/lease", tag = "worker", request_body = LeaseRequest,
-    responses((status = 200, body = LeaseResponse)), security(("bearer" = [])))]
+    responses((status = 200, body = LeaseResponse),
+        (status = 422, description = "invalid_field: another worker protocol version (or a bad field)", body = mst_proto::ErrorBody)),
+    security(("bearer" = [])))]
 pub async fn lease(
     State(app): State<SharedApp>,
     caller: Caller,
@@ -37,9 +39,12 @@ pub async fn lease(
 ) -> Result<Json<LeaseResponse>, ApiError> {
     caller.require(WORKERS)?;
     let body: LeaseRequest = json_body(req, app.cfg.max_json).await?;
+    // invalid_field (422), not a new code: a worker of another protocol can still parse
+    // the error body and log this sentence, then backs off and asks again.
     if body.protocol != PROTOCOL_VERSION {
         return Err(ApiError::field(format!(
-            "This server speaks worker protocol {PROTOCOL_VERSION}, not {}.",
+            "This server speaks worker protocol {PROTOCOL_VERSION}, not {}: run an mst-worker built from the same \
+             release as the server.",
             body.protocol
         )));
     }
@@ -89,67 +94,121 @@ pub async fn lease(
     }
 }
 
-/// `POST /v1/worker/tasks/{id}/{heartbeat|complete|fail|release}`
-#[utoipa::path(post, path = "/v1/worker/tasks/{id}/{action}", tag = "worker",
-    params(("id" = String, Path), ("action" = String, Path, description = "heartbeat (Heartbeat → HeartbeatReply), complete (TaskResult → Ack), fail (TaskFailure → Ack), release (Release → Ack)")),
-    responses((status = 200, body = mst_proto::Ack), (status = 409, description = "stale_lease: ignored", body = mst_proto::ErrorBody),
-        (status = 422, description = "invalid_field: the completion's candidate is not an engine candidate", body = mst_proto::ErrorBody)),
+/// Extend a lease and report progress; the answer says whether to go on.
+#[utoipa::path(post, path = "/v1/worker/tasks/{id}/heartbeat", tag = "worker", params(("id" = String, Path)),
+    request_body = Heartbeat,
+    responses((status = 200, body = HeartbeatReply, description = "continue, or stop (cancelled, lease_lost)"),
+        (status = 400, description = "invalid_id", body = mst_proto::ErrorBody)),
     security(("bearer" = [])))]
-pub async fn task_call(
+pub async fn heartbeat(
     State(app): State<SharedApp>,
     caller: Caller,
-    Path((id, action)): Path<(String, String)>,
+    Path(id): Path<String>,
     req: Request,
-) -> Result<Response, ApiError> {
+) -> Result<Json<HeartbeatReply>, ApiError> {
     caller.require(WORKERS)?;
-    if !crate::store::is_task_id(&id) {
-        return Err(ApiError::new(ErrorCode::InvalidId, "That is not a task id."));
+    let id = task_id(&id)?;
+    let hb: Heartbeat = json_body(req, app.cfg.max_json).await?;
+    let (iter, total) = hb.progress.map_or((0, 0), |p| (p.iteration, p.total));
+    // A heartbeat is never refused as stale: the worker is told to stop instead.
+    Ok(Json(match app.store.heartbeat(id, &hb.lease_id, iter, total, app.policy()).await? {
+        Under::Ok => HeartbeatReply { directive: Directive::Continue, reason: None },
+        Under::Cancelled => HeartbeatReply { directive: Directive::Stop, reason: Some("cancelled".into()) },
+        Under::Stale => HeartbeatReply { directive: Directive::Stop, reason: Some("lease_lost".into()) },
+    }))
+}
+
+/// Deliver a task's result (exactly once per task), then the job advances.
+#[utoipa::path(post, path = "/v1/worker/tasks/{id}/complete", tag = "worker", params(("id" = String, Path)),
+    request_body = TaskResult, responses((status = 200, body = Ack),
+        (status = 400, description = "invalid_id: not a task id", body = mst_proto::ErrorBody),
+        (status = 409, description = "stale_lease: the lease is not current; the call was ignored", body = mst_proto::ErrorBody),
+        (status = 422, description = "invalid_field: the body is not a result, or its candidate is not an engine candidate", body = mst_proto::ErrorBody)), security(("bearer" = [])))]
+pub async fn complete(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+    req: Request,
+) -> Result<Json<Ack>, ApiError> {
+    caller.require(WORKERS)?;
+    let id = task_id(&id)?;
+    // A result carries a whole candidate: it may be as large as an upload.
+    let r: TaskResult = json_body(req, app.cfg.max_upload.max(app.cfg.max_json)).await?;
+    crate::engine::Engine::check_candidate(&r.candidate)?;
+    let (under, fx) = app.store.complete(id, &r.lease_id, &r.summary, &r.candidate).await?;
+    app.effects(&fx);
+    ack(&app, under, || app.metrics.tasks_completed.fetch_add(1, Relaxed))
+}
+
+/// Report that a task could not run: it is retried (bounded) unless `retryable` is false.
+#[utoipa::path(post, path = "/v1/worker/tasks/{id}/fail", tag = "worker", params(("id" = String, Path)),
+    request_body = TaskFailure, responses((status = 200, body = Ack),
+        (status = 400, description = "invalid_id: not a task id", body = mst_proto::ErrorBody),
+        (status = 409, description = "stale_lease: the lease is not current; the call was ignored", body = mst_proto::ErrorBody),
+        (status = 422, description = "invalid_field: the body is not this action's", body = mst_proto::ErrorBody)), security(("bearer" = [])))]
+pub async fn fail(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+    req: Request,
+) -> Result<Json<Ack>, ApiError> {
+    caller.require(WORKERS)?;
+    let id = task_id(&id)?;
+    let f: TaskFailure = json_body(req, app.cfg.max_json).await?;
+    let msg: String = f.message.chars().take(500).collect();
+    let (under, fx) = app.store.fail(id, &f.lease_id, &msg, f.retryable, app.policy()).await?;
+    app.effects(&fx);
+    ack(&app, under, || app.metrics.tasks_failed.fetch_add(1, Relaxed))
+}
+
+/// Hand a lease back unfinished (shutdown): the task is queued again, the try not counted.
+#[utoipa::path(post, path = "/v1/worker/tasks/{id}/release", tag = "worker", params(("id" = String, Path)),
+    request_body = Release, responses((status = 200, body = Ack),
+        (status = 400, description = "invalid_id: not a task id", body = mst_proto::ErrorBody),
+        (status = 409, description = "stale_lease: the lease is not current; the call was ignored", body = mst_proto::ErrorBody),
+        (status = 422, description = "invalid_field: the body is not this action's", body = mst_proto::ErrorBody)), security(("bearer" = [])))]
+pub async fn release(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+    req: Request,
+) -> Result<Json<Ack>, ApiError> {
+    caller.require(WORKERS)?;
+    let id = task_id(&id)?;
+    let r: Release = json_body(req, app.cfg.max_json).await?;
+    let under = app.store.release(id, &r.lease_id).await?;
+    if under == Under::Ok {
+        app.work.notify_waiters();
     }
-    let limit = app.cfg.max_upload.max(app.cfg.max_json);
-    let p = app.policy();
-    match action.as_str() {
-        "heartbeat" => {
-            let hb: Heartbeat = json_body(req, app.cfg.max_json).await?;
-            let (iter, total) = hb.progress.map_or((0, 0), |p| (p.iteration, p.total));
-            let under = app.store.heartbeat(&id, &hb.lease_id, iter, total, p).await?;
-            let reply = match under {
-                Under::Ok => HeartbeatReply { directive: Directive::Continue, reason: None },
-                Under::Cancelled => HeartbeatReply { directive: Directive::Stop, reason: Some("cancelled".into()) },
-                Under::Stale => HeartbeatReply { directive: Directive::Stop, reason: Some("lease_lost".into()) },
-            };
-            Ok(Json(reply).into_response())
-        }
-        "complete" => {
-            let r: TaskResult = json_body(req, limit).await?;
-            crate::engine::Engine::check_candidate(&r.candidate)?;
-            let (under, fx) = app.store.complete(&id, &r.lease_id, &r.summary, &r.candidate, p).await?;
-            app.effects(&fx);
-            ack(&app, under, || app.metrics.tasks_completed.fetch_add(1, Relaxed))
-        }
-        "fail" => {
-            let f: TaskFailure = json_body(req, app.cfg.max_json).await?;
-            let msg: String = f.message.chars().take(500).collect();
-            let (under, fx) = app.store.fail(&id, &f.lease_id, &msg, f.retryable, p).await?;
-            app.effects(&fx);
-            ack(&app, under, || app.metrics.tasks_failed.fetch_add(1, Relaxed))
-        }
-        "release" => {
-            let r: Release = json_body(req, app.cfg.max_json).await?;
-            let under = app.store.release(&id, &r.lease_id).await?;
-            if under == Under::Ok {
-                app.work.notify_waiters();
-            }
-            ack(&app, under, || app.metrics.tasks_released.fetch_add(1, Relaxed))
-        }
-        _ => Err(ApiError::new(ErrorCode::NotFound, "Task actions are heartbeat, complete, fail and release.")),
+    ack(&app, under, || app.metrics.tasks_released.fetch_add(1, Relaxed))
+}
+
+/// Any other action under a task: a sentence naming the four there are, not a bare 404.
+pub async fn unknown_action(caller: Caller, Path((id, action)): Path<(String, String)>) -> ApiError {
+    if let Err(e) = caller.require(WORKERS).and_then(|_| task_id(&id).map(|_| ())) {
+        return e;
+    }
+    let action: String = action.chars().take(40).collect();
+    ApiError::new(
+        ErrorCode::NotFound,
+        format!("'{action}' is not a task action: they are heartbeat, complete, fail and release."),
+    )
+}
+
+/// Checks a task id from the path (so odd paths never reach the store).
+fn task_id(id: &str) -> Result<&str, ApiError> {
+    if crate::store::is_task_id(id) {
+        Ok(id)
+    } else {
+        Err(ApiError::new(ErrorCode::InvalidId, "That is not a task id."))
     }
 }
 
-fn ack(app: &SharedApp, under: Under, count: impl FnOnce() -> u64) -> Result<Response, ApiError> {
+fn ack(app: &SharedApp, under: Under, count: impl FnOnce() -> u64) -> Result<Json<Ack>, ApiError> {
     match under {
         Under::Ok => {
             count();
-            Ok(Json(Ack { accepted: true }).into_response())
+            Ok(Json(Ack { accepted: true }))
         }
         Under::Cancelled | Under::Stale => {
             app.metrics.stale_results.fetch_add(1, Relaxed);

@@ -2,12 +2,13 @@
 
 use mst_proto::{
     CandidateSummary, CandidateView, Counts, ErrorCode, ErrorDetail, JobEvent, JobSpec, JobState, JobView, Links,
-    LocalStatus, Progress, ResultView,
+    LocalStatus, Progress, ResultView, TaskKind,
 };
 use sqlx::Row;
 use sqlx::sqlite::SqliteRow;
 
-use super::{Store, Tx, events, now_ms};
+use super::{Store, Tx, decode, events, now_ms};
+use crate::lifecycle::TaskState;
 
 /// A validated submission, ready to insert.
 pub struct NewJob {
@@ -46,24 +47,6 @@ macro_rules! job_cols {
     };
 }
 
-pub fn local_str(l: LocalStatus) -> &'static str {
-    match l {
-        LocalStatus::Pending => "pending",
-        LocalStatus::Done => "done",
-        LocalStatus::Skipped => "skipped",
-        LocalStatus::Unavailable => "unavailable",
-    }
-}
-
-fn parse_local(s: &str) -> LocalStatus {
-    match s {
-        "done" => LocalStatus::Done,
-        "skipped" => LocalStatus::Skipped,
-        "unavailable" => LocalStatus::Unavailable,
-        _ => LocalStatus::Pending,
-    }
-}
-
 fn links(kind: &str, job: &str, n: impl std::fmt::Display) -> Links {
     Links {
         svg: format!("/v1/jobs/{job}/{kind}/{n}.svg"),
@@ -77,13 +60,18 @@ pub fn candidate_view(job: &str, s: CandidateSummary) -> CandidateView {
     CandidateView { links: links("candidates", job, s.seed), summary: s }
 }
 
-pub fn result_view(job: &str, rank: u32, level: &str, s: CandidateSummary) -> ResultView {
-    ResultView { rank, level: level.to_string(), links: links("results", job, rank), summary: s }
+pub fn result_view(job: &str, rank: u32, level: TaskKind, s: CandidateSummary) -> ResultView {
+    ResultView { rank, level, links: links("results", job, rank), summary: s }
+}
+
+/// The level a succeeded job's results come from (set when it succeeded).
+pub(super) fn results_level(raw: Option<&str>) -> sqlx::Result<TaskKind> {
+    decode("results level", raw.unwrap_or("(none)"), TaskKind::parse)
 }
 
 struct TaskBrief {
-    kind: String,
-    state: String,
+    kind: TaskKind,
+    state: TaskState,
     iter: i64,
     total: i64,
     summary: Option<CandidateSummary>,
@@ -111,15 +99,20 @@ fn summary_of(r: &SqliteRow) -> Option<CandidateSummary> {
 }
 
 /// A task brief from a row carrying [`task_cols`] (None for a job with no tasks).
-fn brief_of(r: &SqliteRow) -> Option<TaskBrief> {
-    let state: String = r.get::<Option<String>, _>("t_state")?;
-    Some(TaskBrief {
-        kind: r.get("t_kind"),
+fn brief_of(r: &SqliteRow) -> sqlx::Result<Option<TaskBrief>> {
+    let Some(state) = r.get::<Option<&str>, _>("t_state") else { return Ok(None) };
+    let state = decode("task state", state, TaskState::parse)?;
+    Ok(Some(TaskBrief {
+        kind: decode("task kind", r.get("t_kind"), TaskKind::parse)?,
         iter: r.get("t_iter"),
         total: r.get("t_total"),
-        summary: if state == "done" { summary_of(r) } else { None },
+        summary: if state == TaskState::Done { summary_of(r) } else { None },
         state,
-    })
+    }))
+}
+
+fn briefs(rows: &[SqliteRow]) -> sqlx::Result<Vec<TaskBrief>> {
+    rows.iter().filter_map(|r| brief_of(r).transpose()).collect()
 }
 
 impl Store {
@@ -155,29 +148,25 @@ impl Store {
         if user.is_some_and(|u| u != row.get::<&str, _>("user_id")) {
             return Ok(None);
         }
-        let tasks = rows.iter().filter_map(brief_of).collect();
-        Ok(Some(view_from(row, tasks)))
+        Ok(Some(view_from(row, briefs(&rows)?)?))
     }
 
     async fn view_of(&self, row: &SqliteRow) -> sqlx::Result<JobView> {
         let id: String = row.get("id");
-        let tasks: Vec<TaskBrief> =
+        let rows =
             sqlx::query(concat!("SELECT ", task_cols!(), " FROM tasks t WHERE t.job_id = $1 AND t.state <> 'queued'"))
                 .bind(&id)
                 .fetch_all(&self.read)
-                .await?
-                .iter()
-                .filter_map(brief_of)
-                .collect();
-        Ok(view_from(row, tasks))
+                .await?;
+        view_from(row, briefs(&rows)?)
     }
 }
 
 /// Assembles the client's view from the job row and its task briefs.
-fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> JobView {
+fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> sqlx::Result<JobView> {
     let id: String = row.get("id");
-    let state = JobState::parse(row.get("state")).unwrap_or(JobState::Failed);
-    let local = parse_local(row.get("local_status"));
+    let state = decode("job state", row.get("state"), JobState::parse)?;
+    let local = decode("local status", row.get("local_status"), LocalStatus::parse)?;
     let k = row.get::<i64, _>("candidates") as u32;
     let top = row.get::<i64, _>("top_n") as u32;
 
@@ -187,20 +176,23 @@ fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> JobView {
     progress.local.total = row.get::<i64, _>("local_tasks") as u32;
     let mut units = 0.0f64;
     for t in &tasks {
-        let c: &mut Counts = if t.kind == "local" { &mut progress.local } else { &mut progress.global };
-        match t.state.as_str() {
-            "queued" => {}
-            "leased" => {
+        let c: &mut Counts = match t.kind {
+            TaskKind::Local => &mut progress.local,
+            TaskKind::Global => &mut progress.global,
+        };
+        match t.state {
+            TaskState::Queued => {}
+            TaskState::Leased => {
                 c.running += 1;
                 if t.total > 0 {
                     units += (t.iter as f64 / t.total as f64).min(1.0);
                 }
             }
-            "done" => {
+            TaskState::Done => {
                 c.done += 1;
                 units += 1.0
             }
-            _ => {
+            TaskState::Failed | TaskState::Cancelled => {
                 c.failed += 1;
                 units += 1.0
             }
@@ -214,22 +206,22 @@ fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> JobView {
         if state == JobState::Succeeded { 1.0 } else { (units / expected.max(1) as f64).min(1.0) as f32 };
 
     let mut globals: Vec<CandidateSummary> =
-        tasks.iter().filter(|t| t.kind == "global").filter_map(|t| t.summary.clone()).collect();
+        tasks.iter().filter(|t| t.kind == TaskKind::Global).filter_map(|t| t.summary.clone()).collect();
     globals.sort_by_key(|s| s.seed);
     let mut results = Vec::new();
     if state == JobState::Succeeded {
-        let level: String = row.get::<Option<String>, _>("results_level").unwrap_or_else(|| "global".into());
+        let level = results_level(row.get("results_level"))?;
         let mut ranked: Vec<CandidateSummary> =
             tasks.iter().filter(|t| t.kind == level).filter_map(|t| t.summary.clone()).collect();
-        ranked.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.seed.cmp(&b.seed)));
+        ranked.sort_by(crate::ranking::cmp);
         ranked.truncate(top as usize);
-        results = ranked.into_iter().enumerate().map(|(i, s)| result_view(&id, i as u32 + 1, &level, s)).collect();
+        results = ranked.into_iter().enumerate().map(|(i, s)| result_view(&id, i as u32 + 1, level, s)).collect();
     }
     let error = row.get::<Option<String>, _>("error_code").map(|code| ErrorDetail {
         code: serde_json::from_value(serde_json::Value::String(code)).unwrap_or(ErrorCode::Internal),
         message: row.get::<Option<String>, _>("error_message").unwrap_or_default(),
     });
-    JobView {
+    Ok(JobView {
         state,
         word: row.get("word"),
         mask: row.get("mask"),
@@ -246,7 +238,7 @@ fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> JobView {
         mask_url: format!("/v1/jobs/{id}/mask.png"),
         events_url: format!("/v1/jobs/{id}/events"),
         id,
-    }
+    })
 }
 
 impl Store {
@@ -303,7 +295,7 @@ impl Store {
         if row.get::<&str, _>("user_id") != user {
             return Ok((Cancelled::NotFound, None));
         }
-        let state = JobState::parse(row.get("state")).unwrap_or(JobState::Failed);
+        let state = decode("job state", row.get("state"), JobState::parse)?;
         if state.is_terminal() {
             return Ok((Cancelled::AlreadyFinished(state), None));
         }
@@ -350,7 +342,7 @@ pub async fn finish_job(
     user: &str,
     state: JobState,
     error: Option<(ErrorCode, String)>,
-    results_level: Option<&str>,
+    results_level: Option<TaskKind>,
 ) -> sqlx::Result<()> {
     let now = now_ms();
     let code = error.as_ref().map(|(c, _)| serde_json::to_value(c).ok().and_then(|v| v.as_str().map(String::from)));
@@ -363,7 +355,7 @@ pub async fn finish_job(
     .bind(now)
     .bind(code.flatten())
     .bind(error.as_ref().map(|(_, m)| m.clone()))
-    .bind(results_level)
+    .bind(results_level.map(TaskKind::as_str))
     .execute(&mut **tx)
     .await?
     .rows_affected();

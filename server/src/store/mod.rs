@@ -8,13 +8,19 @@
 //! - [`users`]: users, roles, hashed API keys;
 //! - [`submit`]: submission, group-committed (one transaction per batch of jobs);
 //! - [`jobs`]: get, list, cancel;
-//! - [`tasks`]: leases, heartbeats, completion, expiry, and job advancement;
+//! - [`leases`]: granting a lease, heartbeats, hand-backs (the lease guard);
+//! - [`outcomes`]: a task's end under its lease (complete, fail, expiry);
+//! - [`advance`]: moving a job along, as [`crate::lifecycle::next_step`] says;
+//! - [`task_queries`]: read-only task queries (results to download, the admin audit);
 //! - [`events`]: the per-job event log behind the SSE stream.
 
+pub mod advance;
 pub mod events;
 pub mod jobs;
+pub mod leases;
+pub mod outcomes;
 pub mod submit;
-pub mod tasks;
+pub mod task_queries;
 pub mod users;
 
 use std::path::Path;
@@ -76,6 +82,13 @@ impl Store {
         self.read.close().await;
         self.write.close().await;
     }
+}
+
+/// Decodes an enum column. A value this build does not know means a corrupt store or
+/// one written by a newer build: that is an error (logged where it surfaces), never a
+/// guess such as "failed".
+pub fn decode<T>(column: &str, raw: &str, parse: impl Fn(&str) -> Option<T>) -> sqlx::Result<T> {
+    parse(raw).ok_or_else(|| sqlx::Error::Decode(format!("the store holds an unknown {column} '{raw}'").into()))
 }
 
 /// Unix milliseconds.

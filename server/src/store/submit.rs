@@ -8,7 +8,7 @@ use std::collections::HashMap;
 
 use tokio::sync::{mpsc, oneshot};
 
-use super::jobs::{NewJob, Submitted, insert_tasks, local_str};
+use super::jobs::{NewJob, Submitted, insert_tasks};
 use super::{Store, Tx, now_ms};
 
 /// Most jobs per transaction.
@@ -132,7 +132,7 @@ async fn insert_one(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<boo
     .bind(&spec_json)
     .bind(job.spec.candidates as i64)
     .bind(job.spec.top as i64)
-    .bind(local_str(job.local))
+    .bind(job.local.as_str())
     .bind(&job.idem_key)
     .bind(&job.spec_hash)
     .bind(now)

@@ -21,7 +21,7 @@ struct Args {
     /// Name shown in the server's task audit.
     #[arg(long)]
     name: Option<String>,
-    /// Task kinds to take, comma-separated (global,local); default: all this build can run.
+    /// Task kinds to take, comma-separated (global,local); default: both.
     #[arg(long, value_delimiter = ',')]
     kinds: Option<Vec<String>>,
     /// Declare a GPU: the server then keeps local refinement for GPU workers.
@@ -49,9 +49,6 @@ fn main() -> anyhow::Result<()> {
         let mut want = Vec::new();
         for k in kinds {
             match mst_proto::TaskKind::parse(k.trim()) {
-                Some(mst_proto::TaskKind::Local) if !mst::service::LOCAL_AVAILABLE => {
-                    tracing::warn!("this build's engine has no local level: not taking local tasks")
-                }
                 Some(kind) => want.push(kind),
                 None => anyhow::bail!("unknown task kind '{k}': use global and/or local"),
             }

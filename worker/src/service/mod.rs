@@ -16,8 +16,6 @@ use std::sync::Arc;
 use mst_proto::{Capabilities, TaskKind};
 use tokio::sync::watch;
 
-pub use engine::LOCAL_AVAILABLE;
-
 #[derive(Debug, Clone)]
 pub struct WorkerConfig {
     /// Base URL of the server, e.g. `http://127.0.0.1:8080`.
@@ -41,16 +39,12 @@ pub struct WorkerConfig {
 
 impl Default for WorkerConfig {
     fn default() -> Self {
-        let mut kinds = vec![TaskKind::Global];
-        if LOCAL_AVAILABLE {
-            kinds.push(TaskKind::Local);
-        }
         WorkerConfig {
             server: "http://127.0.0.1:8080".into(),
             key: String::new(),
             concurrency: std::thread::available_parallelism().map_or(1, |n| n.get()),
             name: format!("worker-{}", std::process::id()),
-            kinds,
+            kinds: vec![TaskKind::Global, TaskKind::Local],
             gpu: false,
             models: vec![],
             wait_ms: 5_000,

@@ -1,0 +1,181 @@
+//! Leases: granting one, extending it (heartbeat) and handing it back (release).
+//!
+//! A task is leased by setting `state = 'leased'` and a fresh `lease_id` in one guarded
+//! UPDATE; every later call (heartbeat, complete, fail, release) names that lease_id and
+//! is applied only while it is still the task's current lease. That guard is what makes
+//! completion exactly-once: a worker whose lease expired and was re-issued gets "stale".
+//!
+//! Leasing order: local work before global work (finish started jobs first), then the
+//! user served least recently (round-robin fairness), then that user's oldest job.
+
+use mst_proto::{JobSpec, JobState, MaskRef, TaskKind, TaskPayload};
+use sqlx::Row;
+
+use super::jobs::set_state;
+use super::{Store, decode, now_ms, random_hex};
+use crate::lifecycle::{self, TaskState};
+
+/// A lease as the store hands it out (the API adds ttl/heartbeat from config).
+pub struct Leased {
+    pub task_id: String,
+    pub lease_id: String,
+    pub job_id: String,
+    pub kind: TaskKind,
+    pub attempt: u32,
+    pub payload: TaskPayload,
+}
+
+/// Outcome of a call made under a lease.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Under {
+    Ok,
+    /// The lease is not current: the job was cancelled.
+    Cancelled,
+    /// The lease is not current: it expired, was re-issued, or the task is finished.
+    Stale,
+}
+
+/// Store-level scheduler settings.
+#[derive(Clone, Copy)]
+pub struct Policy {
+    pub ttl_ms: i64,
+    pub max_attempts: i64,
+    pub canvas: u32,
+}
+
+impl Store {
+    /// Leases the next task a worker with `kinds` can run, or `None`.
+    pub async fn lease(&self, kinds: &[TaskKind], worker: &str, p: Policy) -> sqlx::Result<Option<Leased>> {
+        let mut order: Vec<TaskKind> = kinds.to_vec();
+        order.sort_by_key(|k| if *k == TaskKind::Local { 0 } else { 1 });
+        order.dedup();
+        let now = now_ms();
+        let mut tx = self.write.begin().await?;
+        for kind in order {
+            // Users with queued work of this kind, least recently served first.
+            let user: Option<String> = sqlx::query_scalar(
+                "SELECT u.id FROM users u WHERE EXISTS (SELECT 1 FROM tasks t WHERE t.state = 'queued' \
+                 AND t.kind = $1 AND t.user_id = u.id) ORDER BY u.last_served, u.id LIMIT 1",
+            )
+            .bind(kind.as_str())
+            .fetch_optional(&mut *tx)
+            .await?;
+            let Some(user) = user else { continue };
+            let row = sqlx::query(
+                "SELECT id, job_id, seed, attempts, source_task FROM tasks WHERE state = 'queued' AND kind = $1 \
+                 AND user_id = $2 ORDER BY id LIMIT 1",
+            )
+            .bind(kind.as_str())
+            .bind(&user)
+            .fetch_one(&mut *tx)
+            .await?;
+            let task_id: String = row.get("id");
+            let job_id: String = row.get("job_id");
+            let lease_id = random_hex(8);
+            sqlx::query(
+                "UPDATE tasks SET state = 'leased', lease_id = $2, worker = $3, lease_deadline = $4, \
+                 attempts = attempts + 1, progress_iter = 0, updated_at = $5 WHERE id = $1 AND state = 'queued'",
+            )
+            .bind(&task_id)
+            .bind(&lease_id)
+            .bind(worker)
+            .bind(now + p.ttl_ms)
+            .bind(now)
+            .execute(&mut *tx)
+            .await?;
+            // A serve counter, not a clock: two leases in one millisecond still rotate.
+            sqlx::query("UPDATE users SET last_served = (SELECT MAX(last_served) + 1 FROM users) WHERE id = $1")
+                .bind(&user)
+                .execute(&mut *tx)
+                .await?;
+            let job =
+                sqlx::query("SELECT state, spec FROM jobs WHERE id = $1").bind(&job_id).fetch_one(&mut *tx).await?;
+            let state = decode("job state", job.get("state"), JobState::parse)?;
+            if let Some(next) = lifecycle::on_lease(state) {
+                set_state(&mut tx, &job_id, next).await?;
+            }
+            let spec: JobSpec =
+                serde_json::from_str(job.get::<&str, _>("spec")).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
+            let candidate = match row.get::<Option<String>, _>("source_task") {
+                Some(src) => {
+                    let json: Option<String> = sqlx::query_scalar("SELECT result FROM tasks WHERE id = $1")
+                        .bind(&src)
+                        .fetch_one(&mut *tx)
+                        .await?;
+                    json.and_then(|j| serde_json::from_str(&j).ok())
+                }
+                None => None,
+            };
+            tx.commit().await?;
+            let mask = match &spec.shape {
+                Some(name) => MaskRef::Builtin { name: name.clone() },
+                None => MaskRef::Upload { url: format!("/v1/worker/jobs/{job_id}/mask") },
+            };
+            return Ok(Some(Leased {
+                attempt: row.get::<i64, _>("attempts") as u32 + 1,
+                payload: TaskPayload {
+                    word: spec.word,
+                    script: spec.script,
+                    font: spec.font,
+                    mask,
+                    canvas: p.canvas,
+                    seed: row.get::<i64, _>("seed") as u64,
+                    iterations: spec.iterations,
+                    candidate,
+                },
+                task_id,
+                lease_id,
+                job_id,
+                kind,
+            }));
+        }
+        Ok(None)
+    }
+
+    /// Extends a lease and records progress.
+    pub async fn heartbeat(&self, task: &str, lease: &str, iter: u32, total: u32, p: Policy) -> sqlx::Result<Under> {
+        let now = now_ms();
+        let n = sqlx::query(
+            "UPDATE tasks SET lease_deadline = $3, progress_iter = $4, progress_total = $5, updated_at = $6 \
+             WHERE id = $1 AND lease_id = $2 AND state = 'leased'",
+        )
+        .bind(task)
+        .bind(lease)
+        .bind(now + p.ttl_ms)
+        .bind(iter as i64)
+        .bind(total as i64)
+        .bind(now)
+        .execute(&self.write)
+        .await?
+        .rows_affected();
+        if n == 1 { Ok(Under::Ok) } else { self.why_not(task, lease).await }
+    }
+
+    /// Hands a lease back unfinished (worker shutdown): queued again, the try not counted.
+    pub async fn release(&self, task: &str, lease: &str) -> sqlx::Result<Under> {
+        let n = sqlx::query(
+            "UPDATE tasks SET state = 'queued', lease_id = NULL, lease_deadline = NULL, attempts = attempts - 1, \
+             progress_iter = 0, updated_at = $3 WHERE id = $1 AND lease_id = $2 AND state = 'leased'",
+        )
+        .bind(task)
+        .bind(lease)
+        .bind(now_ms())
+        .execute(&self.write)
+        .await?
+        .rows_affected();
+        if n == 1 { Ok(Under::Ok) } else { self.why_not(task, lease).await }
+    }
+
+    /// Why a call under `lease` was not applied: the job was cancelled under it, or the
+    /// lease is simply not current.
+    pub(super) async fn why_not(&self, task: &str, lease: &str) -> sqlx::Result<Under> {
+        let row = sqlx::query("SELECT state, lease_id FROM tasks WHERE id = $1")
+            .bind(task)
+            .fetch_optional(&self.write)
+            .await?;
+        let Some(row) = row else { return Ok(Under::Stale) };
+        let state = decode("task state", row.get("state"), TaskState::parse)?;
+        let same_lease = row.get::<Option<&str>, _>("lease_id") == Some(lease);
+        Ok(if state == TaskState::Cancelled && same_lease { Under::Cancelled } else { Under::Stale })
+    }
+}
