@@ -80,7 +80,7 @@ async fn an_unknown_stored_value_is_an_error_not_a_failed_job() {
         .unwrap();
     assert_eq!(state, "global", "nothing was guessed or written");
     let bad_state = job(&store, &user, "paused", "pending", 2, &[(0.5, 0.5)]).await;
-    let err = store.job_view(&bad_state, None).await.err().expect("the view refuses an unknown state");
+    let err = store.job_view(&bad_state, None).await.expect_err("the view refuses an unknown state");
     assert!(err.to_string().contains("unknown job state 'paused'"), "{err}");
     let _ = std::fs::remove_dir_all(dir);
 }
