@@ -40,3 +40,20 @@ impl utoipa::Modify for Bearer {
 pub async fn document() -> Json<utoipa::openapi::OpenApi> {
     Json(Doc::openapi())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_task_action_is_its_own_documented_path() {
+        let doc = Doc::openapi();
+        for action in ["heartbeat", "complete", "fail", "release"] {
+            let path = format!("/v1/worker/tasks/{{id}}/{action}");
+            let item = doc.paths.paths.get(&path).unwrap_or_else(|| panic!("{path} is not documented"));
+            let op = item.post.as_ref().unwrap_or_else(|| panic!("{path} has no POST"));
+            assert!(op.request_body.is_some(), "{path} documents its body");
+        }
+        assert!(!doc.paths.paths.contains_key("/v1/worker/tasks/{id}/{action}"), "no combined path any more");
+    }
+}
