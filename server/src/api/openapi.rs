@@ -11,7 +11,8 @@ use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
         super::jobs::submit, super::jobs::get, super::jobs::list, super::jobs::cancel,
         super::events::stream, super::downloads::result, super::downloads::candidate, super::downloads::mask,
         super::catalog::shapes, super::catalog::thumbnail, super::catalog::fonts,
-        super::worker::lease, super::worker::task_call, super::worker::mask,
+        super::worker::lease, super::worker::heartbeat, super::worker::complete, super::worker::fail,
+        super::worker::release, super::worker::mask,
         super::admin::create_user, super::admin::job_tasks, super::admin::stats,
         super::health::healthz, super::health::readyz, super::health::metrics,
     ),
@@ -38,4 +39,21 @@ impl utoipa::Modify for Bearer {
 /// `GET /v1/openapi.json`
 pub async fn document() -> Json<utoipa::openapi::OpenApi> {
     Json(Doc::openapi())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_task_action_is_its_own_documented_path() {
+        let doc = Doc::openapi();
+        for action in ["heartbeat", "complete", "fail", "release"] {
+            let path = format!("/v1/worker/tasks/{{id}}/{action}");
+            let item = doc.paths.paths.get(&path).unwrap_or_else(|| panic!("{path} is not documented"));
+            let op = item.post.as_ref().unwrap_or_else(|| panic!("{path} has no POST"));
+            assert!(op.request_body.is_some(), "{path} documents its body");
+        }
+        assert!(!doc.paths.paths.contains_key("/v1/worker/tasks/{id}/{action}"), "no combined path any more");
+    }
 }
