@@ -16,10 +16,6 @@ use crate::input::{JobInput, MaskSource, ValidInput, WordInput};
 use crate::local::{LocalSettings, RefineError};
 use crate::pipeline;
 
-/// Whether this build's engine has a local level: the scheduler creates N local tasks
-/// after culling only when it does.
-pub const LOCAL_AVAILABLE: bool = true;
-
 pub struct Outcome {
     pub summary: CandidateSummary,
     pub candidate: serde_json::Value,
