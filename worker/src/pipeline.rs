@@ -28,8 +28,9 @@ pub struct StageTimes {
     pub local_ms: f64,
 }
 
-/// Sets the candidate's ranking key from its measured figures.
-fn scored(mut c: Candidate) -> Candidate {
+/// Measures the candidate's legibility and sets its ranking key.
+fn scored(mut c: Candidate, word: &ShapedWord) -> Candidate {
+    c.report.legibility = crate::legibility::measure(&c, word);
     c.report.score = cull::score(&c);
     c
 }
@@ -42,7 +43,7 @@ pub fn global_candidate(
     seed: u64,
     on_progress: OnProgress,
 ) -> Result<Candidate, Cancelled> {
-    global::run(word, mask, settings, seed, on_progress).map(scored)
+    global::run(word, mask, settings, seed, on_progress).map(|c| scored(c, word))
 }
 
 /// One refinement of `c` on `fine_mask` (the mask loaded again at the local
@@ -58,7 +59,7 @@ pub fn refined_candidate(
 ) -> Result<Candidate, RefineError> {
     let mut r = local::refine(word, fine_mask, c, settings, c.seed, on_progress)?;
     r.report.hull_iou = crate::metric::hull_iou(&r, mask);
-    Ok(scored(r))
+    Ok(scored(r, word))
 }
 
 /// `candidates` in ranking order, best first.

@@ -65,12 +65,21 @@ pub struct CandidateReport {
     /// the best result of `mst run` and `mst eval`, and the service's results.
     #[serde(default)]
     pub score: f32,
+    /// How likely the recognizer reads the word on this candidate's text line,
+    /// per character (0 to 1; see `legibility::measure`); None where it does
+    /// not read the script or is not installed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub legibility: Option<f32>,
     /// Plain pixel IoU of the rendered word with the mask.
     pub pixel_iou: f32,
     /// Each glyph's area over its area in the initial layout.
     pub area_ratios: Vec<f32>,
     /// Each glyph's largest IoU with any other glyph.
     pub overlaps: Vec<f32>,
+    /// Each glyph's turn from upright after the global level, degrees (its
+    /// mesh faces' mean rotation; positive is clockwise on screen).
+    #[serde(default)]
+    pub tilts: Vec<f32>,
     /// Loss terms every few iterations.
     pub losses: Vec<LossSample>,
     pub iterations: u32,

@@ -3,10 +3,10 @@
 //! each result read back and checked for crossings (`mst ablate`).
 
 use super::{Entry, Language, Read, Readers};
-use crate::legibility::line_image;
 use crate::candidate::Candidate;
 use crate::geom::Intersections;
 use crate::global::GlobalSettings;
+use crate::legibility::line_image;
 use crate::local::LocalSettings;
 use crate::pipeline;
 use rayon::prelude::*;

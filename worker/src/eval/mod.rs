@@ -10,12 +10,14 @@
 //! undeformed glyph.
 
 mod ablation;
+mod arrangement;
 mod readers;
 mod report;
 mod sheet;
 mod suite;
 
 pub use ablation::{AblationRow, SeedResult, VARIANTS, VariantResult, ablate, ablation_markdown};
+pub use arrangement::{max_tilt, min_gap, spread};
 pub use readers::{Read, Readers, Tesseract, char_accuracy, cosine_distance, normalise};
 pub use report::{LanguageSummary, Summary, markdown, summarise};
 pub use sheet::language_sheet;
@@ -79,6 +81,24 @@ pub struct Scores {
     pub feature_distance: f32,
 }
 
+/// How the glyphs are arranged (see [`arrangement`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Arrangement {
+    /// Spread of the glyphs' centres over the K global candidates (share of the canvas).
+    pub spread: f32,
+    /// The final result's smallest gap between neighbours, pixels at 256².
+    pub final_min_gap: f32,
+    /// The final result's largest turn of a glyph from upright, degrees.
+    pub final_max_tilt: f32,
+    /// Mean hull IoU change the local level made, over the refined candidates
+    /// (each against the same candidate before refinement).
+    pub local_gain: f32,
+    /// The final result's legibility as the pipeline ranks it (None where
+    /// its recognizer does not read the script).
+    #[serde(default)]
+    pub final_legibility: Option<f32>,
+}
+
 /// Wall time per stage, milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EntryTimes {
@@ -100,6 +120,8 @@ pub struct EntryResult {
     pub global_seed: u64,
     pub refined_seed: u64,
     pub times: EntryTimes,
+    #[serde(default)]
+    pub arrangement: Arrangement,
     #[serde(skip)]
     pub results: Option<Box<Results>>,
 }
@@ -138,7 +160,22 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
     let top = &ranked[..(s.top as usize).clamp(1, ranked.len())];
     let (refined, local_ms) =
         pipeline::refine_each(&word, &mask, &fine_mask, top, &s.local, &|_| {}).map_err(|e| fail(e.to_string()))?;
+    let local_gain = refined
+        .iter()
+        .map(|r| {
+            r.report.hull_iou - top.iter().find(|g| g.seed == r.seed).map_or(r.report.hull_iou, |g| g.report.hull_iou)
+        })
+        .sum::<f32>()
+        / refined.len().max(1) as f32;
+    let spread = spread(&ranked);
     let best_refined = refined.into_iter().next().expect("at least one refined");
+    let arrangement = Arrangement {
+        spread,
+        final_min_gap: min_gap(&best_refined),
+        final_max_tilt: max_tilt(&best_refined),
+        local_gain,
+        final_legibility: best_refined.report.legibility,
+    };
     let best_global = ranked[0].clone();
 
     let t_read = Instant::now();
@@ -170,6 +207,7 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
         refined: r,
         global_seed: best_global.seed,
         refined_seed: best_refined.seed,
+        arrangement,
         times: EntryTimes { global_ms, cull_ms, local_ms, read_ms, total_ms: started.elapsed().as_secs_f64() * 1e3 },
         results: Some(Box::new(Results { mask, baseline, global: best_global, refined: best_refined, lines })),
     })

@@ -109,7 +109,9 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     let _ = writeln!(
         md,
         "Each entry scores three results: **baseline**, the undeformed word scaled into the mask (legible, not \
-         shaped); **global**, the best global candidate by hull IoU; **final**, the best refined candidate. \
+         shaped); **global**, the best global candidate by the ranking the service uses (`cull::score`: hull IoU, less \
+         the shortfall of the word's PP-OCR likelihood below 0.9 where PP-OCR reads the script); **final**, the \
+         best refined candidate by the same ranking. \
          *read* is the share of words read exactly (after removing spaces and case), *char* is 1 − edit distance / \
          length; PP-OCRv6 does not read Korean or Arabic (—). *feature dist* is the mean cosine distance of each \
          glyph's PP-OCR encoder features to the undeformed glyph's.\n"
@@ -160,6 +162,43 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
             );
         }
     }
+    let _ = writeln!(md, "\n## Arrangement\n");
+    let _ = writeln!(
+        md,
+        "*spread*: how far each glyph's centre moves between the K global candidates (RMS, share of the canvas): \
+         near 0 when all candidates are the same picture. *local gain*: the hull IoU the local level added, mean \
+         over the refined candidates. *gap*: the final result's smallest gap between neighbouring glyphs, pixels \
+         at 256² (0: their ink touches). *tilt*: its largest turn of a glyph from upright, degrees. \
+         *legibility*: the per-character likelihood of the word under PP-OCR that the ranking uses.\n"
+    );
+    let _ = writeln!(md, "| language | word | spread | local gain | gap px | tilt ° | legibility |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    for r in results {
+        let a = &r.arrangement;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.3} | {:+.3} | {:.1} | {:.0} | {} |",
+            r.entry.language.name(),
+            r.entry.word,
+            a.spread,
+            a.local_gain,
+            a.final_min_gap.min(99.0),
+            a.final_max_tilt,
+            opt(a.final_legibility)
+        );
+    }
+    let n = results.len().max(1) as f32;
+    let _ = writeln!(
+        md,
+        "\nMeans: spread {:.3}, local gain {:+.3}, gap {:.1} px ({} of {} finals under 2 px), tilt {:.0}° ({} over 30°).",
+        results.iter().map(|r| r.arrangement.spread).sum::<f32>() / n,
+        results.iter().map(|r| r.arrangement.local_gain).sum::<f32>() / n,
+        results.iter().map(|r| r.arrangement.final_min_gap.min(99.0)).sum::<f32>() / n,
+        results.iter().filter(|r| r.arrangement.final_min_gap < 2.0).count(),
+        results.len(),
+        results.iter().map(|r| r.arrangement.final_max_tilt).sum::<f32>() / n,
+        results.iter().filter(|r| r.arrangement.final_max_tilt > 30.0).count(),
+    );
     let _ = writeln!(md, "\n## Cost\n");
     let _ = writeln!(md, "Wall time per stage (the machine's cores shared by the candidates).\n");
     let _ = writeln!(md, "| language | word | global s | cull ms | local s | reading s | total s |");

@@ -20,6 +20,9 @@ pub struct LayoutSettings {
     pub jitter_along: f32,
     pub jitter_across: f32,
     pub jitter_scale: f32,
+    /// Rows whose plain layout fits within this much hull IoU of the best
+    /// row's are taken in turn by the candidates' seeds.
+    pub row_tolerance: f32,
 }
 
 impl Default for LayoutSettings {
@@ -31,6 +34,7 @@ impl Default for LayoutSettings {
             jitter_along: 0.5,
             jitter_across: 0.3,
             jitter_scale: 0.15,
+            row_tolerance: 0.0,
         }
     }
 }
@@ -42,6 +46,13 @@ pub struct Row {
     pub dir: Vec2,
     pub along: (f32, f32),
     pub across: (f32, f32),
+}
+
+impl Row {
+    /// Whether the row runs top to bottom.
+    pub fn is_column(&self) -> bool {
+        self.dir.y.abs() > 1.5 * self.dir.x.abs()
+    }
 }
 
 /// The rows a word may follow: the mask's principal axis, the horizontal

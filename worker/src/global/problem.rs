@@ -23,6 +23,10 @@ const MAX_SEGMENT_PX: f32 = 14.0;
 const MESH_SAMPLES: usize = 2;
 /// Edge-sampling spacing in pixels.
 const EDGE_SPACING: f32 = 1.0;
+/// How much better (initial hull IoU) a top-to-bottom column must fit than
+/// a row for a word in a script that is not written in columns: a stacked
+/// Latin word reads letter by letter, not as a word.
+const COLUMN_MARGIN: f32 = 0.1;
 
 struct GlyphState {
     text: String,
@@ -63,15 +67,23 @@ impl<'a> Problem<'a> {
             (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
         let scale_jitter = amp * rng.random_range(-1.0..1.0);
         let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
-        // The row whose plain layout's hull fits the object best.
-        let (_, dir, placed) = candidate_rows(mask, word.rtl)
+        // Seed 0 takes the row whose plain layout's hull fits the object best
+        // (a column only by a clear margin where the script is not written in
+        // columns); other seeds take turns among the rows that fit nearly as
+        // well, so the K candidates span more than one arrangement.
+        let column_handicap = if word.script.reads_in_columns() { 0.0 } else { COLUMN_MARGIN };
+        let mut rows: Vec<(f32, Vec2, Vec<Outline>)> = candidate_rows(mask, word.rtl)
             .iter()
             .map(|row| {
                 let placed = initial_layout(&em, mask, row, &settings.layout, &jitter, scale_jitter);
-                (metric::hull_iou_of(placed.iter(), mask), row.dir, placed)
+                let handicap = if row.is_column() { column_handicap } else { 0.0 };
+                (metric::hull_iou_of(placed.iter(), mask) - handicap, row.dir, placed)
             })
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-            .expect("at least one row");
+            .collect();
+        rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let best = rows[0].0;
+        rows.retain(|r| r.0 >= best - settings.layout.row_tolerance);
+        let (_, dir, placed) = rows.swap_remove((seed % rows.len() as u64) as usize);
         let units = group(n, settings.group_above, &mut rng, seed);
 
         let boxes: Vec<Rect> = units
@@ -199,6 +211,7 @@ impl<'a> Problem<'a> {
 
         self.param_grad.fill(0.0);
         let mut jac_total = 0.0;
+        let mut upright_total = 0.0;
         let mut faces_total = 0usize;
         let k_over = w.pix * w.overlap;
         // Off the canvas is a wall: ten times the push of ink over background.
@@ -242,13 +255,23 @@ impl<'a> Problem<'a> {
             self.deform.apply(&g.mesh_points, &mut self.positions);
             let mut mg = vec![Vec2::ZERO; self.positions.len()];
             let j = loss::jacobian(&g.faces, &self.positions, w.flip, &mut mg);
-            jac_total += j * g.faces.len() as f32;
-            faces_total += g.faces.len();
             // A glyph's mean, weighted by its share of the word's faces.
             let share = g.faces.len() as f32 / self.face_count.max(1) as f32;
             for v in &mut mg {
                 *v *= w.jacobian * share;
             }
+            if w.upright > 0.0 {
+                // Per glyph, averaged over the glyphs.
+                let mut ug = vec![Vec2::ZERO; self.positions.len()];
+                let free = w.upright_free_deg.to_radians();
+                upright_total += loss::upright(&g.faces, &self.positions, free, &mut ug);
+                let k = w.upright / self.glyphs.len() as f32;
+                for (m, u) in mg.iter_mut().zip(&ug) {
+                    *m += *u * k;
+                }
+            }
+            jac_total += j * g.faces.len() as f32;
+            faces_total += g.faces.len();
             self.positions.clear();
             self.deform.backprop(&g.mesh_points, &mg, &mut self.param_grad);
         }
@@ -259,6 +282,7 @@ impl<'a> Problem<'a> {
             + w.order * order
             + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
             + w.jacobian * jacobian
+            + w.upright * upright_total / self.glyphs.len().max(1) as f32
             + bounds;
         self.timings.render_ms += (t1 - t0).as_secs_f64() * 1e3;
         self.timings.losses_ms += (t2 - t1).as_secs_f64() * 1e3;
@@ -279,6 +303,12 @@ impl<'a> Problem<'a> {
             overlaps[p.j] = overlaps[p.j].max(p.iou);
         }
         let pixel_iou = metric::pixel_iou(self.raster.coverage(), &self.mask.data);
+        let mut tilts = Vec::with_capacity(n);
+        for g in &self.glyphs {
+            self.deform.apply(&g.mesh_points, &mut self.positions);
+            tilts.push(loss::mean_rotation(&g.faces, &self.positions).to_degrees());
+            self.positions.clear();
+        }
         self.timings.optimise_ms = self.timings.render_ms + self.timings.losses_ms + self.timings.backward_ms;
         let glyphs = self
             .glyphs
@@ -293,9 +323,11 @@ impl<'a> Problem<'a> {
             report: CandidateReport {
                 hull_iou: 0.0,
                 score: 0.0,
+                legibility: None,
                 pixel_iou,
                 area_ratios,
                 overlaps,
+                tilts,
                 losses: self.losses,
                 iterations: self.settings.iterations,
                 timings: self.timings,

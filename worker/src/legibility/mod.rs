@@ -1,7 +1,30 @@
 //! How legible a candidate is: the word as a text line a recognizer can
-//! take ([`line_image`]).
+//! take ([`line_image`]), read by the recognizer the pipeline ranks with.
 
 mod line;
 
 pub use line::{GLYPH_PX, line_image};
 
+use crate::candidate::Candidate;
+use crate::models::TextRecognizer;
+use crate::text::ShapedWord;
+use std::sync::{Mutex, OnceLock};
+
+/// The recognizer, loaded once per process; None when its model is not
+/// installed (then nothing is measured and ranking is by shape alone).
+fn recognizer() -> &'static Mutex<Option<TextRecognizer>> {
+    static SHARED: OnceLock<Mutex<Option<TextRecognizer>>> = OnceLock::new();
+    SHARED.get_or_init(|| Mutex::new(TextRecognizer::load_default().ok()))
+}
+
+/// How likely the recognizer reads `word` on the candidate's text line
+/// (per character, 0 to 1); None where it cannot read the script or is not
+/// installed.
+pub fn measure(c: &Candidate, word: &ShapedWord) -> Option<f32> {
+    let mut guard = recognizer().lock().unwrap_or_else(|e| e.into_inner());
+    let rec = guard.as_mut()?;
+    let text: String = word.word.chars().filter(|ch| !ch.is_whitespace()).collect();
+    let labels = rec.labels(&text)?;
+    let glyphs: Vec<_> = c.outlines().collect();
+    rec.likelihood(&line_image(&glyphs, word.rtl), &labels).ok()
+}

@@ -7,12 +7,14 @@ mod jacobian;
 mod order;
 mod overlap;
 mod uniformity;
+mod upright;
 
 pub use fill::fill;
 pub use jacobian::{FaceRest, jacobian};
 pub use order::order;
 pub use overlap::{PairOverlap, overlap};
 pub use uniformity::{area_bounds, uniformity};
+pub use upright::{mean_rotation, rotation, upright};
 
 /// `L_glob = L_fill + λ_ord L_ord + λ_pix L_pix + λ_Jac L_Jac`, with
 /// `L_pix = λ_uni · uniformity + λ_over · overlap` (the paper has λ_uni = 1).
@@ -29,6 +31,10 @@ pub struct GlobalWeights {
     pub bounds: f32,
     pub area_min: f32,
     pub area_max: f32,
+    /// Weight of [`upright`] (not in the paper) and the turn, in degrees, a
+    /// glyph may take before it costs.
+    pub upright: f32,
+    pub upright_free_deg: f32,
 }
 
 impl GlobalWeights {
@@ -44,6 +50,8 @@ impl GlobalWeights {
             bounds: 0.0,
             area_min: 0.3,
             area_max: 3.0,
+            upright: 0.0,
+            upright_free_deg: 15.0,
         }
     }
 }
@@ -62,6 +70,7 @@ impl Default for GlobalWeights {
             bounds: 1.0,
             area_min: 0.45,
             area_max: 2.6,
+            upright: 2.0,
             ..Self::paper()
         }
     }

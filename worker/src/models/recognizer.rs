@@ -53,9 +53,42 @@ impl TextRecognizer {
 
     /// Reads one text line: dark text on a light background, any size.
     pub fn read(&mut self, line: &GrayImage) -> Result<Reading, ModelError> {
+        match self.scores(line)? {
+            None => Ok(Reading { text: String::new(), confidence: 0.0 }),
+            Some(scores) => Ok(ctc_greedy(&scores, &self.classes)),
+        }
+    }
+
+    /// The class indices of `text`'s characters, or None when the dictionary
+    /// lacks one (the recognizer cannot read that script).
+    pub fn labels(&self, text: &str) -> Option<Vec<usize>> {
+        text.chars()
+            .map(|c| {
+                let mut b = [0u8; 4];
+                let s: &str = c.encode_utf8(&mut b);
+                self.classes.iter().position(|k| k == s)
+            })
+            .collect()
+    }
+
+    /// How likely the recognizer finds `labels` on `line`: `p(labels | line)`
+    /// under its CTC output, as the geometric mean per character (0 to 1).
+    /// Smooth where exact reading is all or nothing, so it can rank
+    /// candidates that are all slightly misread.
+    pub fn likelihood(&mut self, line: &GrayImage, labels: &[usize]) -> Result<f32, ModelError> {
+        if labels.is_empty() {
+            return Ok(0.0);
+        }
+        let Some(scores) = self.scores(line)? else { return Ok(0.0) };
+        let logp = ctc_log_likelihood(&scores, self.classes.len(), labels);
+        Ok((logp / labels.len() as f64).exp() as f32)
+    }
+
+    /// The CTC probabilities [steps × classes] for a line, None for an empty image.
+    fn scores(&mut self, line: &GrayImage) -> Result<Option<Vec<f32>>, ModelError> {
         let (w, h) = line.dimensions();
         if w == 0 || h == 0 {
-            return Ok(Reading { text: String::new(), confidence: 0.0 });
+            return Ok(None);
         }
         let resized_w = ((HEIGHT as f32 * w as f32 / h as f32).ceil() as u32).clamp(1, MAX_WIDTH);
         let img = image::imageops::resize(line, resized_w, HEIGHT, FilterType::Triangle);
@@ -80,8 +113,49 @@ impl TextRecognizer {
                 self.classes.len()
             )));
         }
-        Ok(ctc_greedy(scores, &self.classes))
+        Ok(Some(scores.to_vec()))
     }
+}
+
+/// `log p(labels | scores)` by the CTC forward recursion (Graves 2006) over
+/// the labels interleaved with blanks (class 0); `scores` are per-step
+/// probabilities [steps × classes]. −∞ when the line is too short for them.
+pub fn ctc_log_likelihood(scores: &[f32], classes: usize, labels: &[usize]) -> f64 {
+    let ext: Vec<usize> = std::iter::once(0).chain(labels.iter().flat_map(|&l| [l, 0])).collect();
+    let n = ext.len();
+    let lp = |step: &[f32], k: usize| (step[k].max(1e-30) as f64).ln();
+    let add = |a: f64, b: f64| {
+        if a == f64::NEG_INFINITY {
+            b
+        } else if b == f64::NEG_INFINITY {
+            a
+        } else {
+            a.max(b) + (-(a - b).abs()).exp().ln_1p()
+        }
+    };
+    let mut alpha = vec![f64::NEG_INFINITY; n];
+    let mut steps = scores.chunks_exact(classes);
+    let Some(first) = steps.next() else { return f64::NEG_INFINITY };
+    alpha[0] = lp(first, ext[0]);
+    if n > 1 {
+        alpha[1] = lp(first, ext[1]);
+    }
+    for step in steps {
+        let mut next = vec![f64::NEG_INFINITY; n];
+        for s in 0..n {
+            let mut a = alpha[s];
+            if s >= 1 {
+                a = add(a, alpha[s - 1]);
+            }
+            // Skipping the blank between two different labels.
+            if s >= 2 && ext[s] != 0 && ext[s] != ext[s - 2] {
+                a = add(a, alpha[s - 2]);
+            }
+            next[s] = if a == f64::NEG_INFINITY { a } else { a + lp(step, ext[s]) };
+        }
+        alpha = next;
+    }
+    if n > 1 { add(alpha[n - 1], alpha[n - 2]) } else { alpha[0] }
 }
 
 /// Best class per step, repeats merged, blanks dropped; the confidence is
@@ -120,6 +194,45 @@ mod tests {
         assert_eq!(r.text, "aab");
         assert!((r.confidence - 0.9).abs() < 1e-6);
         assert_eq!(ctc_greedy(&step(0), &classes).text, "");
+    }
+
+    /// Every path of `steps` steps that collapses to `labels`, by enumeration.
+    fn brute_force(scores: &[f32], classes: usize, labels: &[usize]) -> f64 {
+        let steps = scores.len() / classes;
+        let mut total = 0.0f64;
+        for code in 0..classes.pow(steps as u32) {
+            let path: Vec<usize> = (0..steps).map(|t| code / classes.pow(t as u32) % classes).collect();
+            let mut collapsed = Vec::new();
+            let mut prev = usize::MAX;
+            for &k in &path {
+                if k != prev && k != 0 {
+                    collapsed.push(k);
+                }
+                prev = k;
+            }
+            if collapsed == labels {
+                total += path.iter().enumerate().map(|(t, &k)| scores[t * classes + k] as f64).product::<f64>();
+            }
+        }
+        total
+    }
+
+    #[test]
+    fn ctc_likelihood_sums_every_path_that_reads_the_labels() {
+        // 5 steps, 3 classes, pseudo-random distributions.
+        let mut scores = Vec::new();
+        for t in 0..5 {
+            let raw: Vec<f32> = (0..3).map(|k| 1.0 + ((t * 7 + k * 3) % 5) as f32).collect();
+            let sum: f32 = raw.iter().sum();
+            scores.extend(raw.iter().map(|v| v / sum));
+        }
+        for labels in [vec![1], vec![1, 2], vec![2, 2], vec![1, 2, 1]] {
+            let want = brute_force(&scores, 3, &labels);
+            let got = ctc_log_likelihood(&scores, 3, &labels).exp();
+            assert!((got - want).abs() < 1e-9 * want.max(1e-12) + 1e-12, "{labels:?}: {got} vs {want}");
+        }
+        // Two equal labels need a blank between them: not in 2 steps.
+        assert_eq!(ctc_log_likelihood(&scores[..6], 3, &[2, 2]), f64::NEG_INFINITY);
     }
 
     #[test]

@@ -35,6 +35,12 @@ impl Script {
         }
     }
 
+    /// Whether the script is written top to bottom as well as in rows
+    /// (Chinese and Japanese); a Latin, Korean or Arabic word is read in rows.
+    pub fn reads_in_columns(self) -> bool {
+        matches!(self, Script::Chinese | Script::Japanese)
+    }
+
     /// Right-to-left scripts are laid out against the reading order.
     pub fn is_rtl(self) -> bool {
         self == Script::Arabic

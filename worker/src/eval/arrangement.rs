@@ -1,0 +1,112 @@
+//! How the glyphs are arranged, as numbers a reader's complaints map to:
+//! how far apart neighbours stay, how far a glyph turned, and how much the
+//! K candidates of one word differ (culling needs real alternatives).
+
+use crate::candidate::Candidate;
+use crate::geom::{Outline, Vec2};
+use crate::render::Raster;
+
+/// Outline sample spacing for the gap, canvas pixels.
+const GAP_SPACING: f32 = 0.5;
+
+/// The smallest gap between neighbouring glyphs (in reading order), in
+/// pixels of a 256² canvas: 0 where their ink overlaps or touches.
+pub fn min_gap(c: &Candidate) -> f32 {
+    let outlines: Vec<Outline> = c.outlines().cloned().collect();
+    if outlines.len() < 2 {
+        return f32::INFINITY;
+    }
+    let mut raster = Raster::new(c.canvas, outlines.len());
+    raster.draw(&outlines);
+    let to_256 = 256.0 / c.canvas as f32;
+    (0..outlines.len() - 1)
+        .map(|i| {
+            if inks_meet(&raster, i, i + 1) {
+                return 0.0;
+            }
+            let a = samples(&outlines[i]);
+            let b = samples(&outlines[i + 1]);
+            let d2 = a.iter().flat_map(|p| b.iter().map(move |q| p.distance_squared(*q))).fold(f32::INFINITY, f32::min);
+            d2.sqrt() * to_256
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+fn samples(o: &Outline) -> Vec<Vec2> {
+    o.contours.iter().flat_map(|c| c.sample_spaced(GAP_SPACING)).collect()
+}
+
+/// Whether two glyphs' rendered ink shares a pixel (both at least half covered).
+fn inks_meet(r: &Raster, i: usize, j: usize) -> bool {
+    let (_, bi) = r.layer(i);
+    let (_, bj) = r.layer(j);
+    let b = bi.intersect(bj);
+    (b.y0..b.y1).any(|y| (b.x0..b.x1).any(|x| r.glyph_at(i, x, y) >= 0.5 && r.glyph_at(j, x, y) >= 0.5))
+}
+
+/// The largest turn from upright of any glyph, degrees (after the global
+/// level, where a glyph can turn; 0 when not recorded).
+pub fn max_tilt(c: &Candidate) -> f32 {
+    c.report.tilts.iter().fold(0.0, |m, t| m.max(t.abs()))
+}
+
+/// How much the candidates' arrangements differ: the root-mean-square
+/// distance of each glyph's centre from that glyph's mean centre over the
+/// candidates, averaged over the glyphs, as a share of the canvas side.
+/// The same arch 32 times scores near 0 however the letters wobble; a word
+/// that starts in the tail in some candidates and in the head in others
+/// scores high. (Ink IoU does not tell these apart.)
+pub fn spread(candidates: &[Candidate]) -> f32 {
+    let Some(first) = candidates.first() else { return 0.0 };
+    let n = first.glyphs.len();
+    if candidates.len() < 2 || n == 0 || candidates.iter().any(|c| c.glyphs.len() != n) {
+        return 0.0;
+    }
+    let centre = |o: &Outline| o.bbox().center();
+    let mut total = 0.0;
+    for i in 0..n {
+        let pts: Vec<Vec2> = candidates.iter().map(|c| centre(&c.glyphs[i].outline) / c.canvas as f32).collect();
+        let mean = pts.iter().copied().sum::<Vec2>() / pts.len() as f32;
+        total += (pts.iter().map(|p| p.distance_squared(mean)).sum::<f32>() / pts.len() as f32).sqrt();
+    }
+    total / n as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::candidate::{CandidateReport, PlacedGlyph};
+    use crate::geom::Contour;
+
+    fn square(x: f32, y: f32, s: f32) -> Outline {
+        let pts = [Vec2::new(x, y), Vec2::new(x + s, y), Vec2::new(x + s, y + s), Vec2::new(x, y + s)];
+        Outline { contours: vec![Contour::from_polygon(&pts)] }
+    }
+
+    fn word(squares: &[(f32, f32)]) -> Candidate {
+        Candidate {
+            seed: 0,
+            canvas: 256,
+            glyphs: squares
+                .iter()
+                .map(|&(x, y)| PlacedGlyph { text: "a".into(), outline: square(x, y, 40.0) })
+                .collect(),
+            report: CandidateReport::default(),
+        }
+    }
+
+    #[test]
+    fn gaps_between_neighbours_in_pixels() {
+        assert!((min_gap(&word(&[(10.0, 10.0), (55.0, 10.0), (100.0, 10.0)])) - 5.0).abs() < 0.3);
+        assert_eq!(min_gap(&word(&[(10.0, 10.0), (40.0, 10.0)])), 0.0, "overlapping ink has no gap");
+    }
+
+    #[test]
+    fn the_same_arrangement_has_no_spread() {
+        let a = word(&[(10.0, 10.0), (60.0, 10.0)]);
+        assert_eq!(spread(&[a.clone(), a.clone()]), 0.0);
+        let b = word(&[(10.0, 110.0), (60.0, 110.0)]);
+        // Each glyph's centre is 100 px from the other candidate's: 50 px from the mean.
+        assert!((spread(&[a, b]) - 50.0 / 256.0).abs() < 1e-5);
+    }
+}
