@@ -8,5 +8,7 @@ deploy/models.sh
 # The end-to-end tests start the real binaries: build them first.
 cargo build --workspace --bins --locked
 cargo test --workspace --locked "$@"
+# The studio's modules under plain Node (no npm install): event stream, mask, API client.
+node --test server/studio/tests/*.test.mjs
 # The studio in a real browser against the real server.
 MST_BUILD=debug deploy/browser-test.sh

@@ -226,15 +226,27 @@ test('the studio assets are served with types and caching headers', async () => 
   assert.equal(html.headers.get('cache-control'), 'no-cache');
   assert.ok(html.headers.get('content-security-policy'));
   const body = await html.text();
-  const js = body.match(/\/studio\/app\.js\?v=[0-9a-f]+/)[0];
+  const [js, version] = body.match(/\/studio\/([0-9a-f]{16})\/main\.js/);
   const r = await fetch(URL_ + js);
   assert.match(r.headers.get('content-type'), /^text\/javascript/);
   assert.match(r.headers.get('cache-control'), /immutable/);
-  await r.arrayBuffer();
+  // main.js imports the other modules by relative URL: each resolves under the same version.
+  const imports = [...(await r.text()).matchAll(/^import .* from '\.\/(\w+\.js)';$/gm)].map((m) => m[1]);
+  assert.ok(imports.length >= 4, imports.join());
+  for (const name of imports) {
+    const m = await fetch(new URL(`./${name}`, URL_ + js));
+    assert.equal(m.status, 200, name);
+    assert.match(m.headers.get('content-type'), /^text\/javascript/, name);
+    assert.match(m.headers.get('cache-control'), /immutable/, name);
+    assert.ok(body.includes(`/studio/${version}/${name}`), `${name} is preloaded`);
+    await m.arrayBuffer();
+  }
   const again = await fetch(URL_ + js, { headers: { 'If-None-Match': r.headers.get('etag') } });
   assert.equal(again.status, 304);
-  // The local key is not handed out without the browser's same-origin marker.
-  for (const path of ['/studio/local-key', '/studio/nope.js']) {
+  // The local key is not handed out without the browser's same-origin marker; another
+  // version's files (an older page) and the old unversioned paths are not found.
+  const other = version.replace(/^./, (c) => (c === '0' ? '1' : '0'));
+  for (const path of ['/studio/local-key', '/studio/nope.js', '/studio/app.js', `/studio/${other}/main.js`, `/studio/${version}/nope.js`]) {
     const res = await fetch(URL_ + path);
     await res.arrayBuffer();
     assert.equal(res.status, 404, path);

@@ -1,10 +1,13 @@
-//! The studio: one static page (`server/studio/`: index.html, app.js, style.css) that
-//! works against the same `/v1` API as any client. The files are embedded in the binary;
-//! there is no build step.
+//! The studio: one static page (`server/studio/`: index.html, style.css and the page's
+//! ES modules, `main.js` first) that works against the same `/v1` API as any client. The
+//! files are embedded in the binary; there is no build step.
 //!
-//! Caching: `/` is `no-cache` (always revalidated, with an ETag) and names the assets
-//! with `?v=HASH` of their content, so the assets themselves are cached for a year as
-//! immutable: a new binary changes the hash, and browsers fetch the new files.
+//! Caching: `/` is `no-cache` (always revalidated, with an ETag) and names every file
+//! under `/studio/VERSION/`, VERSION a hash of all of them. The modules import each other
+//! by relative URL (`./api.js`), so their imports resolve under the same VERSION without
+//! rewriting. The files are therefore cached for a year as immutable: a new binary changes
+//! VERSION, browsers fetch every file anew, and one page never mixes modules of two builds
+//! (a path with another VERSION is a 404, not today's file under yesterday's name).
 //!
 //! Signing in as the local user (`GET /studio/local-key`). The single-machine default
 //! must open signed in; the only key it has is the local admin's, in `DATA/admin.key`
@@ -38,32 +41,79 @@ use super::error::ApiError;
 use crate::SharedApp;
 
 const INDEX: &str = include_str!("../../studio/index.html");
-const APP_JS: &str = include_str!("../../studio/app.js");
-const STYLE_CSS: &str = include_str!("../../studio/style.css");
-const FAVICON: &str = include_str!("../../studio/favicon.svg");
+const JS: &str = "text/javascript; charset=utf-8";
 
-/// `/`, `/studio/local-key` and `/studio/{file}`.
+/// Every file the page loads: its name under `/studio/VERSION/`, content and type. A
+/// module missing here is a failed import in the browser (a test below reads the folder).
+const FILES: &[(&str, &str, &str)] = &[
+    ("style.css", include_str!("../../studio/style.css"), "text/css; charset=utf-8"),
+    ("favicon.svg", include_str!("../../studio/favicon.svg"), "image/svg+xml"),
+    ("main.js", include_str!("../../studio/main.js"), JS),
+    ("api.js", include_str!("../../studio/api.js"), JS),
+    ("events.js", include_str!("../../studio/events.js"), JS),
+    ("mask.js", include_str!("../../studio/mask.js"), JS),
+    ("language.js", include_str!("../../studio/language.js"), JS),
+    ("format.js", include_str!("../../studio/format.js"), JS),
+    ("dom.js", include_str!("../../studio/dom.js"), JS),
+    ("images.js", include_str!("../../studio/images.js"), JS),
+    ("draw.js", include_str!("../../studio/draw.js"), JS),
+    ("preview.js", include_str!("../../studio/preview.js"), JS),
+    ("shape.js", include_str!("../../studio/shape.js"), JS),
+    ("compose.js", include_str!("../../studio/compose.js"), JS),
+    ("results.js", include_str!("../../studio/results.js"), JS),
+    ("job.js", include_str!("../../studio/job.js"), JS),
+    ("history.js", include_str!("../../studio/history.js"), JS),
+];
+
+/// `/`, `/studio/local-key` and `/studio/{version}/{file}`.
 pub fn router() -> Router<SharedApp> {
-    Router::new().route("/", get(index)).route("/studio/local-key", get(local_key)).route("/studio/{file}", get(asset))
+    Router::new()
+        .route("/", get(index))
+        .route("/studio/local-key", get(local_key))
+        .route("/studio/{version}/{file}", get(asset))
 }
 
 fn short_hash(parts: &[&str]) -> String {
     let mut h = Sha256::new();
     for p in parts {
+        // Length-prefixed, so moving text from one file to the next changes the hash too.
+        h.update((p.len() as u64).to_le_bytes());
         h.update(p.as_bytes());
     }
     crate::store::hex(&h.finalize()[..8])
 }
 
-/// The page with asset URLs versioned, and its ETag (computed once).
-fn page() -> &'static (String, String) {
-    static PAGE: OnceLock<(String, String)> = OnceLock::new();
+/// The studio as served (computed once): its VERSION, the page and the page's ETag.
+struct Page {
+    version: String,
+    html: String,
+    etag: String,
+}
+
+fn page() -> &'static Page {
+    static PAGE: OnceLock<Page> = OnceLock::new();
     PAGE.get_or_init(|| {
-        let v = short_hash(&[APP_JS, STYLE_CSS, FAVICON]);
-        let html = INDEX.replace("{{V}}", &v);
+        let contents: Vec<&str> = FILES.iter().flat_map(|(name, body, _)| [*name, *body]).collect();
+        let version = short_hash(&contents);
+        // Every module is fetched at once, not level by level as the imports are found.
+        let preload: String = FILES
+            .iter()
+            .filter(|(_, _, ct)| *ct == JS)
+            .map(|(name, _, _)| format!("<link rel=\"modulepreload\" href=\"/studio/{{V}}/{name}\">\n"))
+            .collect();
+        let html = INDEX.replace("{{MODULEPRELOAD}}\n", &preload).replace("{{V}}", &version);
         let etag = format!("\"{}\"", short_hash(&[&html]));
-        (html, etag)
+        Page { version, html, etag }
     })
+}
+
+/// The file at `/studio/{version}/{file}`: its content and type; `None` for another
+/// version or an unknown name.
+fn lookup(version: &str, file: &str) -> Option<(&'static str, &'static str)> {
+    if version != page().version {
+        return None;
+    }
+    FILES.iter().find(|(name, _, _)| *name == file).map(|(_, body, ct)| (*body, *ct))
 }
 
 fn etag_of(body: &str) -> String {
@@ -95,8 +145,8 @@ fn serve(
 
 /// `GET /`: the studio page.
 pub async fn index(headers: HeaderMap) -> Response {
-    let (html, etag) = page();
-    let mut res = serve(&headers, html, etag.clone(), "text/html; charset=utf-8", "no-cache");
+    let page = page();
+    let mut res = serve(&headers, &page.html, page.etag.clone(), "text/html; charset=utf-8", "no-cache");
     let h = res.headers_mut();
     h.insert(
         header::CONTENT_SECURITY_POLICY,
@@ -109,13 +159,13 @@ pub async fn index(headers: HeaderMap) -> Response {
     res
 }
 
-/// `GET /studio/{file}`: the page's script, style sheet and icon.
-pub async fn asset(headers: HeaderMap, Path(file): Path<String>) -> Result<Response, ApiError> {
-    let (body, ct) = match file.as_str() {
-        "app.js" => (APP_JS, "text/javascript; charset=utf-8"),
-        "style.css" => (STYLE_CSS, "text/css; charset=utf-8"),
-        "favicon.svg" => (FAVICON, "image/svg+xml"),
-        _ => return Err(ApiError::new(ErrorCode::NotFound, "The studio has no such file.")),
+/// `GET /studio/{version}/{file}`: the page's modules, style sheet and icon.
+pub async fn asset(headers: HeaderMap, Path((version, file)): Path<(String, String)>) -> Result<Response, ApiError> {
+    let Some((body, ct)) = lookup(&version, &file) else {
+        return Err(ApiError::new(
+            ErrorCode::NotFound,
+            "The studio has no such file in this version (if the server was updated, reload the page).",
+        ));
     };
     Ok(serve(&headers, body, etag_of(body), ct, "public, max-age=31536000, immutable"))
 }
@@ -147,3 +197,6 @@ pub async fn local_key(State(app): State<SharedApp>, headers: HeaderMap) -> Resu
     res.headers_mut().insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
     Ok(res)
 }
+
+#[cfg(test)]
+mod tests;
