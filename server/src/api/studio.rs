@@ -98,8 +98,8 @@ fn page() -> &'static Page {
         // Every module is fetched at once, not level by level as the imports are found.
         let preload: String = FILES
             .iter()
-            .filter(|(_, _, ct)| *ct == JS)
-            .map(|(name, _, _)| format!("<link rel=\"modulepreload\" href=\"/studio/{{V}}/{name}\">\n"))
+            .filter(|(name, _, ct)| *ct == JS && *name != "main.js")
+            .map(|(name, _, _)| format!("<link rel=\"modulepreload\" href=\"/studio/{version}/{name}\">\n"))
             .collect();
         let html = INDEX.replace("{{MODULEPRELOAD}}\n", &preload).replace("{{V}}", &version);
         let etag = format!("\"{}\"", short_hash(&[&html]));
