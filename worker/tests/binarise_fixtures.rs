@@ -51,7 +51,11 @@ fn image(name: &str) -> image::RgbaImage {
     image::RgbaImage::from_fn(SIZE, SIZE, |x, y| {
         let on = fish(x, y);
         // Object 60…150 brightening left to right, background 175…235 down the image.
-        let v = if on { 60 + (90 * x / SIZE) as i32 + noise(x, y, 10) } else { 175 + (60 * y / SIZE) as i32 + noise(x, y, 8) };
+        let v = if on {
+            60 + (90 * x / SIZE) as i32 + noise(x, y, 10)
+        } else {
+            175 + (60 * y / SIZE) as i32 + noise(x, y, 8)
+        };
         let (dr, dg, db) = if on { (-12, 4, 16) } else { (8, 0, -20) }; // a tint, so the luminance weights matter
         match name {
             "grey-on-white" => image::Rgba([level(v + dr), level(v + dg), level(v + db), 255]),
@@ -75,9 +79,12 @@ fn image(name: &str) -> image::RgbaImage {
 }
 
 fn write_pam(path: &Path, img: &image::RgbaImage) {
-    let mut out =
-        format!("P7\nWIDTH {}\nHEIGHT {}\nDEPTH 4\nMAXVAL 255\nTUPLTYPE RGB_ALPHA\nENDHDR\n", img.width(), img.height())
-            .into_bytes();
+    let mut out = format!(
+        "P7\nWIDTH {}\nHEIGHT {}\nDEPTH 4\nMAXVAL 255\nTUPLTYPE RGB_ALPHA\nENDHDR\n",
+        img.width(),
+        img.height()
+    )
+    .into_bytes();
     out.extend_from_slice(img.as_raw());
     std::fs::write(path, out).unwrap();
 }
@@ -135,7 +142,11 @@ fn the_committed_masks_are_what_the_engine_makes_of_the_committed_images() {
         let img = read_pam(&dir().join(format!("{name}.pam")));
         let m = engine_mask(&img);
         let want = std::fs::read_to_string(dir().join(format!("{name}.pbm"))).unwrap();
-        assert_eq!(to_pbm(m.size, &m.data), want, "{name}: the engine's mask changed (MST_BLESS=1 rewrites the fixtures)");
+        assert_eq!(
+            to_pbm(m.size, &m.data),
+            want,
+            "{name}: the engine's mask changed (MST_BLESS=1 rewrites the fixtures)"
+        );
         // A fixture that lost its object would compare equal and test nothing.
         assert!((0.3..0.7).contains(&m.fraction()), "{name}: object share {}", m.fraction());
     }

@@ -10,10 +10,7 @@ fn studio_dir() -> std::path::PathBuf {
 
 /// The relative specifiers of a module's static `import … from './x.js'` lines.
 fn imports(src: &str) -> Vec<&str> {
-    src.lines()
-        .filter(|l| l.starts_with("import "))
-        .filter_map(|l| l.split(['\'', '"']).nth(1))
-        .collect()
+    src.lines().filter(|l| l.starts_with("import ")).filter_map(|l| l.split(['\'', '"']).nth(1)).collect()
 }
 
 #[test]
@@ -24,8 +21,7 @@ fn every_module_in_the_folder_is_served() {
         .filter(|n| n.ends_with(".js"))
         .collect();
     on_disk.sort();
-    let mut served: Vec<String> =
-        FILES.iter().filter(|(_, _, ct)| *ct == JS).map(|(n, _, _)| n.to_string()).collect();
+    let mut served: Vec<String> = FILES.iter().filter(|(_, _, ct)| *ct == JS).map(|(n, _, _)| n.to_string()).collect();
     served.sort();
     assert_eq!(on_disk, served);
 }
