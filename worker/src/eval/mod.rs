@@ -20,7 +20,7 @@ pub use ablation::{AblationRow, SeedResult, VARIANTS, VariantResult, ablate, abl
 pub use arrangement::{max_tilt, min_gap, spread};
 pub use readers::{Read, Readers, Tesseract, char_accuracy, cosine_distance, normalise};
 pub use report::{LanguageSummary, Summary, markdown, summarise};
-pub use sheet::language_sheet;
+pub use sheet::{finals_sheet, language_sheet};
 pub use suite::{Entry, Language, SuiteError, default_suite, engine_words, load_suite, with_masks_from};
 
 use crate::candidate::Candidate;

@@ -41,6 +41,39 @@ pub fn language_sheet(results: &[&EntryResult], cell: u32) -> Vec<u8> {
     sheet.encode_png().unwrap_or_default()
 }
 
+/// Every entry's final result beside its mask, `pairs` pairs a row: the
+/// picture of what the engine makes by default (the README's examples).
+pub fn finals_sheet(results: &[EntryResult], cell: u32, pairs: u32) -> Vec<u8> {
+    let kept: Vec<_> = results.iter().filter_map(|r| r.results.as_ref().map(|k| (r, k))).collect();
+    let label_h = (cell / 8).max(12);
+    let pad = 6;
+    let rows = (kept.len() as u32).div_ceil(pairs.max(1)).max(1);
+    let w = pairs * (2 * cell + 3 * pad) + pad;
+    let h = rows * (cell + label_h + pad) + pad;
+    let Some(mut sheet) = Pixmap::new(w, h) else { return Vec::new() };
+    sheet.fill(Color::from_rgba8(238, 238, 238, 255));
+    for (i, (r, k)) in kept.iter().enumerate() {
+        let (col, row) = (i as u32 % pairs, i as u32 / pairs);
+        let x = pad + col * (2 * cell + 3 * pad);
+        let y = pad + row * (cell + label_h + pad);
+        let tiles = [mask_tile(&k.mask.data, k.mask.size, cell), render(&k.refined, cell, None)];
+        for (j, tile) in tiles.iter().enumerate() {
+            let tx = x + j as u32 * (cell + pad);
+            sheet.draw_pixmap(tx as i32, y as i32, tile.as_ref(), &PixmapPaint::default(), Transform::identity(), None);
+        }
+        let mut p = Paint::default();
+        p.set_color_rgba8(255, 255, 255, 255);
+        if let Some(rect) = Rect::from_xywh(x as f32, (y + cell) as f32, (2 * cell + pad) as f32, label_h as f32) {
+            sheet.fill_rect(rect, &p, Transform::identity(), None);
+        }
+        // The label font is Latin: name the concept and language, not the word.
+        let text = format!("{} {} · IoU {:.2}", r.entry.language.name(), r.entry.concept, r.refined.hull_iou);
+        let baseline_y = (y + cell + label_h) as f32 - label_h as f32 * 0.22;
+        Label::draw(&mut sheet, &text, x as f32 + 3.0, baseline_y, label_h as f32 * 0.78, [20, 20, 20]);
+    }
+    sheet.encode_png().unwrap_or_default()
+}
+
 /// "final IoU 0.78 P+ T-": hull IoU, then PP-OCR (P) and tesseract (T)
 /// exact (+) or not (−); no P where PP-OCR does not read the script.
 fn label(kind: &str, s: &Scores) -> String {

@@ -126,7 +126,7 @@ impl Default for LocalSettings {
             max_segment_px: 12.0,
             samples_per_segment: 3,
             smooth_passes: 4,
-            tau_px: 5.0,
+            tau_px: 9.0,
             exclude: 2,
             record_every: 5,
             check_every: 100,

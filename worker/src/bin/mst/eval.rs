@@ -35,7 +35,8 @@ pub struct EvalArgs {
     /// Local-level settings as JSON, merged over the defaults.
     #[arg(long)]
     pub local_settings: Option<String>,
-    /// Output folder: report.md, report.json, sheet-<language>.png, and lines/ (what the readers saw).
+    /// Output folder: report.md, report.json, sheet-<language>.png, finals.png (every final
+    /// beside its mask), and lines/ (what the readers saw).
     #[arg(long, default_value = "eval")]
     pub out: PathBuf,
 }
@@ -127,6 +128,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             std::fs::write(a.out.join(name), eval::language_sheet(&rows, 144))?;
         }
     }
+    std::fs::write(a.out.join("finals.png"), eval::finals_sheet(&results, 128, 5))?;
     let all = &summary.all;
     println!(
         "{} entries: final hull IoU {:.3} (baseline {:.3}); tesseract read {:.2} (baseline {:.2}); wrote {}",
