@@ -44,11 +44,17 @@ pub struct Row {
     pub across: (f32, f32),
 }
 
+/// The most a right-to-left row may tilt from the horizontal: Arabic is read
+/// along a horizontal line, never down a column, and its glyphs turn with
+/// the row.
+pub const RTL_MAX_TILT_DEG: f32 = 20.0;
+
 /// The rows a word may follow: the mask's principal axis, the horizontal
 /// and the vertical (a camel's neck tilts its axis, yet its body reads left
 /// to right). Each reads left to right (right to left for RTL scripts), or
-/// top to bottom when upright. [`super::Problem`] keeps the one whose
-/// initial layout fits the object best.
+/// top to bottom when upright. RTL words only get rows within
+/// [`RTL_MAX_TILT_DEG`] of the horizontal. [`super::Problem`] keeps the one
+/// whose initial layout fits the object best.
 pub fn candidate_rows(mask: &Mask, rtl: bool) -> Vec<Row> {
     let orient = |d: Vec2| {
         if d.y.abs() > 1.5 * d.x.abs() {
@@ -61,6 +67,9 @@ pub fn candidate_rows(mask: &Mask, rtl: bool) -> Vec<Row> {
     let mut rows: Vec<Row> = Vec::new();
     for d in [mask.frame.direction, Vec2::X, Vec2::Y] {
         let d = orient(d);
+        if rtl && d.y.abs() > d.length() * RTL_MAX_TILT_DEG.to_radians().sin() {
+            continue;
+        }
         if rows.iter().any(|r| r.dir.dot(d) > (10f32).to_radians().cos()) {
             continue;
         }
@@ -96,6 +105,12 @@ fn extents(mask: &Mask, d: Vec2) -> (f32, (f32, f32), (f32, f32)) {
 /// local thickness in its own cell (anisotropy bounded by [`LayoutSettings::max_stretch`]),
 /// so the start already follows the silhouette without any collision.
 /// `jitter` (per glyph, in [-1, 1]²) and `scale_jitter` vary it per candidate.
+///
+/// With `typeset` (cursive right-to-left scripts) the glyphs keep the places
+/// the shaper gave them, along the row and across it (a common baseline, the
+/// spacing as typeset), and the word is stretched across the row as a whole
+/// towards the object's thickness: a joined run's neighbours sit where the
+/// script puts them, not box to box nor each centred on its own cell.
 pub fn initial_layout(
     glyphs: &[&Outline],
     mask: &Mask,
@@ -103,29 +118,93 @@ pub fn initial_layout(
     ls: &LayoutSettings,
     jitter: &[[f32; 2]],
     scale_jitter: f32,
+    typeset: bool,
 ) -> Vec<Outline> {
+    placements(glyphs, mask, row, ls, jitter, scale_jitter, typeset)
+        .iter()
+        .zip(glyphs)
+        .map(|(m, g)| m.outline(g))
+        .collect()
+}
+
+/// Where [`initial_layout`] puts one glyph: its em box centre `from` goes to
+/// `to`, scaled by `scale` along the row and `scale · stretch` across it.
+#[derive(Clone, Copy, Debug)]
+pub struct Placement {
+    pub from: Vec2,
+    pub to: Vec2,
+    pub dir: Vec2,
+    pub scale: f32,
+    pub stretch: f32,
+}
+
+impl Placement {
+    pub fn point(&self, p: Vec2) -> Vec2 {
+        let normal = Vec2::new(-self.dir.y, self.dir.x);
+        let q = p - self.from;
+        self.to + self.dir * (q.dot(self.dir) * self.scale) + normal * (q.dot(normal) * self.scale * self.stretch)
+    }
+
+    pub fn outline(&self, o: &Outline) -> Outline {
+        o.map(|p| self.point(p))
+    }
+}
+
+/// The maps of [`initial_layout`], one per glyph.
+pub fn placements(
+    glyphs: &[&Outline],
+    mask: &Mask,
+    row: &Row,
+    ls: &LayoutSettings,
+    jitter: &[[f32; 2]],
+    scale_jitter: f32,
+    typeset: bool,
+) -> Vec<Placement> {
     let n = glyphs.len();
     let dir = row.dir;
     let normal = Vec2::new(-dir.y, dir.x);
     let boxes: Vec<Rect> = glyphs.iter().map(|g| g.bbox()).collect();
     let along = |r: &Rect| dir.x.abs() * r.size().x + dir.y.abs() * r.size().y;
     let across = |r: &Rect| normal.x.abs() * r.size().x + normal.y.abs() * r.size().y;
-    let length_em: f32 = boxes.iter().map(along).sum::<f32>() + ls.gap_em * (n.saturating_sub(1)) as f32;
+    // As typeset: the word's box, and each glyph's start along the row from its start.
+    let word_box = boxes.iter().fold(Rect::EMPTY, |a, b| a.union(*b));
+    let project = |r: &Rect, d: Vec2| {
+        let corners = [r.min, Vec2::new(r.max.x, r.min.y), r.max, Vec2::new(r.min.x, r.max.y)];
+        corners.iter().map(|p| p.dot(d)).fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), t| (a.min(t), b.max(t)))
+    };
+    let word_along = project(&word_box, dir);
+    let word_across = project(&word_box, normal);
+    let length_em = if typeset {
+        word_along.1 - word_along.0
+    } else {
+        boxes.iter().map(along).sum::<f32>() + ls.gap_em * (n.saturating_sub(1)) as f32
+    };
     let (lo, hi) = row.along;
     let (clo, chi) = row.across;
-    let tallest = boxes.iter().map(across).fold(0.0, f32::max);
+    let tallest = if typeset { word_across.1 - word_across.0 } else { boxes.iter().map(across).fold(0.0, f32::max) };
     let scale = (ls.span * (hi - lo) / length_em.max(1e-3)).min(0.95 * (chi - clo) / tallest.max(1e-3))
         * (1.0 + ls.jitter_scale * scale_jitter);
     let centre = mask.frame.centre;
-    let mut pos = 0.5 * (lo + hi) - 0.5 * length_em * scale;
-    let mut out = Vec::with_capacity(n);
-    for (i, (g, b)) in glyphs.iter().zip(&boxes).enumerate() {
-        let half = 0.5 * along(b) * scale;
-        let (cell_lo, cell_hi) = (pos, pos + 2.0 * half);
-        pos += 2.0 * half + ls.gap_em * scale;
-        // The object's thickness and middle across the row, over this cell.
-        let runs: Vec<(f32, f32)> = (0..5)
-            .map(|k| cell_lo + (cell_hi - cell_lo) * (0.1 + 0.2 * k as f32))
+    let start = 0.5 * (lo + hi) - 0.5 * length_em * scale;
+    let mut pos = start;
+    let cells: Vec<(f32, f32)> = boxes
+        .iter()
+        .map(|b| {
+            if typeset {
+                let (a, z) = project(b, dir);
+                (start + (a - word_along.0) * scale, start + (z - word_along.0) * scale)
+            } else {
+                let cell = (pos, pos + along(b) * scale);
+                pos = cell.1 + ls.gap_em * scale;
+                cell
+            }
+        })
+        .collect();
+    // The object's extent across the row over each cell: (thickness, middle).
+    let section = |cells: &[(f32, f32)]| -> (f32, f32) {
+        let runs: Vec<(f32, f32)> = cells
+            .iter()
+            .flat_map(|&(cell_lo, cell_hi)| (0..5).map(move |k| cell_lo + (cell_hi - cell_lo) * (0.1 + 0.2 * k as f32)))
             .map(|s| longest_run(mask, centre + dir * s, normal))
             .collect();
         let mut widths: Vec<f32> = runs.iter().map(|r| r.1 - r.0).collect();
@@ -133,18 +212,32 @@ pub fn initial_layout(
         let thickness = widths[widths.len() / 2];
         let middle = runs.iter().filter(|r| r.1 > r.0).map(|r| 0.5 * (r.0 + r.1)).sum::<f32>()
             / runs.iter().filter(|r| r.1 > r.0).count().max(1) as f32;
+        (thickness, middle)
+    };
+    let stretch_for = |thickness: f32, height: f32| {
+        if height > 0.0 { (0.85 * thickness / height).clamp(1.0 / ls.max_stretch, ls.max_stretch) } else { 1.0 }
+    };
+    // Typeset: one section, one stretch for the whole word.
+    let word_section = if typeset { section(&cells) } else { (0.0, 0.0) };
+    let word_stretch = stretch_for(word_section.0, tallest * scale);
+    let word_mid = 0.5 * (word_across.0 + word_across.1);
+    let mut out = Vec::with_capacity(n);
+    for (i, b) in boxes.iter().enumerate() {
+        let (cell_lo, cell_hi) = cells[i];
+        let half = 0.5 * (cell_hi - cell_lo);
         let height = across(b) * scale;
-        let stretch =
-            if height > 0.0 { (0.85 * thickness / height).clamp(1.0 / ls.max_stretch, ls.max_stretch) } else { 1.0 };
+        let c = b.center();
+        let (stretch, middle) = if typeset {
+            (word_stretch, word_section.1 + (c.dot(normal) - word_mid) * scale * word_stretch)
+        } else {
+            let (thickness, middle) = section(&cells[i..i + 1]);
+            (stretch_for(thickness, height), middle)
+        };
         let [ja, jc] = jitter.get(i).copied().unwrap_or([0.0, 0.0]);
         let at = centre
             + dir * (0.5 * (cell_lo + cell_hi) + ja * ls.jitter_along * half)
             + normal * (middle + jc * ls.jitter_across * height * stretch);
-        let c = b.center();
-        out.push(g.map(|p| {
-            let q = p - c;
-            at + dir * (q.dot(dir) * scale) + normal * (q.dot(normal) * scale * stretch)
-        }));
+        out.push(Placement { from: c, to: at, dir, scale, stretch });
     }
     out
 }

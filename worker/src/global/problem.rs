@@ -3,7 +3,7 @@
 
 use super::GlobalSettings;
 use super::deform::{Bound, Deformation};
-use super::layout::{candidate_rows, initial_layout};
+use super::layout::{candidate_rows, placements};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
 use crate::cull;
 use crate::geom::{Mesh, Outline, Rect, Vec2};
@@ -19,6 +19,9 @@ use std::time::Instant;
 /// Longest Bézier segment (canvas pixels) before the glyphs are bound: the
 /// lattice moves control points, so long segments would not bend with it.
 const MAX_SEGMENT_PX: f32 = 14.0;
+/// Width (em) over which a joined run's outline passes from one letter's
+/// lattice to the next one's around a join.
+const JOIN_BLEND_EM: f32 = 0.12;
 /// Mesh samples per segment.
 const MESH_SAMPLES: usize = 2;
 /// Edge-sampling spacing in pixels.
@@ -64,26 +67,42 @@ impl<'a> Problem<'a> {
         let scale_jitter = amp * rng.random_range(-1.0..1.0);
         let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
         // The row whose plain layout's hull fits the object best.
-        let (_, dir, placed) = candidate_rows(mask, word.rtl)
+        let (_, dir, placed, maps) = candidate_rows(mask, word.rtl)
             .iter()
             .map(|row| {
-                let placed = initial_layout(&em, mask, row, &settings.layout, &jitter, scale_jitter);
-                (cull::hull_iou_of(placed.iter(), mask), row.dir, placed)
+                let maps = placements(&em, mask, row, &settings.layout, &jitter, scale_jitter, word.rtl);
+                let placed: Vec<Outline> = maps.iter().zip(&em).map(|(m, g)| m.outline(g)).collect();
+                (cull::hull_iou_of(placed.iter(), mask), row.dir, placed, maps)
             })
             .max_by(|a, b| a.0.total_cmp(&b.0))
             .expect("at least one row");
-        let units = group(n, settings.group_above, &mut rng, seed);
+        // Pieces: the letters of a joined run (each gets its own unit, blended
+        // at the joins), or the glyph itself.
+        let pieces: Vec<(usize, Outline)> = word
+            .glyphs
+            .iter()
+            .enumerate()
+            .flat_map(|(i, g)| {
+                if g.letters.len() > 1 {
+                    g.letters.iter().map(|l| (i, maps[i].outline(l))).collect()
+                } else {
+                    vec![(i, placed[i].clone())]
+                }
+            })
+            .collect();
+        let units = group(pieces.len(), settings.group_above, &mut rng, seed);
 
         let boxes: Vec<Rect> = units
             .iter()
             .map(|r| {
-                let b = placed[r.clone()].iter().fold(Rect::EMPTY, |b, o| b.union(o.bbox()));
+                let b = pieces[r.clone()].iter().fold(Rect::EMPTY, |b, (_, o)| b.union(o.bbox()));
                 let pad = b.size() * 0.04;
                 Rect { min: b.min - pad, max: b.max + pad }
             })
             .collect();
         let mut deform = Deformation::new(&boxes, settings.rates, mask.size);
-        let unit_of: Vec<usize> = (0..n).map(|i| units.iter().position(|r| r.contains(&i)).unwrap_or(0)).collect();
+        let unit_of: Vec<usize> =
+            (0..pieces.len()).map(|k| units.iter().position(|r| r.contains(&k)).unwrap_or(0)).collect();
 
         let glyphs: Vec<GlyphState> = placed
             .into_iter()
@@ -91,14 +110,25 @@ impl<'a> Problem<'a> {
             .enumerate()
             .map(|(i, (rest, g))| {
                 let rest = rest.subdivided(MAX_SEGMENT_PX * mask.size as f32 / 256.0);
-                let u = unit_of[i];
-                let points = rest.points().map(|p| deform.bind(u, p)).collect();
+                // This glyph's pieces: (unit, sampled rings) for the blend.
+                let mine: Vec<(usize, Vec<Vec<Vec2>>)> = pieces
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, (j, _))| *j == i)
+                    .map(|(k, (_, o))| (unit_of[k], o.contours.iter().map(|c| c.sample(6)).collect()))
+                    .collect();
+                let blend_px = JOIN_BLEND_EM * maps[i].scale;
+                let bind = |p: Vec2| match mine.as_slice() {
+                    [(u, _)] => deform.bind(*u, p),
+                    _ => deform.bind_blended(&shares(&mine, p, blend_px), p),
+                };
+                let points = rest.points().map(bind).collect();
                 let mesh = if settings.mesh_gaps {
                     Mesh::of_outline_filled(&rest, MESH_SAMPLES)
                 } else {
                     Mesh::of_outline(&rest, MESH_SAMPLES)
                 };
-                let mesh_points = mesh.vertices.iter().map(|&p| deform.bind(u, p)).collect();
+                let mesh_points = mesh.vertices.iter().map(|&p| bind(p)).collect();
                 let faces = mesh.faces.iter().filter_map(|&f| FaceRest::new(f, &mesh.vertices)).collect();
                 let rest_area = rest.area().max(1e-3);
                 GlyphState { text: g.text.clone(), rest, points, mesh_points, faces, rest_area }
@@ -318,6 +348,52 @@ fn centroid(o: &Outline) -> Vec2 {
     s / n.max(1) as f32
 }
 
+/// How much of `p` each piece's unit moves: 1 for the nearest piece (inside
+/// it counts as distance 0), falling linearly to 0 for pieces `width` farther
+/// away, normalised. Continuous in `p`, so the run's outline stays whole.
+fn shares(pieces: &[(usize, Vec<Vec<Vec2>>)], p: Vec2, width: f32) -> Vec<(usize, f32)> {
+    let d: Vec<f32> = pieces
+        .iter()
+        .map(|(_, rings)| {
+            if inside(rings, p) {
+                return 0.0;
+            }
+            rings.iter().flatten().map(|q| q.distance_squared(p)).fold(f32::INFINITY, f32::min).sqrt()
+        })
+        .collect();
+    let best = d.iter().copied().fold(f32::INFINITY, f32::min);
+    let mut out: Vec<(usize, f32)> = Vec::new();
+    for ((u, _), di) in pieces.iter().zip(&d) {
+        let w = (1.0 - (di - best) / width.max(1e-3)).max(0.0);
+        match out.iter_mut().find(|(v, _)| v == u) {
+            Some(e) => e.1 += w,
+            None => out.push((*u, w)),
+        }
+    }
+    let total: f32 = out.iter().map(|x| x.1).sum::<f32>().max(1e-6);
+    out.iter_mut().for_each(|x| x.1 /= total);
+    out
+}
+
+/// Non-zero winding of the rings around `p`.
+fn inside(rings: &[Vec<Vec2>], p: Vec2) -> bool {
+    let mut w = 0;
+    for ring in rings {
+        for i in 0..ring.len() {
+            let (a, b) = (ring[i], ring[(i + 1) % ring.len()]);
+            let side = (b - a).perp_dot(p - a);
+            if a.y <= p.y {
+                if b.y > p.y && side > 0.0 {
+                    w += 1;
+                }
+            } else if b.y <= p.y && side < 0.0 {
+                w -= 1;
+            }
+        }
+    }
+    w != 0
+}
+
 /// Units of adjacent glyphs: one per glyph for short words; for longer
 /// words, pairs (and a few singles, placed by the seed).
 fn group(n: usize, group_above: usize, rng: &mut ChaCha8Rng, seed: u64) -> Vec<std::ops::Range<usize>> {
@@ -348,9 +424,38 @@ mod tests {
     /// measure the derivative at a point.
     #[test]
     fn global_gradient_matches_finite_differences() {
-        let word = shape_word("SHARK", None, &FontRequest::Default).unwrap();
-        let mask = Mask::builtin("shark", 256).unwrap();
-        let mut p = Problem::new(&word, &mask, &GlobalSettings::default(), 3);
+        gradient_check("SHARK", "shark", 3, 1.0, 1e-2);
+    }
+
+    /// The same with a joined run: one glyph, a unit per letter, the outline
+    /// blended between the letters' lattices at the joins. Without lattice
+    /// noise (seed 0) and the word well inside the canvas (off it is a wall
+    /// in the gradient, not in the loss). The run's union is a polyline of
+    /// many short edges, and half-pixel differences of its raster are
+    /// noisier than of the font's Béziers: a plain Arabic word with no run
+    /// (دار) measures 1–2 % there too, hence 3 %.
+    #[test]
+    fn global_gradient_matches_finite_differences_for_joined_runs() {
+        let word = shape_word("سمكة", None, &FontRequest::Default).unwrap();
+        let mask = Mask::builtin("fish", 256).unwrap();
+        let p = Problem::new(&word, &mask, &GlobalSettings::default(), 0);
+        assert_eq!(p.glyphs.len(), 1);
+        assert_eq!(p.deform.units(), 4, "one unit per letter");
+        let points = &p.glyphs[0].points;
+        assert!(points.iter().any(|b| b.blend.is_some()), "joins are blended");
+        assert!(
+            points.iter().filter(|b| b.blend.is_none()).count() > points.len() / 2,
+            "letters away from joins are not"
+        );
+        gradient_check("سمكة", "fish", 0, 0.8, 3e-2);
+    }
+
+    fn gradient_check(text: &str, shape: &str, seed: u64, span: f32, tol: f64) {
+        let word = shape_word(text, None, &FontRequest::Default).unwrap();
+        let mask = Mask::builtin(shape, 256).unwrap();
+        let mut settings = GlobalSettings::default();
+        settings.layout.span = span;
+        let mut p = Problem::new(&word, &mask, &settings, seed);
         p.evaluate(0);
         let analytic = p.param_grad.clone();
         let base = p.deform.params.clone();
@@ -377,7 +482,7 @@ mod tests {
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         let diff: Vec<f64> = a.iter().zip(&n).map(|(x, y)| x - y).collect();
         let rel = norm(&diff) / norm(&n);
-        assert!(rel < 1e-2, "relative error of the sampled gradient {rel:.3e}");
+        assert!(rel < tol, "{text}: relative error of the sampled gradient {rel:.3e}");
         let floor = 0.02 * a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         crate::loss::fd::assert_close(&a, &n, 5e-2, floor);
     }

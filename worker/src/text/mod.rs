@@ -1,12 +1,13 @@
 //! Text: fonts, shaping and glyph outlines.
 //!
-//! A word becomes a [`ShapedWord`]: one [`Glyph`] per character cluster, in
-//! reading order, each an [`Outline`] in em units (y down, baseline at y = 0)
-//! placed where the shaper typeset it on one line. The outlines are the
-//! engine's own contours of cubics: outer contours positive, holes negative,
+//! A word becomes a [`ShapedWord`]: one [`Glyph`] per character cluster (per
+//! joined run of clusters where the script joins them: Arabic), in reading
+//! order, each an [`Outline`] in em units (y down, baseline at y = 0) placed
+//! where the shaper typeset it on one line. The outlines are the engine's own contours of cubics: outer contours positive, holes negative,
 //! and no two contours of a glyph overlapping.
 
 mod font;
+mod joining;
 mod outline;
 mod script;
 mod shape;
@@ -22,13 +23,20 @@ use serde::{Deserialize, Serialize};
 /// The longest word accepted, in characters after NFC normalisation.
 pub const MAX_CHARS: usize = 12;
 
-/// One character cluster of a word and its outline.
+/// One character cluster of a word (or one joined run of clusters) and its outline.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Glyph {
-    /// The cluster's characters (a letter with its marks, a syllable, a ligature).
+    /// The cluster's characters (a letter with its marks, a syllable, a
+    /// ligature), or a joined run's (Arabic letters connected by the script).
     pub text: String,
     /// In em units (1.0 = 1 em), y down, pen offset included.
     pub outline: Outline,
+    /// A joined run's letters (clusters) as shaped, in reading order, each
+    /// in the run's frame: which part of the run's outline is which letter
+    /// (the global level gives each its own lattice and blends them at the
+    /// joins). Empty for a single cluster.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub letters: Vec<Outline>,
 }
 
 /// A word shaped with one font.

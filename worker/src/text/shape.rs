@@ -1,6 +1,8 @@
-//! Shaping a word into one outline per character cluster, in reading order.
+//! Shaping a word into one outline per character cluster (per joined run
+//! for cursive scripts), in reading order.
 
 use super::font::{Choice, LoadedFont, choose};
+use super::joining::joined_runs;
 use super::outline::{Builder, normalise_orientation};
 use super::union::resolve_overlaps;
 use super::{FontRequest, Glyph, MAX_CHARS, Script, ShapedWord, TextError, detect_script};
@@ -12,8 +14,9 @@ use unicode_normalization::UnicodeNormalization;
 /// back to the script's defaults when that font lacks a character.
 ///
 /// Each [`Glyph`] is one character cluster (a letter with its marks, a Hangul
-/// syllable, a ligature the script requires), in logical reading order even
-/// for right-to-left scripts. Clusters with no ink (spaces) are left out.
+/// syllable, a ligature the script requires) or, where the script joins
+/// letters (Arabic), one joined run of clusters as shaped, in logical
+/// reading order even for right-to-left scripts. Clusters with no ink (spaces) are left out.
 ///
 /// ```
 /// use mst::text::{shape_word, FontRequest};
@@ -90,14 +93,28 @@ fn shape_with(font: &LoadedFont, word: &str, script: Script) -> Result<(Vec<Glyp
             _ => merged.push((c, v)),
         }
     }
-    let mut glyphs = Vec::with_capacity(merged.len());
-    for (k, (start, contours)) in merged.iter().enumerate() {
-        let end = merged.get(k + 1).map_or(word.len(), |n| n.0);
-        if contours.is_empty() {
-            continue;
-        }
-        let outline = resolve_overlaps(normalise_orientation(contours.clone()));
-        glyphs.push(Glyph { text: word[*start..end].to_string(), outline });
-    }
+    // Clusters with ink, with their text.
+    let inked: Vec<(&str, &Vec<Contour>)> = merged
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, contours))| !contours.is_empty())
+        .map(|(k, (start, contours))| (&word[*start..merged.get(k + 1).map_or(word.len(), |n| n.0)], contours))
+        .collect();
+    // A joined run (cursive letters connected by the script) is one glyph:
+    // the union of its letters as shaped, so the joins cannot come apart.
+    let texts: Vec<&str> = inked.iter().map(|(t, _)| *t).collect();
+    let glyphs = joined_runs(&texts)
+        .into_iter()
+        .map(|run| {
+            let contours: Vec<Contour> = inked[run.clone()].iter().flat_map(|(_, c)| c.iter().cloned()).collect();
+            let outline = resolve_overlaps(normalise_orientation(contours));
+            let letters = if run.len() > 1 {
+                inked[run.clone()].iter().map(|(_, c)| resolve_overlaps(normalise_orientation(c.to_vec()))).collect()
+            } else {
+                Vec::new()
+            };
+            Glyph { text: texts[run].concat(), outline, letters }
+        })
+        .collect();
     Ok((glyphs, rtl))
 }

@@ -106,24 +106,69 @@ fn arabic_joins_and_reads_right_to_left() {
     assert_eq!(w.script, Script::Arabic);
     assert!(w.rtl);
     assert_eq!(w.font.name, "NotoSansArabic-Bold-subset");
-    assert_eq!(texts(&w), ["ج", "م", "ل"]);
-    // Reading order is logical: the first letter is the rightmost.
+    // ج, م and ل all join: the word is one joined run.
+    assert_eq!(texts(&w), ["جمل"]);
+    assert_well_formed(&w);
+    // Reading order is logical: the first run is the rightmost.
+    let w = shape_word("أرنب", None, &FontRequest::Default).unwrap();
+    assert_eq!(texts(&w), ["أ", "ر", "نب"]);
     assert!(centre_x(&w.glyphs[0]) > centre_x(&w.glyphs[1]));
     assert!(centre_x(&w.glyphs[1]) > centre_x(&w.glyphs[2]));
     assert_well_formed(&w);
-    // Joined forms differ from the isolated letters.
+    // Joined forms differ from the isolated letters: the run is wider than
+    // its letters set apart would be less their joins.
     let isolated = shape_word("ج", None, &FontRequest::Default).unwrap();
     assert_ne!(isolated.glyphs[0].outline.segment_count(), 0);
-    let jeem = |o: &crate::geom::Outline| o.bbox().size();
-    assert_ne!(jeem(&isolated.glyphs[0].outline), jeem(&w.glyphs[0].outline));
+    let run = shape_word("جمل", None, &FontRequest::Default).unwrap();
+    assert!(run.glyphs[0].outline.bbox().size().x > 1.5 * isolated.glyphs[0].outline.bbox().size().x);
 }
 
 #[test]
-fn arabic_marks_stay_with_their_letter() {
-    // Beh carries a dot; with a fatha mark the cluster is still one glyph.
+fn a_joined_run_is_one_connected_outline_with_its_dots() {
+    // Each run: one body (the letters joined) and its dots as small
+    // separate contours of the same glyph.
+    for (word, runs, dots) in [
+        ("جمل", vec!["جمل"], vec![1]),
+        ("أرنب", vec!["أ", "ر", "نب"], vec![0, 0, 2]),
+        ("سمكة", vec!["سمكة"], vec![2]),
+        ("قرش", vec!["قر", "ش"], vec![2, 3]),
+        ("حصان", vec!["حصا", "ن"], vec![0, 1]),
+        ("فيل", vec!["فيل"], vec![3]),
+    ] {
+        let w = shape_word(word, None, &FontRequest::Default).unwrap();
+        assert_eq!(texts(&w), runs, "{word}");
+        assert_well_formed(&w);
+        for g in &w.glyphs {
+            // A run keeps its letters (for the global level's per-letter lattices).
+            let n = g.text.chars().filter(|c| !('\u{064B}'..='\u{065F}').contains(c)).count();
+            assert_eq!(g.letters.len(), if n > 1 { n } else { 0 }, "{word}: {}", g.text);
+        }
+        for (g, d) in w.glyphs.iter().zip(&dots) {
+            let mut positive: Vec<f32> = g.outline.contours.iter().map(|c| c.area()).filter(|a| *a > 0.0).collect();
+            positive.sort_by(|a, b| b.total_cmp(a));
+            // أ's hamza is a mark above, counted with the dots.
+            let marks = usize::from(g.text.contains('أ'));
+            assert_eq!(positive.len(), 1 + d + marks, "{word}: run {} has positive contours {positive:?}", g.text);
+            // The body (the letters joined) dominates; the rest are dots and marks.
+            assert!(positive[1..].iter().all(|a| *a < 0.5 * positive[0]), "{word}: run {} {positive:?}", g.text);
+        }
+    }
+}
+
+#[test]
+fn a_non_joining_letter_starts_a_new_run() {
+    // ا, د, ر, و join the letter before them, never the one after; marks
+    // ride with their letter and do not break a join.
+    let w = shape_word("دار", None, &FontRequest::Default).unwrap();
+    assert_eq!(texts(&w), ["د", "ا", "ر"]);
+    let w = shape_word("بوب", None, &FontRequest::Default).unwrap();
+    assert_eq!(texts(&w), ["بو", "ب"]);
     let w = shape_word("بَيت", None, &FontRequest::Default).unwrap();
-    assert_eq!(texts(&w), ["بَ", "ي", "ت"]);
+    assert_eq!(texts(&w), ["بَيت"]);
     assert_well_formed(&w);
+    // Scripts that do not join keep one glyph per cluster.
+    let w = shape_word("CAT", None, &FontRequest::Default).unwrap();
+    assert_eq!(texts(&w), ["C", "A", "T"]);
 }
 
 #[test]
@@ -146,7 +191,10 @@ fn union_of_a_real_glyph_keeps_its_filled_area() {
     assert_ne!(merged, raw, "the overlapping copies are merged");
     let (a, b) = (raster_area(&raw), raster_area(&merged));
     assert!((a - b).abs() < 0.02 * a, "filled area {a} before, {b} after");
-    assert_well_formed(&ShapedWord { glyphs: vec![Glyph { text: "م".into(), outline: merged }], ..w });
+    assert_well_formed(&ShapedWord {
+        glyphs: vec![Glyph { text: "م".into(), outline: merged, letters: Vec::new() }],
+        ..w
+    });
 }
 
 #[test]
@@ -367,7 +415,7 @@ fn union_survey() {
                 }
                 let (a, b) = (raster_area(&raw), raster_area(&out));
                 worst = worst.max((a - b).abs() / a);
-                let g = Glyph { text: format!("#{id}"), outline: out };
+                let g = Glyph { text: format!("#{id}"), outline: out, letters: Vec::new() };
                 let w = ShapedWord {
                     word: String::new(),
                     script: Script::Other,
