@@ -187,24 +187,29 @@ pub fn placements(
     let centre = mask.frame.centre;
     let start = 0.5 * (lo + hi) - 0.5 * length_em * scale;
     let mut pos = start;
-    let cells: Vec<(f32, f32)> = boxes
+    // Each glyph's cell along the row and its half-length.
+    let cells: Vec<(f32, f32, f32)> = boxes
         .iter()
         .map(|b| {
             if typeset {
                 let (a, z) = project(b, dir);
-                (start + (a - word_along.0) * scale, start + (z - word_along.0) * scale)
+                let cell = (start + (a - word_along.0) * scale, start + (z - word_along.0) * scale);
+                (cell.0, cell.1, 0.5 * (cell.1 - cell.0))
             } else {
-                let cell = (pos, pos + along(b) * scale);
-                pos = cell.1 + ls.gap_em * scale;
+                let half = 0.5 * along(b) * scale;
+                let cell = (pos, pos + 2.0 * half, half);
+                pos += 2.0 * half + ls.gap_em * scale;
                 cell
             }
         })
         .collect();
     // The object's extent across the row over each cell: (thickness, middle).
-    let section = |cells: &[(f32, f32)]| -> (f32, f32) {
+    let section = |cells: &[(f32, f32, f32)]| -> (f32, f32) {
         let runs: Vec<(f32, f32)> = cells
             .iter()
-            .flat_map(|&(cell_lo, cell_hi)| (0..5).map(move |k| cell_lo + (cell_hi - cell_lo) * (0.1 + 0.2 * k as f32)))
+            .flat_map(|&(cell_lo, cell_hi, _)| {
+                (0..5).map(move |k| cell_lo + (cell_hi - cell_lo) * (0.1 + 0.2 * k as f32))
+            })
             .map(|s| longest_run(mask, centre + dir * s, normal))
             .collect();
         let mut widths: Vec<f32> = runs.iter().map(|r| r.1 - r.0).collect();
@@ -223,8 +228,7 @@ pub fn placements(
     let word_mid = 0.5 * (word_across.0 + word_across.1);
     let mut out = Vec::with_capacity(n);
     for (i, b) in boxes.iter().enumerate() {
-        let (cell_lo, cell_hi) = cells[i];
-        let half = 0.5 * (cell_hi - cell_lo);
+        let (cell_lo, cell_hi, half) = cells[i];
         let height = across(b) * scale;
         let c = b.center();
         let (stretch, middle) = if typeset {
