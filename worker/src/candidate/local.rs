@@ -38,13 +38,36 @@ pub struct UsedWeights {
     pub arap: f32,
 }
 
+/// Whether the OCR term really ran.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OcrStatus {
+    On,
+    /// Switched off (an ablation).
+    #[default]
+    Off,
+    /// No models installed (see `ocr_note`).
+    Unavailable,
+    /// ONNX Runtime returned an error (see `ocr_note`).
+    Failed,
+}
+
+impl std::fmt::Display for OcrStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            OcrStatus::On => "on",
+            OcrStatus::Off => "off",
+            OcrStatus::Unavailable => "unavailable",
+            OcrStatus::Failed => "failed",
+        })
+    }
+}
+
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LocalReport {
     /// "fill" or "sds".
     pub guidance: String,
-    /// "on", "off" (switched off), "unavailable" (no models installed) or
-    /// "failed" (ONNX Runtime returned an error; see `ocr_note`).
-    pub ocr: String,
+    pub ocr: OcrStatus,
     /// Why the OCR term is unavailable (empty when it ran).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub ocr_note: String,

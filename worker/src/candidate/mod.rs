@@ -5,7 +5,7 @@
 
 mod local;
 
-pub use local::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+pub use local::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, OcrStatus, UsedWeights};
 
 use crate::geom::Outline;
 use serde::{Deserialize, Serialize};

@@ -10,7 +10,7 @@ use super::points::ControlPoints;
 use super::untangle::{drop_collapsed, untangle};
 use super::{LocalSettings, RefineError, ocr_weight, resample};
 use crate::candidate::{Candidate, PlacedGlyph};
-use crate::candidate::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, UsedWeights};
+use crate::candidate::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, OcrStatus, UsedWeights};
 use crate::geom::intersections::{self, Intersections};
 use crate::geom::{Mesh, Outline, Vec2};
 use crate::loss::FaceRest;
@@ -25,7 +25,7 @@ use std::time::Instant;
 pub struct Problem {
     s: LocalSettings,
     weights: UsedWeights,
-    ocr_status: &'static str,
+    ocr_status: OcrStatus,
     ocr_note: String,
     /// Local pixels per canvas pixel.
     k: f32,
@@ -105,12 +105,12 @@ impl Problem {
         let collision =
             s.collision.then(|| Collision::new(&points.rings, &samples, s.tau_px, s.exclude, s.weights.inter));
         let ocr_status = match (s.ocr, &ocr) {
-            (false, _) => "off",
-            (true, Some(_)) => "on",
-            (true, None) => "unavailable",
+            (false, _) => OcrStatus::Off,
+            (true, Some(_)) => OcrStatus::On,
+            (true, None) => OcrStatus::Unavailable,
         };
         let weights = UsedWeights {
-            ocr: if ocr_status == "on" { s.weights.ocr.unwrap_or(ocr_weight(word.script)) } else { 0.0 },
+            ocr: if ocr_status == OcrStatus::On { s.weights.ocr.unwrap_or(ocr_weight(word.script)) } else { 0.0 },
             collision: if s.collision { s.weights.collision } else { 0.0 },
             inter: s.weights.inter,
             arap: if s.arap { s.weights.arap } else { 0.0 },
@@ -306,9 +306,9 @@ impl Problem {
             .map(|(g, o)| PlacedGlyph { text: g.text.clone(), outline: o.map(|p| p * inv) })
             .collect();
         let after = intersections::count(&glyphs.iter().map(|g| g.outline.clone()).collect::<Vec<_>>());
-        let (mut ocr_status, mut ocr_note) = (self.ocr_status.to_string(), self.ocr_note.clone());
+        let (mut ocr_status, mut ocr_note) = (self.ocr_status, self.ocr_note.clone());
         if let Some(e) = self.ocr.as_ref().and_then(|o| o.error()) {
-            ocr_status = "failed".into();
+            ocr_status = OcrStatus::Failed;
             ocr_note = e;
         }
         let mut c = self.source.clone();

@@ -1,7 +1,7 @@
 //! End-to-end checks of the local level on small synthetic words (fast).
 
 use super::*;
-use crate::candidate::{Candidate, CandidateReport, PlacedGlyph};
+use crate::candidate::{Candidate, CandidateReport, OcrStatus, PlacedGlyph};
 use crate::geom::{Contour, Intersections, Outline, Vec2, intersections};
 use crate::text::{FontRequest, shape_word};
 
@@ -55,7 +55,7 @@ fn refinement_separates_crossing_glyphs() {
     assert!(rep.faces > 0 && rep.samples > 0);
     // Without models on the search path the report says so and weighs it 0.
     if load_ocr().0.is_none() {
-        assert_eq!(rep.ocr, "unavailable");
+        assert_eq!(rep.ocr, OcrStatus::Unavailable);
         assert!(rep.ocr_note.contains("deploy/models.sh"), "{}", rep.ocr_note);
         assert_eq!(rep.weights.ocr, 0.0);
     }
@@ -86,7 +86,7 @@ fn without_collision_the_crossing_stays() {
     let s = LocalSettings { collision: false, ocr: false, ..quick() };
     let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
     let rep = r.report.local.unwrap();
-    assert_eq!(rep.ocr, "off");
+    assert_eq!(rep.ocr, OcrStatus::Off);
     assert_eq!(rep.weights.collision, 0.0);
     assert!(rep.intersections_after.glyph_crossings > 0, "fill alone does not care: {rep:?}");
 }
@@ -133,7 +133,7 @@ fn ocr_term_runs_and_pulls_back_towards_the_reference() {
     }
     let r = p.finish();
     let rep = r.report.local.unwrap();
-    assert_eq!(rep.ocr, "on");
+    assert_eq!(rep.ocr, OcrStatus::On);
     assert_eq!(rep.weights.ocr, 0.4, "Latin weight");
     // At the start the glyphs are their own reference; moving them costs.
     assert!(rep.losses[0].ocr < 1e-8, "{}", rep.losses[0].ocr);

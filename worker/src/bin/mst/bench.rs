@@ -112,7 +112,7 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
     for (ocr, every) in [(false, 10), (true, 10), (true, 3), (true, 1)] {
         let s = LocalSettings { ocr, ocr_every: every, ..base.clone() };
         let (mut total, mut guide, mut coll, mut arap, mut ocr_ms) = (vec![], vec![], vec![], vec![], vec![]);
-        let mut status = String::new();
+        let mut status = mst::candidate::OcrStatus::Off;
         for _ in 0..reps {
             let t = Instant::now();
             let r = local::refine(word, &fine, &c, &s, 0, &mut |_| ControlFlow::Continue(()))?;
@@ -134,7 +134,7 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
             median(total)
         );
         let it = s.iterations as f64;
-        let unavailable = ocr && status == "unavailable";
+        let unavailable = ocr && status == mst::candidate::OcrStatus::Unavailable;
         println!(
             "  per iteration: guide {:.3} ms, collision {:.3} ms, ARAP {:.3} ms, OCR {:.3} ms",
             median(guide) / it,
