@@ -66,19 +66,31 @@ fn quick_eval_keeps_its_floors() {
     assert!(f("refined", "hull_iou") >= 0.70, "final hull IoU {}", f("refined", "hull_iou"));
     assert!(f("refined", "hull_iou") >= f("baseline", "hull_iou") + 0.25, "shaping moves toward the object");
     assert!(f("refined", "hull_iou") >= f("global", "hull_iou") - 0.03, "refinement keeps the shape");
-    assert!(f("refined", "ppocr_exact") >= 0.33, "PP-OCR reads the final words: {}", f("refined", "ppocr_exact"));
-    assert!(f("refined", "ppocr_char_accuracy") >= 0.6);
+    // Ranking by legibility: PP-OCR reads the final SHARK, 鲨鱼 and うさぎ (measured 3 of 3).
+    assert!(f("refined", "ppocr_exact") >= 0.66, "PP-OCR reads the final words: {}", f("refined", "ppocr_exact"));
+    assert!(f("refined", "ppocr_char_accuracy") >= 0.85);
     assert!(f("refined", "tesseract_char_accuracy") >= 0.2);
     assert!(f("refined", "feature_distance") <= 0.35);
     // The recognizers themselves: the undeformed words are read.
     assert!(f("baseline", "ppocr_char_accuracy") >= 0.8);
     assert!(f("baseline", "tesseract_char_accuracy") >= 0.6);
     assert!(f("baseline", "feature_distance") < 1e-3);
-    for e in r["entries"].as_array().unwrap() {
+    let entries = r["entries"].as_array().unwrap();
+    for e in entries {
         let word = e["entry"]["word"].as_str().unwrap();
-        assert!(num(e, &["refined", "hull_iou"]) >= 0.6, "{word}: {}", e["refined"]);
+        // جمل, typeset as one joined run on a horizontal row, measured 0.609.
+        assert!(num(e, &["refined", "hull_iou"]) >= 0.55, "{word}: {}", e["refined"]);
         assert!(num(e, &["times", "total_ms"]) > 0.0);
+        // Letters stay upright (measured at most 13°) and apart (at least 1.9 px at 256²).
+        assert!(num(e, &["arrangement", "final_max_tilt"]) <= 30.0, "{word}: {}", e["arrangement"]);
+        if let Some(gap) = e["arrangement"]["final_min_gap"].as_f64() {
+            assert!(gap >= 1.0, "{word}: neighbours {gap} px apart");
+        }
     }
+    // The candidates are not one picture: the glyphs' centres move between them
+    // (measured 0.068 of the canvas on average; 0 would be 8 copies).
+    let spread = entries.iter().map(|e| num(e, &["arrangement", "spread"])).sum::<f64>() / entries.len() as f64;
+    assert!(spread >= 0.04, "candidate spread {spread}");
 }
 
 /// Runs a command that must fail before anything is written.

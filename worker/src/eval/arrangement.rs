@@ -10,11 +10,12 @@ use crate::render::Raster;
 const GAP_SPACING: f32 = 0.5;
 
 /// The smallest gap between neighbouring glyphs (in reading order), in
-/// pixels of a 256² canvas: 0 where their ink overlaps or touches.
-pub fn min_gap(c: &Candidate) -> f32 {
+/// pixels of a 256² canvas: 0 where their ink overlaps or touches; None for
+/// a single glyph (a joined Arabic word).
+pub fn min_gap(c: &Candidate) -> Option<f32> {
     let outlines: Vec<Outline> = c.outlines().cloned().collect();
     if outlines.len() < 2 {
-        return f32::INFINITY;
+        return None;
     }
     let mut raster = Raster::new(c.canvas, outlines.len());
     raster.draw(&outlines);
@@ -29,7 +30,7 @@ pub fn min_gap(c: &Candidate) -> f32 {
             let d2 = a.iter().flat_map(|p| b.iter().map(move |q| p.distance_squared(*q))).fold(f32::INFINITY, f32::min);
             d2.sqrt() * to_256
         })
-        .fold(f32::INFINITY, f32::min)
+        .reduce(f32::min)
 }
 
 fn samples(o: &Outline) -> Vec<Vec2> {
@@ -97,8 +98,9 @@ mod tests {
 
     #[test]
     fn gaps_between_neighbours_in_pixels() {
-        assert!((min_gap(&word(&[(10.0, 10.0), (55.0, 10.0), (100.0, 10.0)])) - 5.0).abs() < 0.3);
-        assert_eq!(min_gap(&word(&[(10.0, 10.0), (40.0, 10.0)])), 0.0, "overlapping ink has no gap");
+        assert!((min_gap(&word(&[(10.0, 10.0), (55.0, 10.0), (100.0, 10.0)])).unwrap() - 5.0).abs() < 0.3);
+        assert_eq!(min_gap(&word(&[(10.0, 10.0), (40.0, 10.0)])), Some(0.0), "overlapping ink has no gap");
+        assert_eq!(min_gap(&word(&[(10.0, 10.0)])), None);
     }
 
     #[test]

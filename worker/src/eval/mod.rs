@@ -86,8 +86,9 @@ pub struct Scores {
 pub struct Arrangement {
     /// Spread of the glyphs' centres over the K global candidates (share of the canvas).
     pub spread: f32,
-    /// The final result's smallest gap between neighbours, pixels at 256².
-    pub final_min_gap: f32,
+    /// The final result's smallest gap between neighbours, pixels at 256²
+    /// (None for a single glyph).
+    pub final_min_gap: Option<f32>,
     /// The final result's largest turn of a glyph from upright, degrees.
     pub final_max_tilt: f32,
     /// Mean hull IoU change the local level made, over the refined candidates

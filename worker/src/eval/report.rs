@@ -177,25 +177,27 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         let a = &r.arrangement;
         let _ = writeln!(
             md,
-            "| {} | {} | {:.3} | {:+.3} | {:.1} | {:.0} | {} |",
+            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {} |",
             r.entry.language.name(),
             r.entry.word,
             a.spread,
             a.local_gain,
-            a.final_min_gap.min(99.0),
+            a.final_min_gap.map_or("—".into(), |g| format!("{g:.1}")),
             a.final_max_tilt,
             opt(a.final_legibility)
         );
     }
     let n = results.len().max(1) as f32;
+    let gaps: Vec<f32> = results.iter().filter_map(|r| r.arrangement.final_min_gap).collect();
     let _ = writeln!(
         md,
-        "\nMeans: spread {:.3}, local gain {:+.3}, gap {:.1} px ({} of {} finals under 2 px), tilt {:.0}° ({} over 30°).",
+        "\nMeans: spread {:.3}, local gain {:+.3}, gap {:.1} px ({} of {} finals with neighbours under 2 px), tilt \
+         {:.0}° ({} over 30°).",
         results.iter().map(|r| r.arrangement.spread).sum::<f32>() / n,
         results.iter().map(|r| r.arrangement.local_gain).sum::<f32>() / n,
-        results.iter().map(|r| r.arrangement.final_min_gap.min(99.0)).sum::<f32>() / n,
-        results.iter().filter(|r| r.arrangement.final_min_gap < 2.0).count(),
-        results.len(),
+        gaps.iter().sum::<f32>() / gaps.len().max(1) as f32,
+        gaps.iter().filter(|&&g| g < 2.0).count(),
+        gaps.len(),
         results.iter().map(|r| r.arrangement.final_max_tilt).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_max_tilt > 30.0).count(),
     );
