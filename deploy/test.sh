@@ -8,6 +8,8 @@ deploy/models.sh
 # The end-to-end tests start the real binaries: build them first.
 cargo build --workspace --bins --locked
 cargo test --workspace --locked "$@"
+# Lints: the workspace's [workspace.lints] and clippy, warnings as errors.
+cargo clippy --workspace --all-targets --locked -- -D warnings
 # The studio's modules under plain Node (no npm install): event stream, mask, API client.
 node --test server/studio/tests/*.test.mjs
 # The studio in a real browser against the real server.

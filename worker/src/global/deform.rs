@@ -6,7 +6,7 @@
 use crate::geom::{LATTICE_POINTS, Lattice, Rect, Vec2, lattice_apply};
 
 /// Floats per unit: t (2), s (1), C (24).
-pub const UNIT_PARAMS: usize = 3 + 2 * LATTICE_POINTS;
+pub(crate) const UNIT_PARAMS: usize = 3 + 2 * LATTICE_POINTS;
 
 /// A rest point bound to its unit's lattice, or blended between two units'
 /// lattices (a joined run of letters with one unit per letter: near a join

@@ -58,7 +58,7 @@ impl Row {
 /// The most a right-to-left row may tilt from the horizontal: Arabic is read
 /// along a horizontal line, never down a column, and its glyphs turn with
 /// the row.
-pub const RTL_MAX_TILT_DEG: f32 = 20.0;
+pub(crate) const RTL_MAX_TILT_DEG: f32 = 20.0;
 
 /// The rows a word may follow: the mask's principal axis, the horizontal
 /// and the vertical (a camel's neck tilts its axis, yet its body reads left

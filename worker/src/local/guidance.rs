@@ -105,7 +105,12 @@ impl Guidance for Sds {
 }
 
 /// Builds the requested guidance at `size`, the mask already at that size.
-pub fn build(kind: GuidanceKind, mask: &[u8], size: u32, glyphs: usize) -> Result<Box<dyn Guidance>, RefineError> {
+pub(crate) fn build(
+    kind: GuidanceKind,
+    mask: &[u8],
+    size: u32,
+    glyphs: usize,
+) -> Result<Box<dyn Guidance>, RefineError> {
     match kind {
         GuidanceKind::Fill => Ok(Box::new(FillGuidance::new(mask.to_vec(), size, glyphs))),
         GuidanceKind::Sds => Ok(Box::new(Sds::load(&crate::models::models_dir())?)),

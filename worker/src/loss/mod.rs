@@ -82,7 +82,7 @@ pub(crate) mod fd {
 
     /// Relative error `|a − b| / max(|a|, |b|, floor)` of every component,
     /// asserting each is below `tol`.
-    pub fn assert_close(analytic: &[f64], numeric: &[f64], tol: f64, floor: f64) {
+    pub(crate) fn assert_close(analytic: &[f64], numeric: &[f64], tol: f64, floor: f64) {
         assert_eq!(analytic.len(), numeric.len());
         for (i, (a, n)) in analytic.iter().zip(numeric).enumerate() {
             let err = (a - n).abs() / a.abs().max(n.abs()).max(floor);
@@ -91,7 +91,7 @@ pub(crate) mod fd {
     }
 
     /// Central differences of `f` at `x` with step `h`.
-    pub fn gradient(x: &[f64], h: f64, mut f: impl FnMut(&[f64]) -> f64) -> Vec<f64> {
+    pub(crate) fn gradient(x: &[f64], h: f64, mut f: impl FnMut(&[f64]) -> f64) -> Vec<f64> {
         let mut xs = x.to_vec();
         (0..x.len())
             .map(|i| {

@@ -19,7 +19,7 @@ pub struct PairOverlap {
 }
 
 /// IoU of two coverage layers with `a` (intersection) and `b` (union).
-pub fn pair_iou(a: f64, area_i: f64, area_j: f64) -> (f64, f64) {
+pub(crate) fn pair_iou(a: f64, area_i: f64, area_j: f64) -> (f64, f64) {
     let b = (area_i + area_j - a).max(1e-9);
     (a / b, b)
 }

@@ -10,20 +10,20 @@ pub(crate) struct Bitmap {
 }
 
 impl Bitmap {
-    pub fn new(w: u32, h: u32) -> Bitmap {
+    pub(crate) fn new(w: u32, h: u32) -> Bitmap {
         Bitmap { w, h, data: vec![0; (w * h) as usize] }
     }
 
-    pub fn get(&self, x: u32, y: u32) -> bool {
+    pub(crate) fn get(&self, x: u32, y: u32) -> bool {
         self.data[(y * self.w + x) as usize] != 0
     }
 
-    pub fn count(&self) -> u32 {
+    pub(crate) fn count(&self) -> u32 {
         self.data.iter().map(|&v| v as u32).sum()
     }
 
     /// The object's bounding box `(x0, y0, x1, y1)`, exclusive max; `None` when empty.
-    pub fn bbox(&self) -> Option<(u32, u32, u32, u32)> {
+    pub(crate) fn bbox(&self) -> Option<(u32, u32, u32, u32)> {
         let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
         for y in 0..self.h {
             for x in 0..self.w {

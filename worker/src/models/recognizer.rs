@@ -120,7 +120,7 @@ impl TextRecognizer {
 /// `log p(labels | scores)` by the CTC forward recursion (Graves 2006) over
 /// the labels interleaved with blanks (class 0); `scores` are per-step
 /// probabilities [steps × classes]. −∞ when the line is too short for them.
-pub fn ctc_log_likelihood(scores: &[f32], classes: usize, labels: &[usize]) -> f64 {
+pub(crate) fn ctc_log_likelihood(scores: &[f32], classes: usize, labels: &[usize]) -> f64 {
     let ext: Vec<usize> = std::iter::once(0).chain(labels.iter().flat_map(|&l| [l, 0])).collect();
     let n = ext.len();
     let lp = |step: &[f32], k: usize| (step[k].max(1e-30) as f64).ln();

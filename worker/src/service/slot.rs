@@ -171,6 +171,7 @@ async fn fail(api: &Api, lease: &Lease, message: String, retryable: bool) {
 }
 
 /// Sets the calling thread's nice value (Linux applies it per thread).
+#[allow(unsafe_code)]
 fn set_thread_nice(n: i32) {
     #[cfg(target_os = "linux")]
     // SAFETY: plain syscalls on the calling thread, no memory passed.

@@ -9,7 +9,7 @@ use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
-pub struct AblateArgs {
+pub(crate) struct AblateArgs {
     /// A suite file (as for `mst eval`); default: SHARK, 鲨鱼, うさぎ, 고양이, جمل.
     #[arg(long)]
     pub suite: Option<PathBuf>,
@@ -24,7 +24,7 @@ pub struct AblateArgs {
     pub out: PathBuf,
 }
 
-pub fn ablate(a: AblateArgs) -> Result<()> {
+pub(crate) fn ablate(a: AblateArgs) -> Result<()> {
     let entries = match &a.suite {
         Some(p) => eval::load_suite(p)?,
         None => eval::engine_words(),

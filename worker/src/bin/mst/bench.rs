@@ -12,7 +12,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
-pub struct BenchArgs {
+pub(crate) struct BenchArgs {
     #[arg(long, default_value = "SHARK")]
     pub word: String,
     #[arg(long, default_value = "shark")]
@@ -32,7 +32,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-pub fn bench(a: BenchArgs) -> Result<()> {
+pub(crate) fn bench(a: BenchArgs) -> Result<()> {
     let word = shape_word(&a.word, None, &FontRequest::Default)?;
     let settings = GlobalSettings { iterations: a.iterations, ..GlobalSettings::default() };
     let mask = Mask::builtin(&a.shape, settings.resolution)?;

@@ -7,7 +7,7 @@ use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
-pub struct EvalArgs {
+pub(crate) struct EvalArgs {
     /// A suite file (TOML or JSON: entries of word, language, concept, shape or mask, font);
     /// default: the built-in 6 concepts × 5 languages.
     #[arg(long)]
@@ -46,7 +46,7 @@ fn parse_language(s: &str) -> Result<Language, String> {
         .map_err(|_| format!("unknown language '{s}' (english, chinese, japanese, korean, arabic)"))
 }
 
-pub fn eval(a: EvalArgs) -> Result<()> {
+pub(crate) fn eval(a: EvalArgs) -> Result<()> {
     let mut entries = match &a.suite {
         Some(p) => eval::load_suite(p)?,
         None => eval::default_suite(),

@@ -14,7 +14,7 @@ use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(Args, Debug, Clone)]
-pub struct RunArgs {
+pub(crate) struct RunArgs {
     /// The word to shape (1–12 characters).
     #[arg(long)]
     pub word: String,
@@ -73,7 +73,7 @@ pub struct RunArgs {
 }
 
 /// The flags as a job's input.
-pub fn job_input(a: &RunArgs) -> Result<JobInput> {
+pub(crate) fn job_input(a: &RunArgs) -> Result<JobInput> {
     let font = a.font.as_deref().map_or(FontRequest::Default, |f| FontRequest::from_arg(f, a.face));
     let mask = match (&a.shape, &a.mask) {
         (_, Some(p)) => MaskSource::Path(p.clone()),
@@ -84,11 +84,11 @@ pub fn job_input(a: &RunArgs) -> Result<JobInput> {
 }
 
 /// Shapes the word and loads the mask, or says exactly what is wrong.
-pub fn prepare(a: &RunArgs) -> Result<ValidInput> {
+pub(crate) fn prepare(a: &RunArgs) -> Result<ValidInput> {
     Ok(job_input(a)?.validate(a.resolution)?)
 }
 
-pub fn run(a: RunArgs) -> Result<()> {
+pub(crate) fn run(a: RunArgs) -> Result<()> {
     let top = a.top.unwrap_or(a.candidates.min(4));
     if top == 0 || top > a.candidates {
         bail!("--top must be between 1 and --candidates ({})", a.candidates);
@@ -245,7 +245,7 @@ pub fn run(a: RunArgs) -> Result<()> {
 }
 
 /// The local settings from the command line.
-pub fn local_settings(a: &RunArgs) -> Result<LocalSettings> {
+pub(crate) fn local_settings(a: &RunArgs) -> Result<LocalSettings> {
     let mut s: LocalSettings = match &a.local_settings {
         Some(j) => serde_json::from_str(j).context("--local-settings is not valid local-settings JSON")?,
         None => LocalSettings::default(),
