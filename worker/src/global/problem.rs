@@ -388,7 +388,7 @@ fn shares(pieces: &[(usize, Vec<Vec<Vec2>>)], p: Vec2, width: f32) -> Vec<(usize
     let d: Vec<f32> = pieces
         .iter()
         .map(|(_, rings)| {
-            if inside(rings, p) {
+            if crate::geom::winding(rings, p) != 0 {
                 return 0.0;
             }
             rings.iter().flatten().map(|q| q.distance_squared(p)).fold(f32::INFINITY, f32::min).sqrt()
@@ -406,25 +406,6 @@ fn shares(pieces: &[(usize, Vec<Vec<Vec2>>)], p: Vec2, width: f32) -> Vec<(usize
     let total: f32 = out.iter().map(|x| x.1).sum::<f32>().max(1e-6);
     out.iter_mut().for_each(|x| x.1 /= total);
     out
-}
-
-/// Non-zero winding of the rings around `p`.
-fn inside(rings: &[Vec<Vec2>], p: Vec2) -> bool {
-    let mut w = 0;
-    for ring in rings {
-        for i in 0..ring.len() {
-            let (a, b) = (ring[i], ring[(i + 1) % ring.len()]);
-            let side = (b - a).perp_dot(p - a);
-            if a.y <= p.y {
-                if b.y > p.y && side > 0.0 {
-                    w += 1;
-                }
-            } else if b.y <= p.y && side < 0.0 {
-                w -= 1;
-            }
-        }
-    }
-    w != 0
 }
 
 /// Units of adjacent glyphs: one per glyph for short words; for longer
