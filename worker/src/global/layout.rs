@@ -20,9 +20,6 @@ pub struct LayoutSettings {
     pub jitter_along: f32,
     pub jitter_across: f32,
     pub jitter_scale: f32,
-    /// Rows whose plain layout fits within this much hull IoU of the best
-    /// row's are taken in turn by the candidates' seeds.
-    pub row_tolerance: f32,
 }
 
 impl Default for LayoutSettings {
@@ -34,7 +31,6 @@ impl Default for LayoutSettings {
             jitter_along: 0.5,
             jitter_across: 0.3,
             jitter_scale: 0.15,
-            row_tolerance: 0.0,
         }
     }
 }
@@ -111,34 +107,7 @@ fn extents(mask: &Mask, d: Vec2) -> (f32, (f32, f32), (f32, f32)) {
     (a.1 - a.0, a, b)
 }
 
-/// Places `glyphs` (em units) into the canvas. The row spans the object's
-/// length; each glyph is then stretched across the row towards the object's
-/// local thickness in its own cell (anisotropy bounded by [`LayoutSettings::max_stretch`]),
-/// so the start already follows the silhouette without any collision.
-/// `jitter` (per glyph, in [-1, 1]²) and `scale_jitter` vary it per candidate.
-///
-/// With `typeset` (cursive right-to-left scripts) the glyphs keep the places
-/// the shaper gave them, along the row and across it (a common baseline, the
-/// spacing as typeset), and the word is stretched across the row as a whole
-/// towards the object's thickness: a joined run's neighbours sit where the
-/// script puts them, not box to box nor each centred on its own cell.
-pub fn initial_layout(
-    glyphs: &[&Outline],
-    mask: &Mask,
-    row: &Row,
-    ls: &LayoutSettings,
-    jitter: &[[f32; 2]],
-    scale_jitter: f32,
-    typeset: bool,
-) -> Vec<Outline> {
-    placements(glyphs, mask, row, ls, jitter, scale_jitter, typeset)
-        .iter()
-        .zip(glyphs)
-        .map(|(m, g)| m.outline(g))
-        .collect()
-}
-
-/// Where [`initial_layout`] puts one glyph: its em box centre `from` goes to
+/// Where [`placements`] puts one glyph: its em box centre `from` goes to
 /// `to`, scaled by `scale` along the row and `scale · stretch` across it.
 #[derive(Clone, Copy, Debug)]
 pub struct Placement {
@@ -161,7 +130,17 @@ impl Placement {
     }
 }
 
-/// The maps of [`initial_layout`], one per glyph.
+/// Where `glyphs` (em units) go in the canvas, one [`Placement`] each. The row spans the object's
+/// length; each glyph is then stretched across the row towards the object's
+/// local thickness in its own cell (anisotropy bounded by [`LayoutSettings::max_stretch`]),
+/// so the start already follows the silhouette without any collision.
+/// `jitter` (per glyph, in [-1, 1]²) and `scale_jitter` vary it per candidate.
+///
+/// With `typeset` (cursive right-to-left scripts) the glyphs keep the places
+/// the shaper gave them, along the row and across it (a common baseline, the
+/// spacing as typeset), and the word is stretched across the row as a whole
+/// towards the object's thickness: a joined run's neighbours sit where the
+/// script puts them, not box to box nor each centred on its own cell.
 pub fn placements(
     glyphs: &[&Outline],
     mask: &Mask,

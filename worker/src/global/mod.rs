@@ -9,7 +9,7 @@ mod layout;
 mod problem;
 
 pub use deform::{Bound, Deformation, LearningRates};
-pub use layout::{LayoutSettings, Placement, Row, candidate_rows, initial_layout, placements};
+pub use layout::{LayoutSettings, Placement, Row, candidate_rows, placements};
 pub use problem::Problem;
 
 use crate::candidate::{Candidate, Progress};

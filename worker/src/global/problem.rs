@@ -70,12 +70,10 @@ impl<'a> Problem<'a> {
             (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
         let scale_jitter = amp * rng.random_range(-1.0..1.0);
         let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
-        // Seed 0 takes the row whose plain layout's hull fits the object best
-        // (a column only by a clear margin where the script is not written in
-        // columns); other seeds take turns among the rows that fit nearly as
-        // well, so the K candidates span more than one arrangement.
+        // The row whose plain layout's hull fits the object best; a column
+        // only by a clear margin where the script is not written in columns.
         let column_handicap = if word.script.reads_in_columns() { 0.0 } else { COLUMN_MARGIN };
-        let mut rows: Vec<_> = candidate_rows(mask, word.rtl)
+        let (_, dir, placed, maps) = candidate_rows(mask, word.rtl)
             .iter()
             .map(|row| {
                 let maps = placements(&em, mask, row, &settings.layout, &jitter, scale_jitter, word.rtl);
@@ -83,11 +81,8 @@ impl<'a> Problem<'a> {
                 let handicap = if row.is_column() { column_handicap } else { 0.0 };
                 (metric::hull_iou_of(placed.iter(), mask) - handicap, row.dir, placed, maps)
             })
-            .collect();
-        rows.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let best = rows[0].0;
-        rows.retain(|r| r.0 >= best - settings.layout.row_tolerance);
-        let (_, dir, placed, maps) = rows.swap_remove((seed % rows.len() as u64) as usize);
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("at least one row");
         // Pieces: the letters of a joined run (each gets its own unit, blended
         // at the joins), or the glyph itself.
         let pieces: Vec<(usize, Outline)> = word
