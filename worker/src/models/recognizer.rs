@@ -11,6 +11,7 @@ use image::GrayImage;
 use image::imageops::FilterType;
 use ort::session::Session;
 use ort::value::Tensor;
+use std::collections::HashMap;
 use std::path::Path;
 
 const HEIGHT: u32 = 48;
@@ -30,6 +31,8 @@ pub struct TextRecognizer {
     session: Session,
     /// Class i ↦ its text (index 0, the blank, is empty).
     classes: Vec<String>,
+    /// A class's text ↦ its first index (for [`TextRecognizer::labels`]).
+    index: HashMap<String, usize>,
 }
 
 impl TextRecognizer {
@@ -48,7 +51,11 @@ impl TextRecognizer {
         let mut classes = vec![String::new()];
         classes.extend(dict.lines().map(str::to_owned));
         classes.push(" ".into());
-        Ok(TextRecognizer { session, classes })
+        let mut index = HashMap::with_capacity(classes.len());
+        for (i, c) in classes.iter().enumerate().skip(1) {
+            index.entry(c.clone()).or_insert(i);
+        }
+        Ok(TextRecognizer { session, classes, index })
     }
 
     /// Reads one text line: dark text on a light background, any size.
@@ -62,13 +69,7 @@ impl TextRecognizer {
     /// The class indices of `text`'s characters, or None when the dictionary
     /// lacks one (the recognizer cannot read that script).
     pub fn labels(&self, text: &str) -> Option<Vec<usize>> {
-        text.chars()
-            .map(|c| {
-                let mut b = [0u8; 4];
-                let s: &str = c.encode_utf8(&mut b);
-                self.classes.iter().position(|k| k == s)
-            })
-            .collect()
+        text.chars().map(|c| self.index.get(c.encode_utf8(&mut [0u8; 4]) as &str).copied()).collect()
     }
 
     /// How likely the recognizer finds `labels` on `line`: `p(labels | line)`
