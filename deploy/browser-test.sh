@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The studio's browser test (issue 6): Debian's chromium, driven by playwright-core
-# from npm, against the real mst-server with two embedded workers on a fresh store.
+# from npm, against the real mst-server with two embedded workers on a fresh store,
+# signing in with the one-time link the server prints at start.
 #   bash deploy/browser-test.sh        (screenshots land in tests/browser/screenshots/)
 # Never downloads a browser build: it uses /usr/bin/chromium, installing it with apt if
 # it is missing.
@@ -50,10 +51,13 @@ for _ in $(seq 1 300); do
   sleep 0.1
 done
 [ -n "$url" ] || { echo "mst-server printed no address" >&2; exit 1; }
+# The one-time studio sign-in link, as a person would copy it from the terminal.
+signin=$(grep -o 'http://[0-9.:]*/#signin=[0-9a-f]*' "$data/stdout.log" | head -n1 || true)
+[ -n "$signin" ] || { echo "mst-server printed no sign-in link" >&2; cat "$data/stdout.log" >&2; exit 1; }
 echo "mst-server at $url (data $data)"
 
 status=0
-MST_URL="$url" MST_DATA="$data" MST_PROFILE="$profile" node --test --test-reporter=spec tests/browser/studio.test.mjs || status=$?
+MST_URL="$url" MST_SIGNIN_URL="$signin" MST_DATA="$data" MST_PROFILE="$profile" node --test --test-reporter=spec tests/browser/studio.test.mjs || status=$?
 if [ "$status" != 0 ]; then
   echo "---- mst-server stderr (last 40 lines) ----" >&2
   tail -n 40 "$data/stderr.log" >&2

@@ -37,4 +37,10 @@ pub struct Config {
     /// Mask and canvas side, in pixels.
     #[arg(long, default_value_t = 256)]
     pub canvas: u32,
+    /// The longest a lease request waits for work (a worker's `wait_ms` is cut to it).
+    #[arg(long, default_value_t = 20_000)]
+    pub max_lease_wait_ms: u64,
+    /// How long the studio sign-in link printed at start stays good (it works once).
+    #[arg(long, default_value_t = 600_000)]
+    pub signin_ttl_ms: u64,
 }

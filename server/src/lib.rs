@@ -11,6 +11,8 @@
 //!   time, rendering downloads, the shape and font catalogue);
 //! - [`scheduler`]: the background loop (lease expiry, job reconciliation);
 //! - [`metrics`]: Prometheus counters and histograms;
+//! - [`signin`]: the studio's one-time sign-in link, printed at start on loopback;
+//! - [`private_file`]: files only this OS user may read (`admin.key`, `sign-in.url`);
 //! - [`embedded`]: `--embedded-workers N`, the same worker loop as `mst-worker`,
 //!   talking HTTP to this server over loopback (so the lease rules are the same).
 
@@ -21,8 +23,10 @@ pub mod embedded;
 pub mod engine;
 pub mod lifecycle;
 pub mod metrics;
+pub mod private_file;
 pub mod ranking;
 pub mod scheduler;
+pub mod signin;
 pub mod store;
 
 use std::sync::Arc;

@@ -9,7 +9,7 @@ use tokio::sync::{Notify, watch};
 
 use mst_server::config::Config;
 use mst_server::store::{Store, users::Role};
-use mst_server::{App, api, auth, embedded, engine, metrics, scheduler};
+use mst_server::{App, api, auth, embedded, engine, metrics, private_file, scheduler, signin};
 
 fn main() -> anyhow::Result<()> {
     tracing_subscriber::fmt()
@@ -49,6 +49,13 @@ async fn serve(cfg: Config) -> anyhow::Result<()> {
         None
     };
     println!("mst-server listening on http://{addr}");
+    if let Some(url) = signin::issue(&store, &cfg, addr).await? {
+        println!(
+            "mst-server: open the studio signed in (this link works once, within {}; also in {}): {url}",
+            signin::lifetime(cfg.signin_ttl_ms),
+            signin::url_file(&cfg).display()
+        );
+    }
 
     let app2 = app.clone();
     let shutdown = async move {
@@ -90,23 +97,9 @@ async fn bootstrap_admin(store: &Store, cfg: &Config) -> anyhow::Result<()> {
     if store.user_count().await? > 0 {
         return Ok(());
     }
-    let Some((_, key)) = store.create_user("admin", Role::Admin).await? else { return Ok(()) };
+    let Some((_, key)) = store.create_user(signin::LOCAL_ADMIN, Role::Admin).await? else { return Ok(()) };
     let path = cfg.data.join("admin.key");
-    write_private(&path, &key)?;
+    private_file::write(&path, &key)?;
     println!("mst-server: first start; local admin key (also in {}): {key}", path.display());
     Ok(())
-}
-
-fn write_private(path: &std::path::Path, text: &str) -> std::io::Result<()> {
-    use std::io::Write;
-    let mut opts = std::fs::OpenOptions::new();
-    opts.write(true).create(true).truncate(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        opts.mode(0o600);
-    }
-    let mut f = opts.open(path)?;
-    f.write_all(text.as_bytes())?;
-    f.write_all(b"\n")
 }

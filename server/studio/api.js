@@ -20,6 +20,15 @@ export async function toError(res) {
   return new ApiError(res.status, code, message, res.headers.get('retry-after'));
 }
 
+/**
+ * The one-time token of a sign-in link (`http://127.0.0.1:8080/#signin=TOKEN`, printed by
+ * a loopback server at start), from `location.hash`; null when the hash holds none.
+ */
+export function signInToken(hash) {
+  const m = /^#signin=([0-9a-f]{64})$/.exec(hash || '');
+  return m ? m[1] : null;
+}
+
 export class Client {
   /** The API key sent as `Authorization: Bearer`; empty when signed out. */
   key;
@@ -63,6 +72,14 @@ export class Client {
       this.key = old;
       throw e;
     }
+  }
+
+  /**
+   * Trades a sign-in link's one-time token for a key of the local user (`{ key, name, role }`);
+   * ApiError (401) when the link was used already or has expired.
+   */
+  redeemSignIn(token) {
+    return this.request('/studio/sign-in', { method: 'POST', json: { token } });
   }
 
   /** The built-in shapes and the fonts, as listed. */

@@ -4,7 +4,7 @@
 // tab only) and in the one Client every part is given.
 
 import { $, showError, clearErrors } from './dom.js';
-import { Client } from './api.js';
+import { Client, signInToken } from './api.js';
 import { ShapeSource } from './shape.js';
 import { Composer } from './compose.js';
 import { JobView } from './job.js';
@@ -12,8 +12,6 @@ import { History } from './history.js';
 
 const KEY = 'mst.key';
 const WHO = 'mst.who';
-// Set by the Sign out button: the page then stops signing in as the local user.
-const SIGNED_OUT = 'mst.signedOut';
 
 const client = new Client(sessionStorage.getItem(KEY) || '');
 const seedSupported = client.seedSupported();
@@ -40,7 +38,7 @@ function signedIn(who) {
   jobList.load();
 }
 
-// Also when the key stops working (a 401 anywhere), which does not mark SIGNED_OUT.
+// Also when the key stops working (a 401 anywhere).
 function signOut() {
   jobView.stop();
   client.key = '';
@@ -55,10 +53,7 @@ function signOut() {
   $('key').focus();
 }
 
-$('sign-out').addEventListener('click', () => {
-  signOut();
-  sessionStorage.setItem(SIGNED_OUT, '1');
-});
+$('sign-out').addEventListener('click', signOut);
 
 $('signin-form').addEventListener('submit', async (ev) => {
   ev.preventDefault();
@@ -74,30 +69,37 @@ $('signin-form').addEventListener('submit', async (ev) => {
   }
 });
 
+// The sign-in link's token, taken out of the address bar first: it is spent by the post
+// below, and a reload or a bookmark must not carry it.
+function takeSignInToken() {
+  const token = signInToken(location.hash);
+  if (location.hash.startsWith('#signin=')) history.replaceState(null, '', location.pathname + location.search);
+  return token;
+}
+
 async function start() {
   client.catalog().then(({ shapes, fonts }) => {
     shape.setShapes(shapes);
     composer.setFonts(fonts);
   }, (e) => showError('shape', e.message));
   seedSupported.then((yes) => { $('seed-field').hidden = !yes; });
+  const token = takeSignInToken();
+  let linkError = null;
+  if (token) {
+    try {
+      const { key, name } = await client.redeemSignIn(token);
+      await client.useKey(key);
+      return signedIn(`Signed in as the local ${name}`);
+    } catch (e) { linkError = e; }
+  }
   if (client.key) {
     try {
       await client.useKey(client.key);
       return signedIn(sessionStorage.getItem(WHO) || 'Signed in');
     } catch { client.key = ''; }
   }
-  // The single-machine default: a loopback server hands its local key to this page.
-  if (sessionStorage.getItem(SIGNED_OUT) !== '1') {
-    try {
-      const r = await fetch('/studio/local-key', { headers: { Accept: 'application/json' } });
-      if (r.ok) {
-        const { key, name } = await r.json();
-        await client.useKey(key);
-        return signedIn(`Signed in as the local ${name}`);
-      }
-    } catch { /* not offered */ }
-  }
   $('signin').hidden = false;
+  if (linkError) showError('key', linkError.message);
   $('key').focus();
 }
 

@@ -1,9 +1,10 @@
 // The studio in a real browser (Debian's chromium via playwright-core) against a real
 // mst-server with embedded workers. Run by deploy/browser-test.sh, which starts the
-// server and passes MST_URL (its address) and MST_DATA (its data dir, for admin.key).
+// server and passes MST_URL (its address), MST_SIGNIN_URL (the one-time sign-in link it
+// printed at start) and MST_DATA (its data dir, for admin.key).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { mkdirSync, mkdtempSync, readFileSync, rmSync, statSync, copyFileSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, statSync, copyFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -12,9 +13,10 @@ import { chromium } from 'playwright-core';
 const here = dirname(fileURLToPath(import.meta.url));
 const URL_ = process.env.MST_URL;
 const DATA = process.env.MST_DATA;
+const SIGNIN_URL = process.env.MST_SIGNIN_URL;
 const SHOTS = join(here, 'screenshots');
 const DOCS_PNG = join(here, '..', '..', 'docs', 'studio.png');
-if (!URL_ || !DATA) throw new Error('run through deploy/browser-test.sh (MST_URL and MST_DATA unset)');
+if (!URL_ || !DATA || !SIGNIN_URL) throw new Error('run through deploy/browser-test.sh (MST_URL, MST_SIGNIN_URL or MST_DATA unset)');
 mkdirSync(SHOTS, { recursive: true });
 
 const adminKey = readFileSync(join(DATA, 'admin.key'), 'utf8').trim();
@@ -59,10 +61,21 @@ after(async () => {
   if (!process.env.MST_PROFILE && profile) rmSync(profile, { recursive: true, force: true });
 });
 
-test('the page opens signed in as the local user, and signs in with a key', async () => {
-  const res = await page.goto(URL_ + '/');
+test('the printed sign-in link opens the page signed in as the local user, and signs in with a key', async () => {
+  assert.ok(SIGNIN_URL.startsWith(URL_ + '/#signin='), SIGNIN_URL);
+  assert.equal(readFileSync(join(DATA, 'sign-in.url'), 'utf8').trim(), SIGNIN_URL, 'the file holds the printed link');
+  assert.equal(statSync(join(DATA, 'sign-in.url')).mode & 0o777, 0o600);
+  const res = await page.goto(SIGNIN_URL);
   assert.equal(res.status(), 200);
   assert.match(res.headers()['content-type'], /^text\/html/);
+  await page.getByText('Signed in as the local admin').waitFor();
+  assert.equal(page.url(), URL_ + '/', 'the token is taken out of the address bar');
+  const key = await page.evaluate(() => sessionStorage.getItem('mst.key'));
+  assert.match(key, /^mst_[0-9a-f]{32}$/);
+  assert.notEqual(key, adminKey, 'a key of its own, not the admin.key file');
+  assert.equal(existsSync(join(DATA, 'sign-in.url')), false, 'the spent link\'s file is removed');
+  // A reload keeps the tab signed in (sessionStorage), with no link.
+  await page.reload();
   await page.getByText('Signed in as the local admin').waitFor();
 
   await page.getByRole('button', { name: 'Sign out' }).click();
@@ -76,6 +89,25 @@ test('the page opens signed in as the local user, and signs in with a key', asyn
   await page.getByText(`Signed in with key …${userKey.slice(-4)}`).waitFor();
   await page.locator('#gallery label').first().waitFor();
   await shot('1-signed-in.png');
+});
+
+test('the sign-in link works once: a second tab opening it is told so and offered the key form', async () => {
+  const other = await context.newPage();
+  try {
+    await other.goto(SIGNIN_URL);
+    await other.locator('#key-error').getByText(/This sign-in link is not valid \(any more\)/).waitFor();
+    assert.equal(await other.getByLabel('API key').isVisible(), true);
+    assert.equal(other.url(), URL_ + '/');
+    assert.equal(await other.evaluate(() => sessionStorage.getItem('mst.key')), null);
+    const token = SIGNIN_URL.split('#signin=')[1];
+    const again = await fetch(URL_ + '/studio/sign-in', {
+      method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ token }),
+    });
+    assert.equal(again.status, 401);
+    assert.equal((await again.json()).error.code, 'unauthorized');
+  } finally {
+    await other.close();
+  }
 });
 
 test('a validation error is shown next to the word, in the API\'s words', async () => {
@@ -243,8 +275,11 @@ test('the studio assets are served with types and caching headers', async () => 
   }
   const again = await fetch(URL_ + js, { headers: { 'If-None-Match': r.headers.get('etag') } });
   assert.equal(again.status, 304);
-  // The local key is not handed out without the browser's same-origin marker; another
-  // version's files (an older page) and the old unversioned paths are not found.
+  // The old header-only local key route is gone (with the browser's same-origin marker
+  // too); another version's files (an older page) and the old unversioned paths are not found.
+  const oldRoute = await fetch(URL_ + '/studio/local-key', { headers: { 'Sec-Fetch-Site': 'same-origin' } });
+  assert.equal(oldRoute.status, 404);
+  assert.equal((await oldRoute.json()).error.code, 'not_found');
   const other = version.replace(/^./, (c) => (c === '0' ? '1' : '0'));
   for (const path of ['/studio/local-key', '/studio/nope.js', '/studio/app.js', `/studio/${other}/main.js`, `/studio/${version}/nope.js`]) {
     const res = await fetch(URL_ + path);

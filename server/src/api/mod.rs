@@ -2,7 +2,7 @@
 //! [`jobs`] (submit, get, list, cancel), [`downloads`] (SVG/PNG/JSON, masks),
 //! [`events`] (SSE), [`catalog`] (shapes, fonts), [`worker`] (lease protocol),
 //! [`admin`] (users, task audit), [`health`] (healthz, readyz, metrics, studio page),
-//! [`openapi`] (the document).
+//! [`openapi`] (the document), [`studio`] (the page) and [`signin`] (its local sign-in).
 
 pub mod admin;
 pub mod catalog;
@@ -12,6 +12,7 @@ pub mod events;
 pub mod health;
 pub mod jobs;
 pub mod openapi;
+pub mod signin;
 pub mod studio;
 pub mod worker;
 

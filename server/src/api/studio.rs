@@ -9,31 +9,18 @@
 //! VERSION, browsers fetch every file anew, and one page never mixes modules of two builds
 //! (a path with another VERSION is a 404, not today's file under yesterday's name).
 //!
-//! Signing in as the local user (`GET /studio/local-key`). The single-machine default
-//! must open signed in; the only key it has is the local admin's, in `DATA/admin.key`
-//! (written at first start, mode 0600). This endpoint hands that key to the page, and
-//! only when all of these hold (otherwise it is a plain 404, as if it did not exist):
-//! - the server is bound to a loopback address, so every caller is on this machine;
-//! - the request's `Host` is a loopback name (`127.0.0.1`, `localhost`, `[::1]`, any
-//!   port), so a DNS-rebinding page (whose Host is its own name) cannot read it;
-//! - the browser marks the request `Sec-Fetch-Site: same-origin`, so it comes from the
-//!   studio page itself (other sites are also stopped by the same-origin policy: the
-//!   server sends no CORS headers).
-//!
-//! The response is `no-store`. The trade-off: on a loopback-bound server any process of
-//! any OS user of this machine can ask for the key (a header is easy to forge outside a
-//! browser), where the file itself is readable by its owner only. That is the meaning of
-//! the single-machine default ("this machine is yours"); bind to another address (and
-//! hand out user keys) on a shared host, which turns this endpoint off.
+//! Signing in as the local user: the link a loopback-bound server prints at start
+//! ([`crate::signin`]), whose one-time token the page trades at `POST /studio/sign-in`
+//! ([`super::signin`]). No key is ever handed out for a header.
 
 use std::sync::OnceLock;
 
 use axum::Router;
 use axum::body::Body;
-use axum::extract::{Path, State};
+use axum::extract::Path;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use mst_proto::ErrorCode;
 use sha2::{Digest, Sha256};
 
@@ -65,11 +52,11 @@ const FILES: &[(&str, &str, &str)] = &[
     ("history.js", include_str!("../../studio/history.js"), JS),
 ];
 
-/// `/`, `/studio/local-key` and `/studio/{version}/{file}`.
+/// `/`, `/studio/sign-in` and `/studio/{version}/{file}`.
 pub fn router() -> Router<SharedApp> {
     Router::new()
         .route("/", get(index))
-        .route("/studio/local-key", get(local_key))
+        .route("/studio/sign-in", post(super::signin::sign_in))
         .route("/studio/{version}/{file}", get(asset))
 }
 
@@ -168,34 +155,6 @@ pub async fn asset(headers: HeaderMap, Path((version, file)): Path<(String, Stri
         ));
     };
     Ok(serve(&headers, body, etag_of(body), ct, "public, max-age=31536000, immutable"))
-}
-
-fn loopback_host(headers: &HeaderMap) -> bool {
-    let Some(host) = headers.get(header::HOST).and_then(|v| v.to_str().ok()) else { return false };
-    let name = if let Some(rest) = host.strip_prefix('[') {
-        rest.split(']').next().unwrap_or("")
-    } else {
-        host.rsplit_once(':').map_or(host, |(n, _)| n)
-    };
-    name.eq_ignore_ascii_case("localhost") || name.parse::<std::net::IpAddr>().is_ok_and(|ip| ip.is_loopback())
-}
-
-/// `GET /studio/local-key`: the local admin key, under the conditions in the module docs.
-pub async fn local_key(State(app): State<SharedApp>, headers: HeaderMap) -> Result<Response, ApiError> {
-    let nf = || ApiError::new(ErrorCode::NotFound, "There is nothing at this path.");
-    let same_origin = headers.get("sec-fetch-site").is_some_and(|v| v.as_bytes() == b"same-origin");
-    if !app.cfg.bind.ip().is_loopback() || !loopback_host(&headers) || !same_origin {
-        return Err(nf());
-    }
-    let key = std::fs::read_to_string(app.cfg.data.join("admin.key")).map_err(|_| nf())?;
-    let key = key.trim();
-    if key.is_empty() || app.store.user_by_key(key).await?.is_none() {
-        return Err(nf());
-    }
-    let body = serde_json::json!({ "key": key, "name": "admin", "role": "admin" }).to_string();
-    let mut res = (StatusCode::OK, [(header::CONTENT_TYPE, "application/json")], body).into_response();
-    res.headers_mut().insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
-    Ok(res)
 }
 
 #[cfg(test)]

@@ -12,13 +12,15 @@
 //! - [`outcomes`]: a task's end under its lease (complete, fail, expiry);
 //! - [`advance`]: moving a job along, as [`crate::lifecycle::next_step`] says;
 //! - [`task_queries`]: read-only task queries (results to download, the admin audit);
-//! - [`events`]: the per-job event log behind the SSE stream.
+//! - [`events`]: the per-job event log behind the SSE stream;
+//! - [`signin`]: the studio's one-time sign-in tokens (hashed).
 
 pub mod advance;
 pub mod events;
 pub mod jobs;
 pub mod leases;
 pub mod outcomes;
+pub mod signin;
 pub mod submit;
 pub mod task_queries;
 pub mod users;

@@ -15,3 +15,13 @@ test('a body that is not the API\'s names the HTTP status', async () => {
   const e = await toError(new Response('<html>bad gateway</html>', { status: 502, statusText: 'Bad Gateway' }));
   assert.deepEqual([e.status, e.code, e.message, e.retryAfter], [502, 'http_502', 'The server answered 502 Bad Gateway.', null]);
 });
+
+test('a sign-in link\'s token is read from the hash, and nothing else is taken for one', async () => {
+  const { signInToken } = await import('../api.js');
+  const token = 'a'.repeat(32) + '0123456789abcdef'.repeat(2);
+  assert.equal(signInToken('#signin=' + token), token);
+  for (const hash of ['', '#', '#main', '#signin=', '#signin=' + token.slice(1), '#signin=' + token + 'x',
+    '#signin=' + token.toUpperCase(), '#x&signin=' + token, undefined]) {
+    assert.equal(signInToken(hash), null, String(hash));
+  }
+});
