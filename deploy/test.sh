@@ -5,6 +5,9 @@ cd "$(dirname "$0")/.."
 deploy/setup.sh
 # Models for the OCR term (cached): ONNX Runtime and PP-OCR from PyPI.
 deploy/models.sh
+# schemathesis from PyPI for the OpenAPI conformance test (cached in ./tools).
+MST_SCHEMATHESIS=$(deploy/schemathesis.sh)
+export MST_SCHEMATHESIS
 # The end-to-end tests start the real binaries: build them first.
 cargo build --workspace --bins --locked
 cargo test --workspace --locked "$@"

@@ -33,6 +33,8 @@ pub enum ErrorCode {
     UnknownShape,
     /// No installed font has that name.
     UnknownFont,
+    /// `top` (N) is larger than `candidates` (K): there are not N candidates to keep.
+    TopExceedsCandidates,
     /// Neither a built-in shape nor an uploaded mask was given (or both were).
     MaskMissing,
     /// The mask has no object pixels.
@@ -81,6 +83,7 @@ impl ErrorCode {
             InvalidJson | InvalidMultipart | InvalidQuery | InvalidId | InvalidCursor | MaskMissing => 400,
             InvalidField | WordEmpty | WordTooLong | UncoveredCharacter | InvalidWord | UnknownShape | UnknownFont
             | MaskEmpty | MaskTooSmall | MaskTooLarge | MaskNotImage => 422,
+            TopExceedsCandidates => 422,
             Unauthorized => 401,
             Forbidden => 403,
             NotFound => 404,

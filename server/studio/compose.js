@@ -9,6 +9,7 @@ const FIELD_OF_CODE = {
   word_empty: 'word', word_too_long: 'word', uncovered_character: 'word', invalid_word: 'word',
   unknown_font: 'font', unknown_shape: 'shape', mask_missing: 'shape', mask_empty: 'shape',
   mask_too_small: 'shape', mask_too_large: 'shape', mask_not_image: 'shape', payload_too_large: 'shape',
+  top_exceeds_candidates: 'top',
 };
 const FIELDS = ['word', 'script', 'font', 'shape', 'candidates', 'top', 'iterations', 'seed'];
 

@@ -145,7 +145,12 @@ fn hostile_requests_get_the_right_4xx_and_change_nothing() {
             status: 422,
             code: "invalid_field",
         },
-        Case { name: "top above K", bytes: post(a, &spec(json!({ "top": 5 }))), status: 422, code: "invalid_field" },
+        Case {
+            name: "top above K",
+            bytes: post(a, &spec(json!({ "top": 5 }))),
+            status: 422,
+            code: "top_exceeds_candidates",
+        },
         Case {
             name: "too few iterations",
             bytes: post(a, &spec(json!({ "iterations": 5 }))),

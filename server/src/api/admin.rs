@@ -12,6 +12,9 @@ use crate::SharedApp;
 use crate::auth::Caller;
 use crate::store::users::Role;
 
+/// The longest user name (letters, digits, `-_.@`).
+pub const MAX_USER_NAME: usize = 64;
+
 #[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NewUser {
@@ -40,7 +43,7 @@ pub async fn create_user(
     caller.require(&[Role::Admin])?;
     let body: NewUser = json_body(req, app.cfg.max_json).await?;
     if body.name.is_empty()
-        || body.name.len() > 64
+        || body.name.len() > MAX_USER_NAME
         || !body.name.bytes().all(|b| b.is_ascii_alphanumeric() || b"-_.@".contains(&b))
     {
         return Err(ApiError::field("'name' must be 1 to 64 letters, digits or - _ . @."));

@@ -43,9 +43,12 @@ impl IntoResponse for ApiError {
     }
 }
 
-/// Parses a JSON body, telling syntax errors (400) from wrong fields (422).
+/// Parses a JSON body, telling syntax errors (400) from wrong fields (422). A number
+/// with an integral value is an integer however it is written (`2.0`, `2e0`), as JSON
+/// Schema and so the OpenAPI document's `integer` say ([`super::json_integers`]).
 pub fn parse_json<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ApiError> {
-    serde_json::from_slice(body).map_err(|e| {
+    let body = super::json_integers::rewrite(body);
+    serde_json::from_slice(&body).map_err(|e| {
         use serde_json::error::Category;
         match e.classify() {
             Category::Data => ApiError::field(format!("The body's fields are not valid: {e}.")),
@@ -79,4 +82,32 @@ pub async fn json_body<T: serde::de::DeserializeOwned>(
     require_json(req.headers())?;
     let bytes = read_body(req.into_body(), limit).await?;
     parse_json(&bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(serde::Deserialize, Debug, PartialEq)]
+    struct Spec {
+        candidates: u32,
+        seed: u64,
+        loss: f32,
+    }
+
+    #[test]
+    fn integral_floats_are_integers_and_fractions_are_not() {
+        let s: Spec = parse_json(br#"{"candidates": 4.0, "seed": 1722762403922.0, "loss": 3.0}"#).unwrap();
+        assert_eq!(s, Spec { candidates: 4, seed: 1_722_762_403_922, loss: 3.0 });
+        let s: Spec = parse_json(br#"{"candidates": 4e0, "seed": 0, "loss": -0.5}"#).unwrap();
+        assert_eq!((s.candidates, s.loss), (4, -0.5));
+        for bad in [r#"{"candidates": 4.5, "seed": 0, "loss": 0}"#, r#"{"candidates": -1.0, "seed": 0, "loss": 0}"#] {
+            assert_eq!(parse_json::<Spec>(bad.as_bytes()).unwrap_err().code, ErrorCode::InvalidField, "{bad}");
+        }
+        assert_eq!(parse_json::<Spec>(b"{").unwrap_err().code, ErrorCode::InvalidJson);
+        let too_big = r#"{"candidates": 1, "seed": 1e30, "loss": 0}"#;
+        assert_eq!(parse_json::<Spec>(too_big.as_bytes()).unwrap_err().code, ErrorCode::InvalidField);
+        let twice = r#"{"candidates": 1.0, "seed": 0, "loss": 0, "seed": 1}"#;
+        assert_eq!(parse_json::<Spec>(twice.as_bytes()).unwrap_err().code, ErrorCode::InvalidField, "duplicates");
+    }
 }

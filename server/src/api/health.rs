@@ -14,13 +14,17 @@ pub async fn healthz() -> &'static str {
     "ok\n"
 }
 
-/// The store answers and the server is not draining.
+/// The store answers and the server is not draining (503 otherwise).
 #[utoipa::path(get, path = "/readyz", tag = "operations", responses((status = 200, description = "ready"), (status = 503, body = mst_proto::ErrorBody)))]
 pub async fn readyz(State(app): State<SharedApp>) -> Result<&'static str, ApiError> {
     if app.draining.load(std::sync::atomic::Ordering::Relaxed) {
         return Err(ApiError::new(ErrorCode::Unavailable, "The server is shutting down."));
     }
-    sqlx::query("SELECT 1").execute(&app.store.read).await?;
+    // Not ready, rather than broken: a probe should route around it, not page someone.
+    sqlx::query("SELECT 1").execute(&app.store.read).await.map_err(|e| {
+        tracing::warn!("readiness: the store does not answer: {e}");
+        ApiError::new(ErrorCode::Unavailable, "The store does not answer.")
+    })?;
     Ok("ready\n")
 }
 

@@ -19,6 +19,10 @@ use crate::store::users::Role;
 use crate::store::{new_id, now_ms};
 
 const CALLERS: &[Role] = &[Role::User, Role::Admin];
+/// The longest `Idempotency-Key` (visible ASCII).
+pub const MAX_IDEMPOTENCY_KEY: usize = 200;
+/// The page sizes `GET /v1/jobs?limit=` takes.
+pub const PAGE: std::ops::RangeInclusive<u32> = 1..=100;
 
 /// Submit a job. `201` with the new job, `200` with the earlier one when the
 /// `Idempotency-Key` was seen with the same body.
@@ -136,7 +140,9 @@ fn fresh_view(id: String, spec: &JobSpec, mask: String, local: LocalStatus) -> J
 fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
     let Some(v) = headers.get("idempotency-key") else { return Ok(None) };
     match v.to_str() {
-        Ok(s) if !s.is_empty() && s.len() <= 200 && s.bytes().all(|b| b.is_ascii_graphic()) => Ok(Some(s.to_string())),
+        Ok(s) if !s.is_empty() && s.len() <= MAX_IDEMPOTENCY_KEY && s.bytes().all(|b| b.is_ascii_graphic()) => {
+            Ok(Some(s.to_string()))
+        }
         _ => Err(ApiError::new(
             ErrorCode::InvalidField,
             "The Idempotency-Key header must be 1 to 200 visible ASCII characters.",
@@ -203,8 +209,12 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     if spec.seed > bounds::MAX_SEED {
         return Err(ApiError::field(format!("'seed' must be between 0 and {}.", bounds::MAX_SEED)));
     }
-    if spec.top < 1 || spec.top > spec.candidates {
+    if spec.top < 1 {
         return Err(ApiError::field("'top' must be between 1 and 'candidates'."));
+    }
+    // Its own code: the one limit on a JobSpec that its schema cannot state.
+    if spec.top > spec.candidates {
+        return Err(ApiError::new(ErrorCode::TopExceedsCandidates, "'top' must be between 1 and 'candidates'."));
     }
     if let Some(it) = spec.iterations
         && !bounds::ITERATIONS.contains(&it)
@@ -284,6 +294,7 @@ pub async fn get(
 
 #[derive(Deserialize, utoipa::IntoParams)]
 #[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
 pub struct ListParams {
     /// Only jobs in this state.
     state: Option<String>,
@@ -322,7 +333,7 @@ pub async fn list(
     let limit = match p.limit.as_deref() {
         None => 20,
         Some(s) => match s.parse::<u32>() {
-            Ok(n) if (1..=100).contains(&n) => n,
+            Ok(n) if PAGE.contains(&n) => n,
             _ => return Err(ApiError::new(ErrorCode::InvalidQuery, "'limit' must be a number from 1 to 100.")),
         },
     };

@@ -11,6 +11,7 @@ pub mod error;
 pub mod events;
 pub mod health;
 pub mod jobs;
+pub mod json_integers;
 pub mod openapi;
 pub mod signin;
 pub mod studio;

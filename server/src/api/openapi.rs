@@ -1,6 +1,18 @@
-//! The OpenAPI document, generated from the handlers' annotations and proto's schemas.
+//! The OpenAPI document: generated from the handlers' annotations and proto's schemas,
+//! then completed with what a derive cannot know — every error each operation answers
+//! ([`errors`]), the limits the server enforces ([`limits`]) and the media types of its
+//! non-JSON answers ([`media`]). Built once, on first
+//! request (the shape and font lists it states are fixed for the process's life).
+
+mod errors;
+mod limits;
+mod media;
+
+use std::sync::OnceLock;
 
 use axum::Json;
+use axum::extract::State;
+use serde_json::Value;
 use utoipa::OpenApi;
 use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
 
@@ -36,24 +48,20 @@ impl utoipa::Modify for Bearer {
     }
 }
 
+/// The whole document, as served.
+pub fn build(engine: &crate::engine::Engine) -> Value {
+    let mut doc = serde_json::to_value(Doc::openapi()).expect("the document serialises");
+    errors::apply(&mut doc);
+    media::apply(&mut doc);
+    limits::apply(&mut doc, &limits::Catalog::of(engine));
+    doc
+}
+
 /// `GET /v1/openapi.json`
-pub async fn document() -> Json<utoipa::openapi::OpenApi> {
-    Json(Doc::openapi())
+pub async fn document(State(app): State<crate::SharedApp>) -> Json<Value> {
+    static DOC: OnceLock<Value> = OnceLock::new();
+    Json(DOC.get_or_init(|| build(&app.engine)).clone())
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn each_task_action_is_its_own_documented_path() {
-        let doc = Doc::openapi();
-        for action in ["heartbeat", "complete", "fail", "release"] {
-            let path = format!("/v1/worker/tasks/{{id}}/{action}");
-            let item = doc.paths.paths.get(&path).unwrap_or_else(|| panic!("{path} is not documented"));
-            let op = item.post.as_ref().unwrap_or_else(|| panic!("{path} has no POST"));
-            assert!(op.request_body.is_some(), "{path} documents its body");
-        }
-        assert!(!doc.paths.paths.contains_key("/v1/worker/tasks/{id}/{action}"), "no combined path any more");
-    }
-}
+mod tests;

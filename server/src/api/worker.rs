@@ -24,8 +24,8 @@ use crate::store::users::Role;
 const WORKERS: &[Role] = &[Role::Worker, Role::Admin];
 /// A GPU worker counts as present this long after its last lease request.
 const GPU_PRESENT_MS: i64 = 30_000;
-/// Longest long poll.
-const MAX_WAIT: Duration = Duration::from_secs(20);
+/// The longest `worker` name a lease request may give.
+pub const MAX_WORKER_NAME: usize = 200;
 
 /// Lease one task this worker can run; waits up to `wait_ms` for one.
 #[utoipa::path(post, path = "/v1/worker/lease", tag = "worker", request_body = LeaseRequest,
@@ -48,8 +48,8 @@ pub async fn lease(
             body.protocol
         )));
     }
-    if body.worker.len() > 200 {
-        return Err(ApiError::field("'worker' must be at most 200 characters."));
+    if body.worker.len() > MAX_WORKER_NAME {
+        return Err(ApiError::field(format!("'worker' must be at most {MAX_WORKER_NAME} characters.")));
     }
     // Local refinement belongs on GPU workers when there are any (seen in the last 30 s).
     let now = crate::store::now_ms();
@@ -59,7 +59,8 @@ pub async fn lease(
     } else if now - app.gpu_seen_ms.load(Relaxed) < GPU_PRESENT_MS {
         kinds.retain(|k| *k != mst_proto::TaskKind::Local);
     }
-    let deadline = tokio::time::Instant::now() + Duration::from_millis(body.wait_ms).min(MAX_WAIT);
+    let wait = Duration::from_millis(body.wait_ms.min(app.cfg.max_lease_wait_ms));
+    let deadline = tokio::time::Instant::now() + wait;
     let mut shutdown = app.shutdown.clone();
     loop {
         if app.draining.load(Relaxed) {
