@@ -427,3 +427,32 @@ fn completion(candidate: &serde_json::Value) -> String {
     json!({ "lease_id": "deadbeef", "candidate": candidate, "summary": { "seed": 0, "hull_iou": 1, "score": 1 } })
         .to_string()
 }
+
+/// Words with nothing to draw, or with control and format characters in them, are
+/// refused at the door (422 `invalid_word`, naming the code points), and no job is made:
+/// before, they were accepted and failed late, after the lease expired three times.
+#[test]
+fn invisible_characters_in_a_word_are_refused_at_the_door() {
+    let server = Server::start(ServerOpts::default());
+    let alice = server.create_user("alice", "user");
+    let before = server.stats();
+    for (word, named) in [
+        ("\u{200B}\u{200B}", "U+200B"),
+        ("\u{0}", "U+0000"),
+        ("\u{202E}", "U+202E"),
+        ("\u{FEFF}", "U+FEFF"),
+        ("\u{AD}", "U+00AD"),
+        ("\u{7}", "U+0007"),
+        ("FI\u{0}SH", "U+0000"),
+    ] {
+        let r = server.post_json("/v1/jobs", &alice, &json!({ "word": word, "shape": "fish", "candidates": 2, "top": 1 }));
+        assert_eq!(r.status, 422, "{word:?}: {}", r.text());
+        let v = r.json();
+        assert_eq!(v["error"]["code"], "invalid_word", "{word:?}: {v}");
+        let message = v["error"]["message"].as_str().unwrap_or_default();
+        assert!(message.contains(named), "{word:?}: the message names {named}: {message}");
+    }
+    assert_eq!(server.stats(), before, "no job was created");
+    let r = server.call("GET", "/v1/jobs", Some(&alice), &[], b"");
+    assert_eq!(r.json()["jobs"].as_array().map(Vec::len), Some(0), "{}", r.text());
+}

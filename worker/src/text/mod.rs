@@ -7,6 +7,7 @@
 //! and no two contours of a glyph overlapping.
 
 mod font;
+mod invisible;
 mod joining;
 mod outline;
 mod script;
@@ -67,6 +68,15 @@ pub enum TextError {
     Uncovered { character: char, fonts_tried: Vec<String> },
     #[error("the font '{path}' cannot be used: {reason}")]
     Font { path: String, reason: String },
+    /// Control (Cc) or format (Cf) characters other than ZWJ and ZWNJ, each once.
+    #[error(
+        "the word carries control or format characters, which are not drawn and are refused, not stripped: {} \
+         (of the invisible characters only ZWJ U+200D and ZWNJ U+200C are allowed)",
+        invisible::code_points(characters)
+    )]
+    Invisible { characters: Vec<char> },
+    #[error("the word has no character that can be drawn: every character of it is blank or invisible")]
+    NothingToDraw,
 }
 
 #[cfg(test)]

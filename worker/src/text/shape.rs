@@ -2,6 +2,7 @@
 //! for cursive scripts), in reading order.
 
 use super::font::{Choice, LoadedFont, choose};
+use super::invisible;
 use super::joining::joined_runs;
 use super::outline::{Builder, normalise_orientation};
 use super::union::resolve_overlaps;
@@ -18,6 +19,10 @@ use unicode_normalization::UnicodeNormalization;
 /// letters (Arabic), one joined run of clusters as shaped, in logical
 /// reading order even for right-to-left scripts. Clusters with no ink (spaces) are left out.
 ///
+/// Refused: control and format characters other than ZWJ and ZWNJ
+/// ([`TextError::Invisible`], naming their code points), and a word with nothing to
+/// draw once shaped ([`TextError::NothingToDraw`]).
+///
 /// ```
 /// use mst::text::{shape_word, FontRequest};
 /// let w = shape_word("SHARK", None, &FontRequest::Default).unwrap();
@@ -33,6 +38,10 @@ pub fn shape_word(word: &str, script: Option<Script>, font: &FontRequest) -> Res
     if chars > MAX_CHARS {
         return Err(TextError::TooLong { chars, max: MAX_CHARS });
     }
+    let characters = invisible::refused(&word);
+    if !characters.is_empty() {
+        return Err(TextError::Invisible { characters });
+    }
     let script = script.unwrap_or_else(|| detect_script(&word));
     let font = match choose(&word, script, font)? {
         Choice::Found(f) => f,
@@ -41,6 +50,9 @@ pub fn shape_word(word: &str, script: Option<Script>, font: &FontRequest) -> Res
         }
     };
     let (glyphs, rtl) = shape_with(&font, &word, script)?;
+    if glyphs.is_empty() {
+        return Err(TextError::NothingToDraw);
+    }
     Ok(ShapedWord { word, script, rtl, glyphs, font: font.font })
 }
 

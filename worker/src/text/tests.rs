@@ -435,3 +435,27 @@ fn union_survey() {
         assert!(worst < 0.02);
     }
 }
+
+#[test]
+fn control_and_format_characters_are_refused_with_their_code_points() {
+    for (word, named) in [
+        ("\u{200B}\u{200B}", "U+200B"),
+        ("\u{0}", "U+0000"),
+        ("\u{202E}", "U+202E"),
+        ("\u{FEFF}", "U+FEFF"),
+        ("\u{AD}", "U+00AD"),
+        ("\u{7}", "U+0007"),
+        ("FI\u{0}SH", "U+0000"),
+        ("SH\u{202E}ARK", "U+202E"),
+    ] {
+        let err = shape_word(word, None, &FontRequest::Default).unwrap_err();
+        assert!(matches!(err, TextError::Invisible { .. }), "{word:?}: {err}");
+        assert!(err.to_string().contains(named), "{word:?}: {err}");
+    }
+}
+
+#[test]
+fn joiners_are_allowed_but_a_word_of_nothing_but_them_draws_nothing() {
+    assert_eq!(shape_word("FI\u{200D}SH", None, &FontRequest::Default).unwrap().glyphs.len(), 4);
+    assert_eq!(shape_word("\u{200D}\u{200C}", None, &FontRequest::Default), Err(TextError::NothingToDraw));
+}
