@@ -53,11 +53,13 @@ pub struct ServerOpts {
     pub lease_ttl_ms: u64,
     pub max_inflight: u32,
     pub extra: Vec<String>,
+    /// Environment variables for the server process only (e.g. `MST_FONT_DIRS`).
+    pub env: Vec<(String, String)>,
 }
 
 impl Default for ServerOpts {
     fn default() -> Self {
-        ServerOpts { embedded_workers: 0, lease_ttl_ms: 2_000, max_inflight: 32, extra: vec![] }
+        ServerOpts { embedded_workers: 0, lease_ttl_ms: 2_000, max_inflight: 32, extra: vec![], env: vec![] }
     }
 }
 
@@ -98,6 +100,7 @@ impl Server {
             .arg("--max-inflight")
             .arg(self.opts.max_inflight.to_string())
             .args(&self.opts.extra)
+            .envs(self.opts.env.iter().map(|(k, v)| (k, v)))
             .env("RUST_LOG", "info")
             .stdin(Stdio::null())
             .stdout(log.try_clone().expect("log"))

@@ -1,19 +1,23 @@
 //! The worker's calls into the engine: one stage of `pipeline` a task (one global
 //! candidate, or one local refinement), on the input checked as `mst run` checks it.
 //! Input errors here are not retryable (the server validated the same input at submit
-//! time, so they are rare); a stop request from the callback is [`Failure::Stopped`].
+//! time, so they are rare: a worker lacking a font the server has, say) and carry the
+//! API's client-error code, so the job fails at once with it; a stop request from the
+//! callback is [`Failure::Stopped`].
 
 use std::ops::ControlFlow;
 use std::time::Instant;
 
 use std::sync::Arc;
 
-use mst_proto::{CandidateSummary, MaskRef, TaskKind, TaskPayload, TaskProgress};
+use mst_proto::{CandidateSummary, ErrorCode, MaskRef, TaskKind, TaskPayload, TaskProgress};
 
 use crate::candidate::{Candidate, Progress};
 use crate::global::GlobalSettings;
-use crate::input::{JobInput, MaskSource, ValidInput, WordInput};
+use super::codes::input_code;
+use crate::input::{InputError, JobInput, MaskSource, ValidInput, WordInput};
 use crate::local::{LocalSettings, RefineError};
+use crate::mask::Mask;
 use crate::pipeline;
 
 pub struct Outcome {
@@ -28,34 +32,47 @@ pub enum Failure {
     Error {
         message: String,
         retryable: bool,
+        /// The client-error code when the job's input is what cannot run.
+        code: Option<ErrorCode>,
     },
 }
 
-fn input(e: impl std::fmt::Display) -> Failure {
-    Failure::Error { message: format!("Bad task input: {e}."), retryable: false }
+/// A malformed task (not the client's doing): not retryable, no client code.
+fn malformed(e: impl std::fmt::Display) -> Failure {
+    Failure::Error { message: format!("Bad task: {e}."), retryable: false, code: None }
+}
+
+/// The job's input does not run here: the client's code, so the job fails at once.
+fn refused(e: InputError) -> Failure {
+    Failure::Error { message: format!("The job's input cannot run: {e}."), retryable: false, code: Some(input_code(&e)) }
 }
 
 /// The task's input as the engine takes it: the same parser and the same
-/// checks the server ran at submit time.
-fn job_input(p: &TaskPayload, mask_bytes: Option<&[u8]>) -> Result<ValidInput, Failure> {
-    let word = WordInput::parse(&p.word, p.script.as_deref(), p.font.as_deref()).map_err(input)?;
-    let mask = match (&p.mask, mask_bytes) {
-        (MaskRef::Builtin { name }, _) => MaskSource::Shape(name.clone()),
-        (MaskRef::Upload { .. }, Some(bytes)) => MaskSource::Upload(Arc::from(bytes)),
-        (MaskRef::Upload { .. }, None) => return Err(input("the uploaded mask is missing")),
+/// checks the server ran at submit time. `stored` are the server's canvases of an
+/// uploaded mask (`(size, PNG)`), taken as they are.
+fn job_input(p: &TaskPayload, stored: &[(u32, Vec<u8>)]) -> Result<ValidInput, Failure> {
+    let word = WordInput::parse(&p.word, p.script.as_deref(), p.font.as_deref()).map_err(refused)?;
+    let mask = match &p.mask {
+        MaskRef::Builtin { name } => MaskSource::Shape(name.clone()),
+        MaskRef::Stored { .. } if stored.is_empty() => return Err(malformed("the stored mask is missing")),
+        MaskRef::Stored { .. } => {
+            let masks: Result<Vec<Mask>, _> =
+                stored.iter().map(|(size, png)| Mask::from_canvas_png(png, *size)).collect();
+            MaskSource::Binarised(Arc::from(masks.map_err(malformed)?))
+        }
     };
-    JobInput { word, mask }.validate(p.canvas).map_err(input)
+    JobInput { word, mask }.validate(p.canvas).map_err(refused)
 }
 
 /// Runs one task; `on_progress` returns false to stop.
 pub fn execute(
     kind: TaskKind,
     p: &TaskPayload,
-    mask_bytes: Option<&[u8]>,
+    stored: &[(u32, Vec<u8>)],
     on_progress: &mut dyn FnMut(TaskProgress) -> bool,
 ) -> Result<Outcome, Failure> {
     let t = Instant::now();
-    let job = job_input(p, mask_bytes)?;
+    let job = job_input(p, stored)?;
     let mut cb = |pr: Progress| {
         if on_progress(TaskProgress { iteration: pr.iteration, total: pr.total, loss: pr.loss }) {
             ControlFlow::Continue(())
@@ -74,13 +91,13 @@ pub fn execute(
         }
         TaskKind::Local => {
             let s = LocalSettings::default();
-            let value = p.candidate.clone().ok_or_else(|| input("a local task needs the global candidate"))?;
-            let global: Candidate = serde_json::from_value(value).map_err(input)?;
-            let fine = job.mask_at(s.resolution).map_err(input)?;
+            let value = p.candidate.clone().ok_or_else(|| malformed("a local task needs the global candidate"))?;
+            let global: Candidate = serde_json::from_value(value).map_err(malformed)?;
+            let fine = job.mask_at(s.resolution).map_err(|e| refused(e.into()))?;
             match pipeline::refined_candidate(&job.word, &job.mask, &fine, &global, &s, &mut cb) {
                 Ok(r) => r,
                 Err(RefineError::Cancelled) => return Err(Failure::Stopped),
-                Err(e) => return Err(Failure::Error { message: format!("{e}."), retryable: false }),
+                Err(e) => return Err(Failure::Error { message: format!("{e}."), retryable: false, code: None }),
             }
         }
     };
@@ -94,6 +111,7 @@ pub fn execute(
     let candidate = serde_json::to_value(&candidate).map_err(|e| Failure::Error {
         message: format!("The candidate could not be encoded: {e}."),
         retryable: false,
+        code: None,
     })?;
     Ok(Outcome { summary, candidate, notes: vec![] })
 }

@@ -3,11 +3,13 @@
 //!
 //! - [`client`]: a small JSON-over-HTTP client with retries and backoff;
 //! - [`slot`]: one lease at a time: heartbeats, cancellation, hand-back on shutdown;
-//! - [`engine`]: the only place the worker calls the engine (global and local tasks).
+//! - [`engine`]: the only place the worker calls the engine (global and local tasks);
+//! - [`codes`]: the API's error code for each reason an input is refused.
 //!
 //! Stateless by design: kill a worker at any moment and its lease simply expires.
 
 pub mod client;
+pub mod codes;
 pub mod engine;
 pub mod slot;
 

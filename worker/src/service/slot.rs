@@ -10,8 +10,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use mst_proto::{
-    Ack, Directive, Heartbeat, HeartbeatReply, Lease, LeaseRequest, LeaseResponse, MaskRef, PROTOCOL_VERSION, Release,
-    TaskFailure, TaskProgress, TaskResult,
+    Ack, Directive, ErrorCode, Heartbeat, HeartbeatReply, Lease, LeaseRequest, LeaseResponse, MaskRef,
+    PROTOCOL_VERSION, Release, TaskFailure, TaskProgress, TaskResult,
 };
 use tokio::sync::watch;
 
@@ -68,16 +68,19 @@ enum Why {
 async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::Receiver<bool>) {
     let task = lease.task_id.clone();
     tracing::info!(%task, kind = lease.kind.as_str(), attempt = lease.attempt, "running");
-    let mask = match &lease.payload.mask {
-        MaskRef::Upload { url } => match api.get_bytes(url, Duration::from_secs(60)).await {
-            Ok(b) => Some(b.to_vec()),
-            Err(e) => {
-                fail(api, &lease, format!("Could not fetch the job's mask: {e}."), true).await;
-                return;
+    // An upload, as the server binarised it at submit: one small PNG per canvas size.
+    let mut stored: Vec<(u32, Vec<u8>)> = Vec::new();
+    if let MaskRef::Stored { url, sizes } = &lease.payload.mask {
+        for &size in sizes {
+            match api.get_bytes(&format!("{url}?size={size}"), Duration::from_secs(60)).await {
+                Ok(b) => stored.push((size, b.to_vec())),
+                Err(e) => {
+                    fail(api, &lease, format!("Could not fetch the job's mask: {e}."), true, None).await;
+                    return;
+                }
             }
-        },
-        MaskRef::Builtin { .. } => None,
-    };
+        }
+    }
     let halt = Arc::new(AtomicBool::new(false));
     let progress: Arc<Mutex<Option<TaskProgress>>> = Arc::default();
     let job = {
@@ -90,7 +93,7 @@ async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::R
                 *progress.lock().unwrap() = Some(p);
                 !halt.load(Ordering::Relaxed)
             };
-            engine::execute(lease.kind, &lease.payload, mask.as_deref(), &mut on_progress)
+            engine::execute(lease.kind, &lease.payload, &stored, &mut on_progress)
         })
     };
     tokio::pin!(job);
@@ -140,14 +143,24 @@ async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::R
             };
             match api.post::<_, Ack>(&format!("/v1/worker/tasks/{task}/complete"), &result, REPORT_BUDGET).await {
                 Ok(_) => tracing::info!(%task, "done"),
-                Err(e) => tracing::warn!(%task, "result not accepted: {e}"),
+                Err(CallError::Rejected { body: Some(b), .. }) if b.error.code == ErrorCode::StaleLease => {
+                    tracing::info!(%task, "result ignored: {}", b.error.message)
+                }
+                // Refused (not stale): say so under the lease, with the server's reason,
+                // so the task ends now with that reason instead of its lease expiring.
+                Err(CallError::Rejected { status, body }) => {
+                    let why = body.map_or(format!("HTTP {status}"), |b| b.error.message);
+                    fail(api, &lease, format!("The server refused the task's result ({status}): {why}"), false, None)
+                        .await
+                }
+                Err(e) => tracing::warn!(%task, "result not delivered (the lease will expire): {e}"),
             }
         }
         Ok(Err(Failure::Stopped)) => release(api, &lease).await,
-        Ok(Err(Failure::Error { message, retryable })) => fail(api, &lease, message, retryable).await,
+        Ok(Err(Failure::Error { message, retryable, code })) => fail(api, &lease, message, retryable, code).await,
         Err(panic) => {
             let message = format!("The engine crashed on this task: {panic}.");
-            fail(api, &lease, message, false).await
+            fail(api, &lease, message, false, None).await
         }
     }
 }
@@ -160,10 +173,10 @@ async fn release(api: &Api, lease: &Lease) {
     }
 }
 
-async fn fail(api: &Api, lease: &Lease, message: String, retryable: bool) {
+async fn fail(api: &Api, lease: &Lease, message: String, retryable: bool, code: Option<ErrorCode>) {
     tracing::warn!(task = %lease.task_id, %message, "failed");
     let path = format!("/v1/worker/tasks/{}/fail", lease.task_id);
-    let body = TaskFailure { lease_id: lease.lease_id.clone(), message, retryable };
+    let body = TaskFailure { lease_id: lease.lease_id.clone(), message, retryable, code };
     match api.post::<_, Ack>(&path, &body, REPORT_BUDGET).await {
         Ok(_) | Err(CallError::Rejected { .. }) => {}
         Err(e) => tracing::warn!(task = %lease.task_id, "could not report the failure: {e}"),
