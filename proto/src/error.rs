@@ -27,7 +27,8 @@ pub enum ErrorCode {
     WordTooLong,
     /// No installed font covers one of the word's characters.
     UncoveredCharacter,
-    /// The word could not be shaped for another reason.
+    /// The word carries control or format characters (other than ZWJ/ZWNJ: the message
+    /// names their code points), or has nothing to draw.
     InvalidWord,
     /// No built-in shape has that name.
     UnknownShape,
@@ -47,6 +48,8 @@ pub enum ErrorCode {
     PayloadTooLarge,
     /// The body's content type is not one this endpoint accepts.
     UnsupportedMediaType,
+    /// The body did not arrive in full within the server's deadline.
+    RequestTimeout,
     /// No API key, or one this server does not know.
     Unauthorized,
     /// The key is valid but its role may not do this.
@@ -86,6 +89,7 @@ impl ErrorCode {
             NotFound => 404,
             MethodNotAllowed => 405,
             IdempotencyConflict | NameTaken | JobFinished | NotReady | StaleLease => 409,
+            RequestTimeout => 408,
             PayloadTooLarge => 413,
             UnsupportedMediaType => 415,
             TooManyRequests => 429,

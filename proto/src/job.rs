@@ -151,7 +151,12 @@ pub struct Counts {
     pub queued: u32,
     pub running: u32,
     pub done: u32,
+    /// Failed past retries.
     pub failed: u32,
+    /// Revoked by a cancel (or by the job failing at once); they count towards the
+    /// job's progress only by the iterations they ran.
+    #[serde(default)]
+    pub cancelled: u32,
 }
 
 /// Progress of a job, per task kind, plus the iteration fraction of running work.

@@ -37,7 +37,7 @@ impl FromRequestParts<SharedApp> for Caller {
 
     async fn from_request_parts(parts: &mut Parts, app: &SharedApp) -> Result<Self, ApiError> {
         let header = parts.headers.get(axum::http::header::AUTHORIZATION).and_then(|v| v.to_str().ok());
-        let Some(key) = header.and_then(|h| h.strip_prefix("Bearer ")).map(str::trim) else {
+        let Some(key) = header.and_then(bearer) else {
             return Err(ApiError::new(ErrorCode::Unauthorized, "Send your API key as 'Authorization: Bearer KEY'."));
         };
         if key.is_empty() || key.len() > 128 {
@@ -58,6 +58,28 @@ impl FromRequestParts<SharedApp> for Caller {
                 Ok(Caller(user))
             }
             None => Err(ApiError::new(ErrorCode::Unauthorized, "That API key is not valid.")),
+        }
+    }
+}
+
+/// The key of a `Bearer KEY` credential; the scheme is case-insensitive (RFC 9110
+/// §11.1), so `bearer KEY` and `BEARER KEY` are the same.
+fn bearer(header: &str) -> Option<&str> {
+    let (scheme, key) = header.trim_start().split_once(' ')?;
+    scheme.eq_ignore_ascii_case("bearer").then(|| key.trim())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bearer;
+
+    #[test]
+    fn the_scheme_is_case_insensitive_and_others_are_not_bearer() {
+        for h in ["Bearer k1", "bearer k1", "BEARER  k1 ", "bEaReR k1"] {
+            assert_eq!(bearer(h), Some("k1"), "{h}");
+        }
+        for h in ["Basic YWxpY2U6cHc=", "Bearerk1", "k1", ""] {
+            assert_eq!(bearer(h), None, "{h}");
         }
     }
 }

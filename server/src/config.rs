@@ -34,6 +34,9 @@ pub struct Config {
     /// Largest uploaded mask, in bytes.
     #[arg(long, default_value_t = 8 * 1024 * 1024)]
     pub max_upload: usize,
+    /// A request body must arrive in full within this long (beyond: 408).
+    #[arg(long, default_value_t = 60_000)]
+    pub body_timeout_ms: u64,
     /// Mask and canvas side, in pixels.
     #[arg(long, default_value_t = 256)]
     pub canvas: u32,

@@ -161,6 +161,11 @@ fn cancel_mid_run_stops_the_work() {
     let r = server.call("POST", &format!("/v1/jobs/{id}/cancel"), Some(&key), &[], b"");
     assert_eq!(r.status, 200, "{}", r.text());
     assert_eq!(r.json()["state"], "cancelled");
+    // The progress says what was done: a few iterations of one task, not ≈ all of it.
+    let progress = &r.json()["progress"];
+    assert_eq!(progress["global"]["cancelled"], 2, "{progress}");
+    assert_eq!(progress["global"]["failed"], 0, "{progress}");
+    assert!(progress["fraction"].as_f64() < Some(0.34), "less than one task's worth was done: {progress}");
     let tasks = server.tasks(&id);
     assert!(tasks.iter().all(|t| t["state"] == "cancelled"), "no task left queued or running: {tasks:?}");
     // The worker learns on its next heartbeat (every 200 ms here) and the engine stops at its

@@ -39,6 +39,7 @@ fn worker_killed_mid_task_the_job_still_succeeds() {
     let again = server.tasks(&id).into_iter().find(|t| t["id"] == victim["id"]).unwrap();
     assert!(again["attempts"].as_i64() >= Some(2), "the killed worker's task was re-leased: {again}");
     assert_eq!(again["worker"].as_str().map(|w| w.starts_with("b")), Some(true), "worker b finished it: {again}");
+    assert!(again["error"].is_null(), "a task done on a retry keeps no stale error: {again}");
     let (done, completions) = counts(&server, &id);
     // K = 2 global tasks and N = 1 local task.
     assert_eq!((done, completions), (3, 3), "every task done exactly once");

@@ -54,11 +54,26 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ApiE
     })
 }
 
-/// Reads a whole body up to `limit` bytes (413 beyond).
+/// Reads a whole body up to `limit` bytes (413 beyond, 408 when it arrives too slowly).
 pub async fn read_body(body: axum::body::Body, limit: usize) -> Result<bytes::Bytes, ApiError> {
-    axum::body::to_bytes(body, limit).await.map_err(|_| {
+    axum::body::to_bytes(body, limit).await.map_err(|e| {
+        if let Some(t) = timeout_of(&e) {
+            return t;
+        }
         ApiError::new(ErrorCode::PayloadTooLarge, format!("The body is larger than the {limit}-byte limit."))
     })
+}
+
+/// The 408 for an error that is a body arriving too slowly (see [`super::body`]).
+pub fn timeout_of(e: &(dyn std::error::Error + 'static)) -> Option<ApiError> {
+    let mut cur = Some(e);
+    while let Some(e) = cur {
+        if let Some(t) = e.downcast_ref::<super::body::TimedOut>() {
+            return Some(super::body::timeout_error(t.millis()));
+        }
+        cur = e.source();
+    }
+    None
 }
 
 /// Requires `Content-Type: application/json` (415 otherwise).

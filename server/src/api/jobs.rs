@@ -2,6 +2,8 @@
 //!
 //! Everything is validated before anything is written — the word is shaped, the shape
 //! looked up, the upload decoded — so bad input is a 4xx at once, never a failed job.
+//! What was validated is stored as the job's input record, and an upload as its
+//! binarised canvases (decoded once, here; the upload itself is not kept).
 
 use axum::Json;
 use axum::extract::{FromRequest, Multipart, Path, Query, Request, State};
@@ -14,6 +16,7 @@ use super::error::{ApiError, parse_json, read_body};
 use super::job_id;
 use crate::SharedApp;
 use crate::auth::Caller;
+use crate::store::input::{InputRecord, MaskRecord};
 use crate::store::jobs::{Cancelled, NewJob, Submitted};
 use crate::store::users::Role;
 use crate::store::{new_id, now_ms};
@@ -47,7 +50,7 @@ pub async fn submit(
             "Send the job as application/json, or as multipart/form-data with a 'spec' part and a 'mask' image.",
         ));
     };
-    let spec = validate(&app, spec, upload.as_deref()).await?;
+    let (spec, masks) = validate(&app, spec, upload.as_deref()).await?;
 
     let mut hasher = Sha256::new();
     hasher.update(serde_json::to_vec(&spec).unwrap_or_default());
@@ -56,34 +59,30 @@ pub async fn submit(
     }
     let spec_hash = crate::store::hex(&hasher.finalize());
     let id = new_id('j');
-    let upload_path = app.cfg.data.join("uploads").join(&id);
-    if let Some(bytes) = &upload {
-        write_upload(&upload_path, bytes).map_err(|e| {
-            tracing::error!("writing upload: {e}");
-            ApiError::new(ErrorCode::Internal, "The upload could not be stored; please retry.")
-        })?;
-    }
     // Pending until culling, when the top N go to local refinement (lifecycle::next_step).
     let local = if spec.refine { LocalStatus::Pending } else { LocalStatus::Skipped };
-    let mask = match &spec.shape {
-        Some(name) => format!("shape:{name}"),
-        None => "upload".to_string(),
+    let (mask, record) = match (&spec.shape, &upload) {
+        (Some(name), _) => (format!("shape:{name}"), MaskRecord::Shape { name: name.clone() }),
+        (None, bytes) => {
+            let sha256 = crate::store::hex(&Sha256::digest(bytes.as_deref().unwrap_or_default()));
+            ("upload".to_string(), MaskRecord::Upload { sizes: masks.iter().map(|(s, _)| *s).collect(), sha256 })
+        }
     };
+    // The upload itself is not kept: its binarised canvases are what every reader uses.
+    drop(upload);
     let job = NewJob {
         id: id.clone(),
         user_id: user.id.clone(),
+        input: InputRecord::new(&spec, record),
         spec: spec.clone(),
         mask: mask.clone(),
+        masks,
         local,
         idem_key,
         spec_hash,
         inflight_cap: app.cfg.max_inflight as i64,
     };
-    let outcome = app.store.submit(job).await;
-    if !matches!(outcome, Ok(Submitted::Created(_))) && upload.is_some() {
-        let _ = std::fs::remove_file(&upload_path);
-    }
-    match outcome? {
+    match app.store.submit(job).await? {
         Submitted::Created(id) => {
             app.metrics.jobs_submitted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             app.work.notify_waiters();
@@ -146,6 +145,7 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
 
 async fn read_multipart(app: &SharedApp, req: Request) -> Result<(JobSpec, Option<Vec<u8>>), ApiError> {
     let bad = |m: String| ApiError::new(ErrorCode::InvalidMultipart, m);
+    let slow = |e: &axum::extract::multipart::MultipartError| super::error::timeout_of(e);
     let mut form = Multipart::from_request(req, app)
         .await
         .map_err(|e| bad(format!("The multipart body is malformed: {}.", e.body_text())))?;
@@ -157,9 +157,13 @@ async fn read_multipart(app: &SharedApp, req: Request) -> Result<(JobSpec, Optio
             Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
                 return Err(ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit."));
             }
-            Err(e) => return Err(bad(format!("The multipart body is malformed: {}.", e.body_text()))),
+            Err(e) => return Err(slow(&e).unwrap_or_else(|| bad(format!("The multipart body is malformed: {}.", e.body_text())))),
         };
         let name = field.name().unwrap_or("").to_string();
+        // A repeated part would silently win over the first: refuse it before reading it.
+        if (name == "spec" && spec.is_some()) || (name == "mask" && mask.is_some()) {
+            return Err(bad(format!("The '{name}' part appears more than once: send each part once.")));
+        }
         let limit = if name == "mask" { app.cfg.max_upload } else { app.cfg.max_json };
         let mut buf = Vec::new();
         let mut field = field;
@@ -178,7 +182,10 @@ async fn read_multipart(app: &SharedApp, req: Request) -> Result<(JobSpec, Optio
                 Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
                     return Err(ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit."));
                 }
-                Err(e) => return Err(bad(format!("The multipart body is malformed: {}.", e.body_text()))),
+                Err(e) => {
+                    return Err(slow(&e)
+                        .unwrap_or_else(|| bad(format!("The multipart body is malformed: {}.", e.body_text()))));
+                }
             }
         }
         match name.as_str() {
@@ -191,8 +198,13 @@ async fn read_multipart(app: &SharedApp, req: Request) -> Result<(JobSpec, Optio
     Ok((spec, mask))
 }
 
-/// Every check a job must pass before it is stored.
-async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> Result<JobSpec, ApiError> {
+/// Every check a job must pass before it is stored. Returns the spec as validated
+/// and an upload's canvases, binarised once here at each level's size.
+async fn validate(
+    app: &SharedApp,
+    mut spec: JobSpec,
+    upload: Option<&[u8]>,
+) -> Result<(JobSpec, Vec<(u32, Vec<u8>)>), ApiError> {
     if !bounds::CANDIDATES.contains(&spec.candidates) {
         return Err(ApiError::field(format!(
             "'candidates' must be between {} and {}.",
@@ -239,32 +251,23 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     if upload.is_none()
         && let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref())
     {
-        return verdict.map(|_| spec);
+        return verdict.map(|_| (spec, Vec::new()));
     }
     // Shaping and decoding are CPU work: off the async threads.
     let engine = app.engine.clone();
     let (word, script, font) = (spec.word.clone(), spec.script.clone(), spec.font.clone());
     let upload = upload.map(|b| b.to_vec());
-    let canvas = app.cfg.canvas;
-    tokio::task::spawn_blocking(move || {
+    let sizes = app.policy().mask_sizes();
+    let masks = tokio::task::spawn_blocking(move || {
         engine.check_word(&word, script.as_deref(), font.as_deref())?;
-        if let Some(bytes) = upload {
-            engine.check_upload(&bytes, canvas)?;
+        match upload {
+            Some(bytes) => engine.prepare_upload(&bytes, &sizes),
+            None => Ok(Vec::new()),
         }
-        Ok::<_, ApiError>(())
     })
     .await
     .map_err(|_| ApiError::new(ErrorCode::Internal, "Validation failed unexpectedly."))??;
-    Ok(spec)
-}
-
-fn write_upload(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    Ok((spec, masks))
 }
 
 /// Get one of your jobs.
@@ -291,9 +294,11 @@ pub struct ListParams {
     cursor: Option<String>,
     /// Page size, 1..=100 (default 20).
     limit: Option<String>,
+    /// Admin only: just this user's jobs (a user id or name). Without it an admin sees every job.
+    user: Option<String>,
 }
 
-/// List your jobs, newest first.
+/// List your jobs, newest first (an admin: every user's, or one user's with `?user=`).
 #[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(ListParams),
     responses((status = 200, body = JobList), (status = 400, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
 pub async fn list(
@@ -326,11 +331,25 @@ pub async fn list(
             _ => return Err(ApiError::new(ErrorCode::InvalidQuery, "'limit' must be a number from 1 to 100.")),
         },
     };
-    let (jobs, next_cursor) = app.store.list_jobs(&user.id, state, p.cursor.as_deref(), limit).await?;
+    // An admin lists every user's jobs, or one user's (`?user=` an id or a name);
+    // anyone else lists their own, and may name only themselves.
+    let owner = match (user.role, p.user.as_deref()) {
+        (Role::Admin, who) => who,
+        (_, None) => Some(user.id.as_str()),
+        (_, Some(who)) if who == user.id || who == user.name => Some(user.id.as_str()),
+        (_, Some(_)) => {
+            return Err(ApiError::new(ErrorCode::Forbidden, "Only an admin may list another user's jobs."));
+        }
+    };
+    if owner.is_some_and(|w| w.is_empty() || w.len() > 200) {
+        return Err(ApiError::new(ErrorCode::InvalidQuery, "'user' must be a user's id or name."));
+    }
+    let (jobs, next_cursor) = app.store.list_jobs(owner, state, p.cursor.as_deref(), limit).await?;
     Ok(Json(JobList { jobs, next_cursor }))
 }
 
-/// Cancel one of your jobs: its tasks are revoked; running workers stop within a heartbeat.
+/// Cancel one of your jobs (an admin: any job): its tasks are revoked; running workers
+/// stop within a heartbeat.
 #[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs", params(("id" = String, Path)),
     responses((status = 200, body = JobView), (status = 404, body = mst_proto::ErrorBody), (status = 409, body = mst_proto::ErrorBody)),
     security(("bearer" = [])))]
@@ -341,7 +360,9 @@ pub async fn cancel(
 ) -> Result<Json<JobView>, ApiError> {
     let user = caller.require(CALLERS)?;
     let id = job_id(&id)?;
-    match app.store.cancel(id, &user.id).await? {
+    // An admin may cancel any job; anyone else only their own.
+    let owner = if user.role == Role::Admin { None } else { Some(user.id.as_str()) };
+    match app.store.cancel(id, owner).await? {
         (Cancelled::Done, ms) => {
             app.metrics.job_finished(JobState::Cancelled, ms.unwrap_or(0));
             app.events.notify_waiters();
@@ -355,6 +376,6 @@ pub async fn cancel(
             ));
         }
     }
-    let view = app.store.job_view(id, Some(&user.id)).await?.ok_or_else(|| ApiError::not_found("job"))?;
+    let view = app.store.job_view(id, owner).await?.ok_or_else(|| ApiError::not_found("job"))?;
     Ok(Json(view))
 }

@@ -2,9 +2,11 @@
 //! [`jobs`] (submit, get, list, cancel), [`downloads`] (SVG/PNG/JSON, masks),
 //! [`events`] (SSE), [`catalog`] (shapes, fonts), [`worker`] (lease protocol),
 //! [`admin`] (users, task audit), [`health`] (healthz, readyz, metrics, studio page),
+//! [`body`] (early 413 on a declared length, the deadline on slow bodies),
 //! [`openapi`] (the document).
 
 pub mod admin;
+pub mod body;
 pub mod catalog;
 pub mod downloads;
 pub mod error;
@@ -25,7 +27,7 @@ use error::ApiError;
 
 pub fn router(app: SharedApp) -> Router {
     // Upload-sized bodies only where uploads go; every reader enforces its own limit too.
-    let upload_limit = app.cfg.max_upload + app.cfg.max_json + 16 * 1024;
+    let upload_limit = body::limit_for(&app.cfg, &axum::http::Method::POST, "/v1/jobs");
     Router::new()
         .merge(studio::router())
         .route("/healthz", get(health::healthz))
@@ -57,6 +59,7 @@ pub fn router(app: SharedApp) -> Router {
             ApiError::new(ErrorCode::MethodNotAllowed, "This path does not accept that method.")
         })
         .layer(DefaultBodyLimit::max(app.cfg.max_json))
+        .layer(axum::middleware::from_fn_with_state(app.clone(), body::guard))
         .with_state(app)
 }
 

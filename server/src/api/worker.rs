@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use axum::Json;
 use axum::body::Body;
-use axum::extract::{Path, Request, State};
+use axum::extract::{Path, Query, Request, State};
 use axum::http::header;
 use axum::response::Response;
 use mst_proto::{
@@ -19,6 +19,7 @@ use super::job_id;
 use crate::SharedApp;
 use crate::auth::Caller;
 use crate::store::leases::Under;
+use crate::store::outcomes::Failure;
 use crate::store::users::Role;
 
 const WORKERS: &[Role] = &[Role::Worker, Role::Admin];
@@ -140,7 +141,8 @@ pub async fn complete(
     ack(&app, under, || app.metrics.tasks_completed.fetch_add(1, Relaxed))
 }
 
-/// Report that a task could not run: it is retried (bounded) unless `retryable` is false.
+/// Report that a task could not run: it is retried (bounded) unless `retryable` is false;
+/// with a client-error `code` (the job's input cannot run) the whole job fails at once.
 #[utoipa::path(post, path = "/v1/worker/tasks/{id}/fail", tag = "worker", params(("id" = String, Path)),
     request_body = TaskFailure, responses((status = 200, body = Ack),
         (status = 400, description = "invalid_id: not a task id", body = mst_proto::ErrorBody),
@@ -156,7 +158,8 @@ pub async fn fail(
     let id = task_id(&id)?;
     let f: TaskFailure = json_body(req, app.cfg.max_json).await?;
     let msg: String = f.message.chars().take(500).collect();
-    let (under, fx) = app.store.fail(id, &f.lease_id, &msg, f.retryable, app.policy()).await?;
+    let failure = Failure { message: &msg, retryable: f.retryable, code: f.code };
+    let (under, fx) = app.store.fail(id, &f.lease_id, failure, app.policy()).await?;
     app.effects(&fx);
     ack(&app, under, || app.metrics.tasks_failed.fetch_add(1, Relaxed))
 }
@@ -222,16 +225,30 @@ fn ack(app: &SharedApp, under: Under, count: impl FnOnce() -> u64) -> Result<Jso
     }
 }
 
-/// The uploaded mask image of a job, as uploaded.
-#[utoipa::path(get, path = "/v1/worker/jobs/{id}/mask", tag = "worker", params(("id" = String, Path)),
-    responses((status = 200, description = "the uploaded image, as uploaded"), (status = 404, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
-pub async fn mask(State(app): State<SharedApp>, caller: Caller, Path(id): Path<String>) -> Result<Response, ApiError> {
+#[derive(serde::Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct MaskParams {
+    /// The canvas side, one of the lease's `sizes`.
+    size: u32,
+}
+
+/// A job's uploaded mask as binarised at submit, on the `size`² canvas (grey PNG, black
+/// object on white), for workers to take as it is.
+#[utoipa::path(get, path = "/v1/worker/jobs/{id}/mask", tag = "worker", params(("id" = String, Path), MaskParams),
+    responses((status = 200, description = "image/png: the mask on the size² canvas"),
+        (status = 400, description = "invalid_id or invalid_query", body = mst_proto::ErrorBody),
+        (status = 404, body = mst_proto::ErrorBody)), security(("bearer" = [])))]
+pub async fn mask(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    Path(id): Path<String>,
+    params: Result<Query<MaskParams>, axum::extract::rejection::QueryRejection>,
+) -> Result<Response, ApiError> {
     caller.require(WORKERS)?;
     let id = job_id(&id)?;
-    let bytes =
-        std::fs::read(app.cfg.data.join("uploads").join(id)).map_err(|_| ApiError::not_found("uploaded mask"))?;
-    Ok(Response::builder()
-        .header(header::CONTENT_TYPE, "application/octet-stream")
-        .body(Body::from(bytes))
-        .unwrap_or_default())
+    let Query(p) = params.map_err(|e| {
+        ApiError::new(ErrorCode::InvalidQuery, format!("Name the canvas as '?size=N': {}.", e.body_text()))
+    })?;
+    let png = crate::masks::canvas_png(&app, id, p.size).await?;
+    Ok(Response::builder().header(header::CONTENT_TYPE, "image/png").body(Body::from(png)).unwrap_or_default())
 }

@@ -17,6 +17,10 @@ pub struct NewJob {
     pub spec: JobSpec,
     /// `shape:NAME` or `upload`.
     pub mask: String,
+    /// What was validated: the input workers are handed.
+    pub input: super::input::InputRecord,
+    /// An upload as binarised at submit: `(canvas size, PNG)` per level's size.
+    pub masks: Vec<(u32, Vec<u8>)>,
     pub local: LocalStatus,
     pub idem_key: Option<String>,
     pub spec_hash: String,
@@ -192,14 +196,21 @@ fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> sqlx::Result<JobView> {
                 c.done += 1;
                 units += 1.0
             }
-            TaskState::Failed | TaskState::Cancelled => {
+            TaskState::Failed => {
                 c.failed += 1;
                 units += 1.0
+            }
+            // Revoked: only the iterations it ran before were done.
+            TaskState::Cancelled => {
+                c.cancelled += 1;
+                if t.total > 0 {
+                    units += (t.iter as f64 / t.total as f64).min(1.0);
+                }
             }
         }
     }
     for c in [&mut progress.global, &mut progress.local] {
-        c.queued = c.total.saturating_sub(c.running + c.done + c.failed);
+        c.queued = c.total.saturating_sub(c.running + c.done + c.failed + c.cancelled);
     }
     let expected = k + if matches!(local, LocalStatus::Pending | LocalStatus::Done) { top.min(k) } else { 0 };
     progress.fraction =
@@ -242,10 +253,11 @@ fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> sqlx::Result<JobView> {
 }
 
 impl Store {
-    /// One page of `user`'s jobs, newest first; `before` is the cursor (a job id).
+    /// One page of `user`'s jobs (a user id or name; `None`: everyone's), newest first;
+    /// `before` is the cursor (a job id).
     pub async fn list_jobs(
         &self,
-        user: &str,
+        user: Option<&str>,
         state: Option<JobState>,
         before: Option<&str>,
         limit: u32,
@@ -253,7 +265,8 @@ impl Store {
         let rows = sqlx::query(concat!(
             "SELECT ",
             job_cols!(),
-            " FROM jobs j WHERE j.user_id = $1 AND ($2 IS NULL OR j.state = $2) \
+            " FROM jobs j WHERE ($1 IS NULL OR j.user_id = $1 OR j.user_id = (SELECT id FROM users WHERE name = $1)) \
+             AND ($2 IS NULL OR j.state = $2) \
              AND ($3 IS NULL OR j.id < $3) ORDER BY j.id DESC LIMIT $4"
         ))
         .bind(user)
@@ -283,16 +296,17 @@ impl Store {
         }))
     }
 
-    /// Cancels `user`'s job: its queued and leased tasks are revoked (a worker holding one
-    /// learns on its next heartbeat).
-    pub async fn cancel(&self, id: &str, user: &str) -> sqlx::Result<(Cancelled, Option<i64>)> {
+    /// Cancels a job of `owner`'s (`None`: anyone's): its queued and leased tasks are
+    /// revoked (a worker holding one learns on its next heartbeat).
+    pub async fn cancel(&self, id: &str, owner: Option<&str>) -> sqlx::Result<(Cancelled, Option<i64>)> {
         let mut tx = self.write.begin().await?;
         let row = sqlx::query("SELECT state, user_id, created_at FROM jobs WHERE id = $1")
             .bind(id)
             .fetch_optional(&mut *tx)
             .await?;
         let Some(row) = row else { return Ok((Cancelled::NotFound, None)) };
-        if row.get::<&str, _>("user_id") != user {
+        let user: String = row.get("user_id");
+        if owner.is_some_and(|o| o != user) {
             return Ok((Cancelled::NotFound, None));
         }
         let state = decode("job state", row.get("state"), JobState::parse)?;
@@ -307,7 +321,7 @@ impl Store {
         .bind(now)
         .execute(&mut *tx)
         .await?;
-        finish_job(&mut tx, id, user, JobState::Cancelled, None, None).await?;
+        finish_job(&mut tx, id, &user, JobState::Cancelled, None, None).await?;
         tx.commit().await?;
         Ok((Cancelled::Done, Some(now - row.get::<i64, _>("created_at"))))
     }

@@ -2,14 +2,22 @@
 //! reports (fail), or silence (the lease expires). Each is applied in the same
 //! transaction as the job's advancement, so a crash can never split them.
 
-use mst_proto::{CandidateSummary, JobEvent, TaskKind};
+use mst_proto::{CandidateSummary, ErrorCode, JobEvent, JobState, TaskKind};
 use sqlx::Row;
 
 use super::advance::{Effects, advance};
-use super::jobs::candidate_view;
+use super::jobs::{candidate_view, finish_job};
 use super::leases::{Policy, Under};
 use super::{Store, decode, events, now_ms};
 use crate::lifecycle::{TaskState, after_failed_try};
+
+/// What a worker says when it could not run a task.
+pub struct Failure<'a> {
+    pub message: &'a str,
+    pub retryable: bool,
+    /// The client-error code when the job's input cannot run.
+    pub code: Option<ErrorCode>,
+}
 
 impl Store {
     /// Accepts a result under a current lease, then advances the job.
@@ -24,7 +32,7 @@ impl Store {
         let mut tx = self.write.begin().await?;
         let row = sqlx::query(
             "UPDATE tasks SET state = 'done', result = $3, hull_iou = $4, score = $5, loss = $6, elapsed_ms = $7, \
-             completions = completions + 1, lease_deadline = NULL, updated_at = $8 \
+             completions = completions + 1, lease_deadline = NULL, error = NULL, updated_at = $8 \
              WHERE id = $1 AND lease_id = $2 AND state = 'leased' RETURNING job_id, kind",
         )
         .bind(task)
@@ -52,26 +60,55 @@ impl Store {
     }
 
     /// A worker could not run the task: retry it (bounded) or fail it, then advance.
+    /// When the job's input is what cannot run (`code`, a client error, not
+    /// retryable), no other task of the job can run either: the job fails at once
+    /// with that code, and its open tasks are revoked.
     pub async fn fail(
         &self,
         task: &str,
         lease: &str,
-        message: &str,
-        retryable: bool,
+        failure: Failure<'_>,
         p: Policy,
     ) -> sqlx::Result<(Under, Effects)> {
         let mut tx = self.write.begin().await?;
-        let row =
-            sqlx::query("SELECT job_id, attempts FROM tasks WHERE id = $1 AND lease_id = $2 AND state = 'leased'")
-                .bind(task)
-                .bind(lease)
-                .fetch_optional(&mut *tx)
-                .await?;
+        let row = sqlx::query(
+            "SELECT t.job_id, t.attempts, j.user_id, j.created_at FROM tasks t JOIN jobs j ON j.id = t.job_id \
+             WHERE t.id = $1 AND t.lease_id = $2 AND t.state = 'leased'",
+        )
+        .bind(task)
+        .bind(lease)
+        .fetch_optional(&mut *tx)
+        .await?;
         let Some(row) = row else {
             drop(tx);
             return Ok((self.why_not(task, lease).await?, Effects::default()));
         };
         let job: String = row.get("job_id");
+        let Failure { message, retryable, code } = failure;
+        if let Some(code) = code.filter(|c| !retryable && (400..500).contains(&c.status())) {
+            let now = now_ms();
+            sqlx::query(
+                "UPDATE tasks SET state = 'failed', lease_id = NULL, lease_deadline = NULL, error = $2, updated_at = $3 \
+                 WHERE id = $1",
+            )
+            .bind(task)
+            .bind(message)
+            .bind(now)
+            .execute(&mut *tx)
+            .await?;
+            sqlx::query(
+                "UPDATE tasks SET state = 'cancelled', updated_at = $2 WHERE job_id = $1 AND state IN ('queued', 'leased')",
+            )
+            .bind(&job)
+            .bind(now)
+            .execute(&mut *tx)
+            .await?;
+            let user: String = row.get("user_id");
+            finish_job(&mut tx, &job, &user, JobState::Failed, Some((code, message.to_string())), None).await?;
+            tx.commit().await?;
+            let age = now - row.get::<i64, _>("created_at");
+            return Ok((Under::Ok, Effects { finished: vec![(JobState::Failed, age)], queued: false }));
+        }
         let next = after_failed_try(row.get("attempts"), p.max_attempts, retryable);
         sqlx::query(
             "UPDATE tasks SET state = $2, lease_id = NULL, lease_deadline = NULL, error = $3, updated_at = $4 WHERE id = $1",
@@ -117,7 +154,11 @@ impl Store {
             )
             .bind(r.get::<&str, _>("id"))
             .bind(next.as_str())
-            .bind("The worker stopped answering (its lease expired) too many times.")
+            .bind(if next == TaskState::Queued {
+                "The worker stopped answering (its lease expired); the task was queued again."
+            } else {
+                "The worker stopped answering (its lease expired) too many times."
+            })
             .bind(now)
             .execute(&mut *tx)
             .await?;
