@@ -28,4 +28,7 @@ pub const API_VERSION: &str = "v1";
 /// - 2: `CandidateSummary::score` is the ranking key: the server culls global candidates
 ///   by it (protocol 1 servers culled by `hull_iou`), so the scores of one job's
 ///   candidates must come from workers that define it alike. Paths and bodies are as in 1.
-pub const PROTOCOL_VERSION: u32 = 2;
+/// - 3: an uploaded mask is no longer sent as uploaded (`MaskRef::Upload`) but as the
+///   server binarised it once at submit, on each level's canvas (`MaskRef::Stored`);
+///   `TaskFailure::code` says when the job's input cannot run (the job fails at once).
+pub const PROTOCOL_VERSION: u32 = 3;

@@ -65,8 +65,11 @@ pub struct LeaseRequest {
 pub enum MaskRef {
     /// A built-in shape.
     Builtin { name: String },
-    /// An uploaded image: GET this path (relative to the server) with the worker key.
-    Upload { url: String },
+    /// An uploaded image as the server binarised it once, at submit, on each canvas
+    /// size in `sizes` (the global canvas and the local level's): GET `url?size=N`
+    /// (relative to the server) with the worker key for the `N`² canvas as a grey PNG,
+    /// black object on white, to take as it is (no decoding of the upload, no refit).
+    Stored { url: String, sizes: Vec<u32> },
 }
 
 /// Everything a worker needs to run a task (small: the mask travels by reference).
@@ -176,6 +179,11 @@ pub struct TaskFailure {
     /// False when retrying cannot help (bad input that slipped past validation).
     #[serde(default = "yes")]
     pub retryable: bool,
+    /// The client-error code when the job's input cannot run (e.g. `unknown_font` on a
+    /// worker that lacks a font the server has): with `retryable` false the whole job
+    /// fails at once with this code, since no other task of it can run either.
+    #[serde(default)]
+    pub code: Option<crate::ErrorCode>,
 }
 
 fn yes() -> bool {

@@ -11,6 +11,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use mst::candidate::Candidate;
 use mst::input::WordInput;
 use mst::mask::{Mask, MaskError, shapes};
+use mst::service::codes::{mask_code, text_code};
 use mst::text::TextError;
 use mst_proto::{ErrorCode, FontView};
 use serde::Deserialize;
@@ -45,24 +46,11 @@ fn sentence(s: impl std::fmt::Display) -> String {
 }
 
 fn text_error(e: TextError) -> ApiError {
-    let code = match &e {
-        TextError::Empty => ErrorCode::WordEmpty,
-        TextError::TooLong { .. } => ErrorCode::WordTooLong,
-        TextError::Uncovered { .. } => ErrorCode::UncoveredCharacter,
-        TextError::Font { .. } => ErrorCode::UnknownFont,
-    };
-    ApiError::new(code, sentence(e))
+    ApiError::new(text_code(&e), sentence(e))
 }
 
 fn mask_error(e: MaskError) -> ApiError {
-    let code = match &e {
-        MaskError::NotAnImage { .. } | MaskError::Io { .. } => ErrorCode::MaskNotImage,
-        MaskError::Empty => ErrorCode::MaskEmpty,
-        MaskError::TooSmall { .. } => ErrorCode::MaskTooSmall,
-        MaskError::TooLarge { .. } => ErrorCode::MaskTooLarge,
-        MaskError::UnknownShape { .. } => ErrorCode::UnknownShape,
-    };
-    ApiError::new(code, sentence(e))
+    ApiError::new(mask_code(&e), sentence(e))
 }
 
 fn font_names() -> &'static [String] {
@@ -123,19 +111,16 @@ impl Engine {
         word.shape().map(|_| ()).map_err(text_error)
     }
 
-    /// Decodes an upload as the worker will (same size, same thresholding).
-    pub fn check_upload(&self, bytes: &[u8], canvas: u32) -> Result<(), ApiError> {
-        Mask::from_bytes(bytes, canvas).map(|_| ()).map_err(mask_error)
+    /// Decodes an upload once (bounded in memory) and binarises it on each canvas
+    /// size: `(size, PNG)`, what is stored and every later reader takes as it is.
+    pub fn prepare_upload(&self, bytes: &[u8], sizes: &[u32]) -> Result<Vec<(u32, Vec<u8>)>, ApiError> {
+        let masks = Mask::from_bytes_at(bytes, sizes).map_err(mask_error)?;
+        Ok(masks.into_iter().map(|m| (m.size, m.to_png())).collect())
     }
 
-    /// The mask as used, as PNG.
-    pub fn mask_png(&self, shape: Option<&str>, upload: Option<&[u8]>, canvas: u32) -> Result<Vec<u8>, ApiError> {
-        let mask = match (shape, upload) {
-            (Some(name), _) => Mask::builtin(name, canvas),
-            (None, Some(bytes)) => Mask::from_bytes(bytes, canvas),
-            (None, None) => return Err(ApiError::not_found("mask")),
-        };
-        Ok(mask.map_err(mask_error)?.to_png())
+    /// A built-in shape's mask as used, as PNG.
+    pub fn shape_png(&self, name: &str, canvas: u32) -> Result<Vec<u8>, ApiError> {
+        Ok(Mask::builtin(name, canvas).map_err(mask_error)?.to_png())
     }
 
     fn candidate(json: &str) -> Result<Candidate, ApiError> {

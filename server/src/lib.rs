@@ -9,6 +9,7 @@
 //! - [`api`]: the axum router: `/v1` for clients and workers, health, metrics, OpenAPI;
 //! - [`engine`]: the only place that calls the typography engine (validation at submit
 //!   time, rendering downloads, the shape and font catalogue);
+//! - [`masks`]: the mask as used (a shape drawn, an upload as binarised at submit);
 //! - [`scheduler`]: the background loop (lease expiry, job reconciliation);
 //! - [`metrics`]: Prometheus counters and histograms;
 //! - [`embedded`]: `--embedded-workers N`, the same worker loop as `mst-worker`,
@@ -20,6 +21,7 @@ pub mod config;
 pub mod embedded;
 pub mod engine;
 pub mod lifecycle;
+pub mod masks;
 pub mod metrics;
 pub mod ranking;
 pub mod scheduler;
@@ -57,6 +59,7 @@ impl App {
             ttl_ms: self.cfg.lease_ttl_ms as i64,
             max_attempts: self.cfg.max_attempts as i64,
             canvas: self.cfg.canvas,
+            local_canvas: mst::local::LocalSettings::default().resolution,
         }
     }
 

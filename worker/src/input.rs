@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 /// Where a job's mask comes from. Kept by source, not as pixels: each level
 /// loads it at its own resolution (a clean edge, not an upscaled one).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum MaskSource {
     /// A built-in silhouette, by name or synonym.
@@ -22,6 +22,10 @@ pub enum MaskSource {
     /// An uploaded image's bytes.
     #[serde(skip)]
     Upload(Arc<[u8]>),
+    /// An upload as binarised once, at submit, on each canvas size the levels need
+    /// (what a service stores and its workers read: the upload is never decoded again).
+    #[serde(skip)]
+    Binarised(Arc<[Mask]>),
 }
 
 impl MaskSource {
@@ -31,6 +35,11 @@ impl MaskSource {
             MaskSource::Shape(name) => Mask::builtin(name, size),
             MaskSource::Path(p) => Mask::from_path(p, size),
             MaskSource::Upload(bytes) => Mask::from_bytes(bytes, size),
+            MaskSource::Binarised(masks) => masks
+                .iter()
+                .find(|m| m.size == size)
+                .cloned()
+                .ok_or_else(|| MaskError::NotStored { size, sizes: masks.iter().map(|m| m.size).collect() }),
         }
     }
 }

@@ -128,14 +128,5 @@ pub async fn mask(State(app): State<SharedApp>, caller: Caller, Path(id): Path<S
 }
 
 pub async fn mask_png(app: &SharedApp, id: &str) -> Result<Vec<u8>, ApiError> {
-    let (_, spec, _) = app.store.job_spec(id).await?.ok_or_else(|| ApiError::not_found("job"))?;
-    let upload = match &spec.shape {
-        Some(_) => None,
-        None => Some(std::fs::read(app.cfg.data.join("uploads").join(id)).map_err(|_| ApiError::not_found("mask"))?),
-    };
-    let engine = app.engine.clone();
-    let canvas = app.cfg.canvas;
-    tokio::task::spawn_blocking(move || engine.mask_png(spec.shape.as_deref(), upload.as_deref(), canvas))
-        .await
-        .map_err(|_| ApiError::new(ErrorCode::Internal, "Rendering failed unexpectedly."))?
+    crate::masks::canvas_png(app, id, app.cfg.canvas).await
 }

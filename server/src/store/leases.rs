@@ -9,6 +9,8 @@
 //! user served least recently (round-robin fairness), then that user's oldest job.
 
 use mst_proto::{JobSpec, JobState, MaskRef, TaskKind, TaskPayload};
+
+use super::input::{InputRecord, MaskRecord};
 use sqlx::Row;
 
 use super::jobs::set_state;
@@ -41,6 +43,18 @@ pub struct Policy {
     pub ttl_ms: i64,
     pub max_attempts: i64,
     pub canvas: u32,
+    /// The local level's canvas (an upload is stored at this size too).
+    pub local_canvas: u32,
+}
+
+impl Policy {
+    /// The canvas sizes an uploaded mask is binarised at: each level's.
+    pub fn mask_sizes(&self) -> Vec<u32> {
+        let mut sizes = vec![self.canvas, self.local_canvas];
+        sizes.sort_unstable();
+        sizes.dedup();
+        sizes
+    }
 }
 
 impl Store {
@@ -88,14 +102,21 @@ impl Store {
                 .bind(&user)
                 .execute(&mut *tx)
                 .await?;
-            let job =
-                sqlx::query("SELECT state, spec FROM jobs WHERE id = $1").bind(&job_id).fetch_one(&mut *tx).await?;
+            let job = sqlx::query("SELECT state, spec, input FROM jobs WHERE id = $1")
+                .bind(&job_id)
+                .fetch_one(&mut *tx)
+                .await?;
             let state = decode("job state", job.get("state"), JobState::parse)?;
             if let Some(next) = lifecycle::on_lease(state) {
                 set_state(&mut tx, &job_id, next).await?;
             }
             let spec: JobSpec =
                 serde_json::from_str(job.get::<&str, _>("spec")).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
+            // What was validated; a row from before input records: its spec.
+            let input = match job.get::<Option<&str>, _>("input") {
+                Some(json) => InputRecord::parse(json).map_err(|e| sqlx::Error::Decode(e.into()))?,
+                None => InputRecord::legacy(&spec, &p.mask_sizes()),
+            };
             let candidate = match row.get::<Option<String>, _>("source_task") {
                 Some(src) => {
                     let json: Option<String> = sqlx::query_scalar("SELECT result FROM tasks WHERE id = $1")
@@ -107,16 +128,18 @@ impl Store {
                 None => None,
             };
             tx.commit().await?;
-            let mask = match &spec.shape {
-                Some(name) => MaskRef::Builtin { name: name.clone() },
-                None => MaskRef::Upload { url: format!("/v1/worker/jobs/{job_id}/mask") },
+            let mask = match input.mask {
+                MaskRecord::Shape { name } => MaskRef::Builtin { name },
+                MaskRecord::Upload { sizes, .. } => {
+                    MaskRef::Stored { url: format!("/v1/worker/jobs/{job_id}/mask"), sizes }
+                }
             };
             return Ok(Some(Leased {
                 attempt: row.get::<i64, _>("attempts") as u32 + 1,
                 payload: TaskPayload {
-                    word: spec.word,
-                    script: spec.script,
-                    font: spec.font,
+                    word: input.word,
+                    script: input.script,
+                    font: input.font,
                     mask,
                     canvas: p.canvas,
                     seed: row.get::<i64, _>("seed") as u64,

@@ -6,6 +6,8 @@
 //! plain runtime SQL with binds, written to run unchanged on PostgreSQL.
 //!
 //! - [`users`]: users, roles, hashed API keys;
+//! - [`input`]: a job's validated input record (versioned JSON in `jobs.input`);
+//! - [`masks`]: an upload's canvases, binarised once at submit (`job_masks`);
 //! - [`submit`]: submission, group-committed (one transaction per batch of jobs);
 //! - [`jobs`]: get, list, cancel;
 //! - [`leases`]: granting a lease, heartbeats, hand-backs (the lease guard);
@@ -16,8 +18,10 @@
 
 pub mod advance;
 pub mod events;
+pub mod input;
 pub mod jobs;
 pub mod leases;
+pub mod masks;
 pub mod outcomes;
 pub mod submit;
 pub mod task_queries;

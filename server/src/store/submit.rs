@@ -1,5 +1,6 @@
-//! Submission with group commit. Each job is one job row, its K task rows (one
-//! multi-row INSERT) and its first event; jobs arriving together share one transaction
+//! Submission with group commit. Each job is one job row (with its validated input
+//! record), an upload's binarised canvases, its K task rows (one multi-row INSERT) and
+//! its first event; jobs arriving together share one transaction
 //! (up to [`BATCH`]), so the single writer commits once per batch instead of once per
 //! job. The per-user in-flight cap is checked inside that transaction, against counts
 //! read in it: nothing else writes while the batch holds the writer.
@@ -122,7 +123,8 @@ async fn insert_one(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<boo
     let spec_json = serde_json::to_string(&job.spec).unwrap_or_default();
     let inserted = sqlx::query(
         "INSERT INTO jobs (id, user_id, state, word, mask, spec, candidates, top_n, local_status, idem_key, \
-         spec_hash, event_seq, created_at, updated_at) VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9, $10, 1, $11, $11) \
+         spec_hash, event_seq, created_at, updated_at, input) \
+         VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9, $10, 1, $11, $11, $12) \
          ON CONFLICT (user_id, idem_key) DO NOTHING",
     )
     .bind(&job.id)
@@ -136,11 +138,20 @@ async fn insert_one(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<boo
     .bind(&job.idem_key)
     .bind(&job.spec_hash)
     .bind(now)
+    .bind(job.input.to_json())
     .execute(&mut **tx)
     .await?
     .rows_affected();
     if inserted == 0 {
         return Ok(false);
+    }
+    for (size, png) in &job.masks {
+        sqlx::query("INSERT INTO job_masks (job_id, size, png) VALUES ($1, $2, $3)")
+            .bind(&job.id)
+            .bind(*size as i64)
+            .bind(png)
+            .execute(&mut **tx)
+            .await?;
     }
     insert_tasks(tx, job, now).await?;
     sqlx::query(

@@ -1,51 +1,23 @@
-//! Decoding an uploaded image and deciding which pixels are the object.
+//! Deciding which pixels of a decoded image are the object.
 
-use super::MaskError;
 use super::morph::Bitmap;
-use image::{ImageReader, Limits};
-use std::io::Cursor;
-
-/// Images wider or taller than this are refused before decoding: a mask
-/// needs a few hundred pixels, and a huge header must not exhaust memory.
-const MAX_SIDE: u32 = 8192;
-
-/// Decodes PNG, JPEG or WebP (the format is guessed from the content).
-pub(crate) fn decode(bytes: &[u8]) -> Result<image::RgbaImage, MaskError> {
-    let not = |reason: String| MaskError::NotAnImage { reason };
-    let mut reader = ImageReader::new(Cursor::new(bytes)).with_guessed_format().map_err(|e| not(e.to_string()))?;
-    if reader.format().is_none() {
-        return Err(not("its content is not PNG, JPEG or WebP".into()));
-    }
-    let mut limits = Limits::default();
-    limits.max_image_width = Some(MAX_SIDE);
-    limits.max_image_height = Some(MAX_SIDE);
-    limits.max_alloc = Some(512 << 20);
-    reader.limits(limits);
-    let img = reader.decode().map_err(|e| not(e.to_string()))?;
-    if img.width() == 0 || img.height() == 0 {
-        return Err(not("it has no pixels".into()));
-    }
-    Ok(img.to_rgba8())
-}
+use super::shrink::Planes;
 
 /// The object pixels: alpha > 127 when the image has any transparency;
 /// otherwise the Otsu class of luminance that touches the border less
 /// (silhouettes are drawn on a background that frames them, dark on light
 /// or light on dark).
-pub(crate) fn binarise(img: &image::RgbaImage) -> Bitmap {
-    let (w, h) = img.dimensions();
+pub(crate) fn binarise(img: &Planes) -> Bitmap {
+    let (w, h) = (img.w, img.h);
     let mut b = Bitmap::new(w, h);
-    if img.pixels().any(|p| p[3] < 255) {
-        for (v, p) in b.data.iter_mut().zip(img.pixels()) {
-            *v = (p[3] > 127) as u8;
+    if img.transparent {
+        for (v, &a) in b.data.iter_mut().zip(&img.alpha) {
+            *v = (a > 127) as u8;
         }
         return b;
     }
-    let lum: Vec<u8> = img
-        .pixels()
-        .map(|p| ((299 * p[0] as u32 + 587 * p[1] as u32 + 114 * p[2] as u32 + 500) / 1000) as u8)
-        .collect();
-    let t = otsu(&lum);
+    let lum = &img.lum;
+    let t = otsu(lum);
     let dark: Vec<bool> = lum.iter().map(|&l| l <= t).collect();
     let border = |want: bool| {
         let on = |x: u32, y: u32| (dark[(y * w + x) as usize] == want) as u32;

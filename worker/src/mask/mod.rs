@@ -5,12 +5,21 @@
 //! through one pipeline: binarise, fill holes, keep the largest piece, check
 //! the object's share of the image, then fit it into the canvas. The canvas
 //! is the frame every later stage draws in, so results and `mask.png` line up.
+//!
+//! Uploads are decoded with bounded memory (module `decode`: the side checked from
+//! the header, rows averaged down as they are read, a cap on decodes at once).
+//! A service decodes an upload once, at submit, fitting it at every size its
+//! levels need ([`Mask::from_bytes_at`]), and keeps those canvases as PNG
+//! ([`Mask::to_png`]); every later reader takes them back as they are
+//! ([`Mask::from_canvas_png`]), never decoding the upload again.
 
+mod decode;
 mod fit;
 mod load;
 mod morph;
 mod pca;
 pub mod shapes;
+mod shrink;
 
 pub use pca::PcaFrame;
 
@@ -55,6 +64,9 @@ pub enum MaskError {
     UnknownShape { name: String, closest: Vec<String> },
     #[error("the mask file '{path}' cannot be read: {reason}")]
     Io { path: String, reason: String },
+    /// A stored (binarised) mask was asked for at a size it was not stored at.
+    #[error("the job's mask was stored at {sizes:?} pixels, not at {size}")]
+    NotStored { size: u32, sizes: Vec<u32> },
 }
 
 fn unknown_shape(name: &str, closest: &[String]) -> String {
@@ -75,8 +87,21 @@ impl Mask {
     /// assert!(mask.frame.direction.x >= 0.0);
     /// ```
     pub fn from_bytes(bytes: &[u8], size: u32) -> Result<Mask, MaskError> {
-        let img = load::decode(bytes)?;
-        Mask::from_bitmap(load::binarise(&img), size)
+        Ok(Mask::from_bytes_at(bytes, &[size])?.remove(0))
+    }
+
+    /// The mask of an encoded image on each of several canvases, decoding it once.
+    ///
+    /// ```
+    /// # let png = mst::mask::Mask::builtin("fish", 64).unwrap().to_png();
+    /// let masks = mst::mask::Mask::from_bytes_at(&png, &[64, 128]).unwrap();
+    /// assert_eq!(masks.iter().map(|m| m.size).collect::<Vec<_>>(), [64, 128]);
+    /// ```
+    pub fn from_bytes_at(bytes: &[u8], sizes: &[u32]) -> Result<Vec<Mask>, MaskError> {
+        let planes = decode::decode(bytes)?;
+        let (object, percent) = object(load::binarise(&planes))?;
+        drop(planes);
+        sizes.iter().map(|&size| fitted(&object, size, percent)).collect()
     }
 
     pub fn from_path(path: &Path, size: u32) -> Result<Mask, MaskError> {
@@ -91,31 +116,37 @@ impl Mask {
         Mask::from_bitmap(shapes::rasterise(shape, (size * BUILTIN_OVERSAMPLE).clamp(256, 4096)), size)
     }
 
-    fn from_bitmap(mut b: Bitmap, size: u32) -> Result<Mask, MaskError> {
-        let size = size.max(1);
-        let total = b.data.len() as f32;
-        morph::fill_holes(&mut b);
-        let b = morph::largest_component(&b);
+    fn from_bitmap(b: Bitmap, size: u32) -> Result<Mask, MaskError> {
+        let (object, percent) = object(b)?;
+        fitted(&object, size, percent)
+    }
+
+    /// A canvas as [`Mask::to_png`] wrote it, taken back as it is (no refit): how a
+    /// mask binarised once is read by every later stage. The image must be `size`²
+    /// (a small grey PNG; anything larger is refused before decoding).
+    ///
+    /// ```
+    /// let mask = mst::mask::Mask::builtin("fish", 64).unwrap();
+    /// assert_eq!(mst::mask::Mask::from_canvas_png(&mask.to_png(), 64).unwrap(), mask);
+    /// ```
+    pub fn from_canvas_png(bytes: &[u8], size: u32) -> Result<Mask, MaskError> {
+        let bad = |reason: String| MaskError::NotAnImage { reason };
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
+        reader.set_format(image::ImageFormat::Png);
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(size);
+        limits.max_image_height = Some(size);
+        reader.limits(limits);
+        let img = reader.decode().map_err(|e| bad(format!("the stored mask: {e}")))?.to_luma8();
+        if img.width() != size || img.height() != size {
+            return Err(bad(format!("the stored mask is {}×{}, not {size}²", img.width(), img.height())));
+        }
+        let b = Bitmap { w: size, h: size, data: img.as_raw().iter().map(|&v| (v < 128) as u8).collect() };
         let area = b.count();
         if area == 0 {
             return Err(MaskError::Empty);
         }
-        let percent = 100.0 * area as f32 / total;
-        if percent < MIN_PERCENT {
-            return Err(MaskError::TooSmall { percent });
-        }
-        if percent > MAX_PERCENT {
-            return Err(MaskError::TooLarge { percent });
-        }
-        // Resampling can open a pinhole or cut a thread-thin part loose.
-        let mut c = fit::fit(&b, size, DEFAULT_PADDING);
-        morph::fill_holes(&mut c);
-        let c = morph::largest_component(&c);
-        let area = c.count();
-        if area == 0 {
-            return Err(MaskError::TooSmall { percent });
-        }
-        Ok(Mask { size, area, frame: pca::frame(&c), data: c.data })
+        Ok(Mask { size, area, frame: pca::frame(&b), data: b.data })
     }
 
     /// Whether pixel `(x, y)` is object; false outside the canvas.
@@ -136,6 +167,40 @@ impl Mask {
         img.write_to(&mut out, image::ImageFormat::Png).expect("PNG encoding to memory");
         out.into_inner()
     }
+}
+
+/// The object of a binarised image: holes filled, the largest piece kept, its share
+/// of the image checked (returned in percent).
+fn object(mut b: Bitmap) -> Result<(Bitmap, f32), MaskError> {
+    let total = b.data.len() as f32;
+    morph::fill_holes(&mut b);
+    let b = morph::largest_component(&b);
+    let area = b.count();
+    if area == 0 {
+        return Err(MaskError::Empty);
+    }
+    let percent = 100.0 * area as f32 / total;
+    if percent < MIN_PERCENT {
+        return Err(MaskError::TooSmall { percent });
+    }
+    if percent > MAX_PERCENT {
+        return Err(MaskError::TooLarge { percent });
+    }
+    Ok((b, percent))
+}
+
+/// The object fitted into a `size`² canvas.
+fn fitted(b: &Bitmap, size: u32, percent: f32) -> Result<Mask, MaskError> {
+    let size = size.max(1);
+    // Resampling can open a pinhole or cut a thread-thin part loose.
+    let mut c = fit::fit(b, size, DEFAULT_PADDING);
+    morph::fill_holes(&mut c);
+    let c = morph::largest_component(&c);
+    let area = c.count();
+    if area == 0 {
+        return Err(MaskError::TooSmall { percent });
+    }
+    Ok(Mask { size, area, frame: pca::frame(&c), data: c.data })
 }
 
 #[cfg(test)]
