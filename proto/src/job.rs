@@ -23,10 +23,15 @@ pub mod bounds {
 pub struct JobSpec {
     /// The word to deform (1..=12 characters).
     pub word: String,
-    /// A built-in shape name (`GET /v1/shapes`). Exactly one of `shape` and an uploaded
-    /// mask must be given.
+    /// A built-in shape's name, synonym or emoji (`GET /v1/shapes`). Exactly one of
+    /// `shape`, `concept` and an uploaded mask must be given.
     #[serde(default)]
     pub shape: Option<String>,
+    /// Free text naming what the word means ("teapot", "a red fox", "狐狸"): the best
+    /// match among the built-in shapes' names and keywords (`GET /v1/shapes?q=`) is used,
+    /// and the job's `mask` says which (`shape:NAME`). No match is a 422 listing close names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub concept: Option<String>,
     /// The word's script (latin, chinese, japanese, korean, arabic, other); detected
     /// when absent.
     #[serde(default)]
@@ -220,7 +225,7 @@ pub struct JobView {
     pub id: String,
     pub state: JobState,
     pub word: String,
-    /// `shape:NAME` or `upload`.
+    /// `shape:NAME` (for a `concept` job, the shape it matched) or `upload`.
     pub mask: String,
     pub candidates: u32,
     pub top: u32,

@@ -12,7 +12,7 @@ use mst::candidate::Candidate;
 use mst::input::WordInput;
 use mst::mask::{Mask, MaskError, shapes};
 use mst::text::TextError;
-use mst_proto::{ErrorCode, FontView};
+use mst_proto::{ErrorCode, FontView, ShapeInfo};
 use serde::Deserialize;
 
 use crate::api::error::ApiError;
@@ -60,7 +60,7 @@ fn mask_error(e: MaskError) -> ApiError {
         MaskError::Empty => ErrorCode::MaskEmpty,
         MaskError::TooSmall { .. } => ErrorCode::MaskTooSmall,
         MaskError::TooLarge { .. } => ErrorCode::MaskTooLarge,
-        MaskError::UnknownShape { .. } => ErrorCode::UnknownShape,
+        MaskError::UnknownShape { .. } | MaskError::UnknownConcept { .. } => ErrorCode::UnknownShape,
     };
     ApiError::new(code, sentence(e))
 }
@@ -68,6 +68,19 @@ fn mask_error(e: MaskError) -> ApiError {
 fn font_names() -> &'static [String] {
     static NAMES: OnceLock<Vec<String>> = OnceLock::new();
     NAMES.get_or_init(|| mst::text::available_fonts().into_iter().map(|f| f.name).collect())
+}
+
+/// A shape as the catalogue lists it.
+fn shape_info(s: &shapes::Shape, matched: Option<shapes::Match>) -> ShapeInfo {
+    ShapeInfo {
+        name: s.name.to_string(),
+        synonyms: s.synonyms.iter().map(|x| x.to_string()).collect(),
+        emoji: Some(s.emoji.to_string()),
+        thumbnail: format!("/v1/shapes/{}.png", s.name.replace(' ', "%20").replace('\'', "%27")),
+        names: s.labels.iter().filter(|l| !l.name.is_empty()).map(|l| (l.lang.into(), l.name.into())).collect(),
+        keywords: s.labels.iter().map(|l| (l.lang.into(), l.keywords.iter().map(|k| k.to_string()).collect())).collect(),
+        matched: matched.map(|m| m.as_str().to_string()),
+    }
 }
 
 impl Engine {
@@ -78,6 +91,11 @@ impl Engine {
     /// The canonical name of a built-in shape (accepts synonyms, any case).
     pub fn check_shape(&self, name: &str) -> Result<String, ApiError> {
         shapes::find(name).map(|s| s.name.to_string()).map_err(mask_error)
+    }
+
+    /// The built-in shape a free-text concept names best (see `mst::mask::shapes::concept`).
+    pub fn concept_shape(&self, concept: &str) -> Result<String, ApiError> {
+        shapes::concept(concept).map(|h| h.shape.name.to_string()).map_err(mask_error)
     }
 
     /// The cached verdict on a word, if it was checked before (no thread hop needed).
@@ -174,13 +192,15 @@ impl Engine {
         Ok(mst::export::png(&Self::candidate(candidate)?, size))
     }
 
-    pub fn shapes(&self) -> Vec<(String, Vec<String>, Option<String>)> {
-        shapes::all()
-            .iter()
-            .map(|s| {
-                (s.name.to_string(), s.synonyms.iter().map(|x| x.to_string()).collect(), Some(s.emoji.to_string()))
-            })
-            .collect()
+    /// One page of the shapes `query` finds, ranked (all of them in the library's order
+    /// without a query), and how many there are over every page.
+    pub fn shapes(&self, query: Option<&str>, offset: usize, limit: usize) -> (Vec<ShapeInfo>, usize) {
+        let hits: Vec<(&shapes::Shape, Option<shapes::Match>)> = match query {
+            Some(q) => shapes::search(q).into_iter().map(|h| (h.shape, Some(h.matched))).collect(),
+            None => shapes::all().iter().map(|s| (s, None)).collect(),
+        };
+        let page = hits.iter().skip(offset).take(limit).map(|&(s, m)| shape_info(s, m)).collect();
+        (page, hits.len())
     }
 
     pub fn thumbnail(&self, name: &str) -> Result<Vec<u8>, ApiError> {

@@ -65,10 +65,9 @@ export class Client {
     }
   }
 
-  /** The built-in shapes and the fonts, as listed. */
-  async catalog() {
-    const [{ shapes }, { fonts }] = await Promise.all([this.request('/v1/shapes'), this.request('/v1/fonts')]);
-    return { shapes, fonts };
+  /** The installed fonts, as listed. (Shapes come a page at a time: picker.js.) */
+  async fonts() {
+    return (await this.request('/v1/fonts')).fonts;
   }
 
   /** Whether this server's JobSpec takes a `seed` (older ones number seeds 0…K−1). */

@@ -18,7 +18,7 @@ const SIGNED_OUT = 'mst.signedOut';
 const client = new Client(sessionStorage.getItem(KEY) || '');
 const seedSupported = client.seedSupported();
 
-const shape = new ShapeSource();
+const shape = new ShapeSource(client);
 const jobList = new History({ client, onOpen: (job) => jobView.show(job), onUnauthorized: signOut });
 const composer = new Composer({
   client, shape, seedSupported, onUnauthorized: signOut,
@@ -75,10 +75,8 @@ $('signin-form').addEventListener('submit', async (ev) => {
 });
 
 async function start() {
-  client.catalog().then(({ shapes, fonts }) => {
-    shape.setShapes(shapes);
-    composer.setFonts(fonts);
-  }, (e) => showError('shape', e.message));
+  shape.load();
+  client.fonts().then((fonts) => composer.setFonts(fonts), (e) => showError('font', e.message));
   seedSupported.then((yes) => { $('seed-field').hidden = !yes; });
   if (client.key) {
     try {

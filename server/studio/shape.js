@@ -1,18 +1,25 @@
-// Where the job's shape comes from: a built-in silhouette (the searchable gallery), an
-// uploaded image, or the drawing; it keeps the preview in step with the choice.
+// Where the job's shape comes from: a built-in silhouette (the gallery, searched on the
+// server by name and keyword in the user's language), an uploaded image, or the drawing;
+// it keeps the preview in step with the choice.
 
 import { $, clearErrors } from './dom.js';
 import { Drawing } from './draw.js';
 import { Preview, loadImage } from './preview.js';
+import { ShapeSearch, labelLanguage, shapeLabel } from './picker.js';
+
+const TYPING_MS = 150;   // a search starts once typing pauses this long
 
 export class ShapeSource {
-  #shapes = [];        // the catalogue's built-in shapes
+  #search;             // the gallery's list: pages of /v1/shapes?q=
+  #timer = 0;
   #shape = null;       // the chosen built-in's name
   #upload = null;      // the uploaded file
   #drawing = new Drawing(() => { clearErrors(['shape']); this.update(); });
   #preview = new Preview();
 
-  constructor() {
+  /** `client`: the page's API client (the catalogue is public, but one client sends every request). */
+  constructor(client) {
+    this.#search = new ShapeSearch((path) => client.request(path));
     for (const r of document.querySelectorAll('input[name=source]')) {
       r.addEventListener('change', () => {
         for (const s of ['gallery', 'upload', 'draw']) $('src-' + s).hidden = this.kind() !== s;
@@ -25,7 +32,22 @@ export class ShapeSource {
       clearErrors(['shape']);
       this.update();
     });
-    $('shape-search').addEventListener('input', () => this.#renderGallery());
+    $('shape-search').addEventListener('input', () => {
+      clearTimeout(this.#timer);
+      this.#timer = setTimeout(() => this.#find($('shape-search').value), TYPING_MS);
+    });
+    $('gallery-more').addEventListener('click', async () => {
+      try {
+        if (await this.#search.more()) this.#renderGallery();
+      } catch (e) { showGalleryError(e); }
+    });
+  }
+
+  /** Loads the gallery: the first page of every shape, or of those `query` finds. */
+  async #find(query) {
+    try {
+      if (await this.#search.search(query)) this.#renderGallery();
+    } catch (e) { showGalleryError(e); }
   }
 
   /** 'gallery', 'upload' or 'draw'. */
@@ -33,9 +55,9 @@ export class ShapeSource {
     return document.querySelector('input[name=source]:checked').value;
   }
 
-  setShapes(shapes) {
-    this.#shapes = shapes;
-    this.#renderGallery();
+  /** Shows the catalogue's first page (the hand-chosen shapes come first). */
+  load() {
+    return this.#find($('shape-search').value);
   }
 
   /** What the job spec takes: `{ shape }` (a built-in's name) or `{ mask }` (a PNG/JPEG/WebP blob); empty when nothing is chosen. */
@@ -63,16 +85,14 @@ export class ShapeSource {
   }
 
   #renderGallery() {
-    const q = $('shape-search').value.trim().toLowerCase();
+    const { query, shapes } = this.#search;
+    const lang = labelLanguage(query, globalThis.navigator?.languages || []);
     const g = $('gallery');
     g.textContent = '';
-    let shown = 0;
-    for (const s of this.#shapes) {
-      const hay = [s.name, ...(s.synonyms || [])].join(' ').toLowerCase();
-      if (q && !hay.includes(q) && s.emoji !== q) continue;
-      shown++;
+    for (const s of shapes) {
       const label = document.createElement('label');
-      label.title = [s.name, ...(s.synonyms || [])].join(', ');
+      const shown = shapeLabel(s, lang);
+      label.title = [shown, s.name, ...(s.synonyms || [])].filter((x, i, a) => a.indexOf(x) === i).join(', ');
       const input = document.createElement('input');
       input.type = 'radio';
       input.name = 'shape';
@@ -92,10 +112,22 @@ export class ShapeSource {
         img.replaceWith(e);
       }, { once: true });
       const span = document.createElement('span');
-      span.textContent = s.name;
+      span.textContent = shown;
+      if (lang === 'ar') span.dir = 'rtl';
       label.append(input, img, span);
       g.append(label);
     }
-    $('gallery-empty').hidden = shown > 0;
+    $('gallery-empty').textContent = 'No shape matches.';
+    $('gallery-empty').hidden = shapes.length > 0;
+    $('gallery-more').hidden = !this.#search.hasMore;
+    $('gallery-count').textContent = query.trim()
+      ? `${this.#search.total} shape${this.#search.total === 1 ? '' : 's'} match “${query.trim()}”`
+      : `${this.#search.total} built-in shapes`;
   }
+}
+
+function showGalleryError(e) {
+  const p = $('gallery-empty');
+  p.textContent = e.message;
+  p.hidden = false;
 }

@@ -78,6 +78,31 @@ test('the page opens signed in as the local user, and signs in with a key', asyn
   await shot('1-signed-in.png');
 });
 
+test('the shape picker searches a thousand shapes in the user\'s language, with thumbnails', async () => {
+  const labels = page.locator('#gallery label');
+  await page.getByLabel('Search shapes').fill('');
+  await page.getByText(/^\d+ built-in shapes$/).waitFor();
+  assert.ok(Number((await page.locator('#gallery-count').textContent()).split(' ')[0]) >= 1000);
+  const firstPage = await labels.count();
+  await page.getByRole('button', { name: 'More shapes' }).click();
+  await page.waitForFunction((n) => document.querySelectorAll('#gallery label').length > n, firstPage);
+  for (const [q, shown, name] of [['狐狸', '狐狸', 'fox'], ['고양이', '고양이', 'cat'], ['teapot', 'teapot', 'teapot']]) {
+    await page.getByLabel('Search shapes').fill(q);
+    await page.getByText(new RegExp(`match “${q}”`)).waitFor();
+    const first = labels.first();
+    assert.equal(await first.locator('span').textContent(), shown, q);
+    assert.equal(await first.locator('input').getAttribute('value'), name, q);
+    await page.waitForFunction(() => {
+      const img = document.querySelector('#gallery label img');
+      return img && img.complete && img.naturalWidth > 0;
+    });
+  }
+  await labels.first().click();
+  await page.getByText(/The mask that will be used: built-in “teapot”/).waitFor();
+  await page.getByLabel('Search shapes').fill('qqqqzzzz');
+  await page.getByText('No shape matches.').waitFor();
+});
+
 test('a validation error is shown next to the word, in the API\'s words', async () => {
   const word = 'ABCDEFGHIJKLM'; // 13 characters: one too many
   const direct = await apiPost('/v1/jobs', { word, shape: 'fish' }, userKey);

@@ -2,29 +2,63 @@
 
 use axum::Json;
 use axum::body::Body;
-use axum::extract::{Path, State};
+use axum::extract::{Path, Query, State};
 use axum::http::header;
 use axum::response::Response;
-use mst_proto::{ErrorCode, FontList, ShapeInfo, ShapeList};
+use mst_proto::{ErrorCode, FontList, ShapeList};
 
 use super::error::ApiError;
 use crate::SharedApp;
 
-/// Built-in shapes.
-#[utoipa::path(get, path = "/v1/shapes", tag = "catalog", responses((status = 200, body = ShapeList)))]
-pub async fn shapes(State(app): State<SharedApp>) -> Json<ShapeList> {
-    let shapes = app
-        .engine
-        .shapes()
-        .into_iter()
-        .map(|(name, synonyms, emoji)| ShapeInfo {
-            thumbnail: format!("/v1/shapes/{}.png", name.replace(' ', "%20")),
-            name,
-            synonyms,
-            emoji,
-        })
-        .collect();
-    Json(ShapeList { shapes })
+/// The query of `GET /v1/shapes`.
+#[derive(serde::Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct ShapeParams {
+    /// Search: a word in English, Chinese, Japanese, Korean or Arabic (up to 100
+    /// characters). Ranked: exact name (the shape's name, emoji or CLDR name), synonym,
+    /// CLDR keyword, a word starting with `q`, a name or keyword containing it.
+    q: Option<String>,
+    /// From a previous page's `next_cursor`.
+    cursor: Option<String>,
+    /// Page size, 1..=200 (default 50).
+    limit: Option<String>,
+}
+
+const SHAPES_PAGE: usize = 50;
+const SHAPES_PAGE_MAX: usize = 200;
+
+/// Built-in shapes, a page at a time: all of them in the library's order (the
+/// hand-chosen ones first), or with `q` those it finds, best first.
+#[utoipa::path(get, path = "/v1/shapes", tag = "catalog", params(ShapeParams),
+    responses((status = 200, body = ShapeList), (status = 400, body = mst_proto::ErrorBody)))]
+pub async fn shapes(
+    State(app): State<SharedApp>,
+    params: Result<Query<ShapeParams>, axum::extract::rejection::QueryRejection>,
+) -> Result<Json<ShapeList>, ApiError> {
+    let Query(p) = params.map_err(|e| {
+        ApiError::new(ErrorCode::InvalidQuery, format!("The query string is not valid: {}.", e.body_text()))
+    })?;
+    let query = p.q.as_deref().map(str::trim).filter(|q| !q.is_empty());
+    if query.is_some_and(|q| q.chars().count() > 100) {
+        return Err(ApiError::new(ErrorCode::InvalidQuery, "'q' must be at most 100 characters."));
+    }
+    let offset = match p.cursor.as_deref() {
+        None => 0,
+        Some(c) => c
+            .parse::<usize>()
+            .ok()
+            .filter(|&n| n > 0)
+            .ok_or_else(|| ApiError::new(ErrorCode::InvalidCursor, "That cursor is not one this server issued."))?,
+    };
+    let limit = match p.limit.as_deref() {
+        None => SHAPES_PAGE,
+        Some(s) => s.parse::<usize>().ok().filter(|n| (1..=SHAPES_PAGE_MAX).contains(n)).ok_or_else(|| {
+            ApiError::new(ErrorCode::InvalidQuery, format!("'limit' must be a number from 1 to {SHAPES_PAGE_MAX}."))
+        })?,
+    };
+    let (shapes, total) = app.engine.shapes(query, offset, limit);
+    let next_cursor = (offset + limit < total).then(|| (offset + limit).to_string());
+    Ok(Json(ShapeList { shapes, total: total as u32, next_cursor }))
 }
 
 /// A shape's thumbnail: `/v1/shapes/{name}.png`.
@@ -36,9 +70,10 @@ pub async fn thumbnail(State(app): State<SharedApp>, Path(file): Path<String>) -
         .filter(|n| {
             !n.is_empty()
                 && n.len() <= 64
-                && n.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-' || b == b' ')
+                && n.bytes().all(|b| b.is_ascii_alphanumeric() || b"_- '".contains(&b))
         })
-        // Names may hold spaces ("maple leaf"): the path arrives percent-decoded.
+        // Names may hold spaces and apostrophes ("maple leaf", "man's shoe"): the path
+        // arrives percent-decoded.
         .ok_or_else(|| ApiError::new(ErrorCode::NotFound, "Thumbnails are named NAME.png."))?
         .to_string();
     let engine = app.engine.clone();

@@ -215,19 +215,27 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
             bounds::ITERATIONS.end()
         )));
     }
+    if spec.concept.is_some() && (spec.shape.is_some() || upload.is_some()) {
+        return Err(ApiError::field("Give one of 'shape', 'concept' or an uploaded mask, not several."));
+    }
     match (&spec.shape, upload) {
         (Some(_), Some(_)) => {
             return Err(ApiError::new(ErrorCode::MaskMissing, "Give either 'shape' or an uploaded mask, not both."));
         }
-        (None, None) => {
+        (None, None) if spec.concept.is_none() => {
             return Err(ApiError::new(
                 ErrorCode::MaskMissing,
-                "Give a built-in 'shape' (see /v1/shapes) or upload a mask image.",
+                "Give a built-in 'shape' or a 'concept' (see /v1/shapes?q=WORD) or upload a mask image.",
             ));
         }
         _ => {}
     }
-    if let Some(shape) = &spec.shape {
+    if let Some(concept) = spec.concept.take() {
+        let concept = concept_text(&concept)?;
+        // The job runs on the shape the concept names; its `mask` says which.
+        spec.shape = Some(app.engine.concept_shape(&concept)?);
+        spec.concept = Some(concept);
+    } else if let Some(shape) = &spec.shape {
         spec.shape = Some(app.engine.check_shape(shape)?);
     }
     // Stored as validated: the script under its canonical name (a bad one is refused below).
@@ -256,6 +264,15 @@ async fn validate(app: &SharedApp, mut spec: JobSpec, upload: Option<&[u8]>) -> 
     .await
     .map_err(|_| ApiError::new(ErrorCode::Internal, "Validation failed unexpectedly."))??;
     Ok(spec)
+}
+
+/// A concept as stored: trimmed, 1 to 100 characters.
+fn concept_text(concept: &str) -> Result<String, ApiError> {
+    let c = concept.trim();
+    if c.is_empty() || c.chars().count() > 100 {
+        return Err(ApiError::field("'concept' must be 1 to 100 characters."));
+    }
+    Ok(c.to_string())
 }
 
 fn write_upload(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {

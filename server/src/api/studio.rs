@@ -59,6 +59,7 @@ const FILES: &[(&str, &str, &str)] = &[
     ("draw.js", include_str!("../../studio/draw.js"), JS),
     ("preview.js", include_str!("../../studio/preview.js"), JS),
     ("shape.js", include_str!("../../studio/shape.js"), JS),
+    ("picker.js", include_str!("../../studio/picker.js"), JS),
     ("compose.js", include_str!("../../studio/compose.js"), JS),
     ("results.js", include_str!("../../studio/results.js"), JS),
     ("job.js", include_str!("../../studio/job.js"), JS),

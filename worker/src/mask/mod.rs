@@ -53,6 +53,8 @@ pub enum MaskError {
     TooLarge { percent: f32 },
     #[error("{}", unknown_shape(name, closest))]
     UnknownShape { name: String, closest: Vec<String> },
+    #[error("{}", unknown_concept(concept, closest))]
+    UnknownConcept { concept: String, closest: Vec<String> },
     #[error("the mask file '{path}' cannot be read: {reason}")]
     Io { path: String, reason: String },
 }
@@ -62,6 +64,14 @@ fn unknown_shape(name: &str, closest: &[String]) -> String {
         format!("unknown shape '{name}'; none of the built-in shapes has a similar name")
     } else {
         format!("unknown shape '{name}'; did you mean: {}", closest.join(", "))
+    }
+}
+
+fn unknown_concept(concept: &str, closest: &[String]) -> String {
+    if closest.is_empty() {
+        format!("no built-in shape matches the concept '{concept}' by name or keyword, and none has a similar name")
+    } else {
+        format!("no built-in shape matches the concept '{concept}' by name or keyword; close names: {}", closest.join(", "))
     }
 }
 

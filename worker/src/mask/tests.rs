@@ -136,11 +136,13 @@ fn every_builtin_shape_loads() {
     shapes::all().par_iter().for_each(|s| {
         let m = Mask::builtin(s.name, 256).unwrap_or_else(|e| panic!("{}: {e}", s.name));
         assert!((0.10..=0.80).contains(&m.fraction()), "{}: fraction {}", s.name, m.fraction());
-        for syn in s.synonyms {
+        for syn in &s.synonyms {
             assert_eq!(shapes::find(syn).unwrap().name, s.name, "synonym {syn} is ambiguous");
         }
+        assert_eq!(shapes::find(s.name).unwrap().name, s.name, "names are unique");
+        assert_eq!(shapes::find(s.emoji).unwrap().name, s.name, "{} finds its shape", s.emoji);
     });
-    assert!(shapes::all().len() >= 40);
+    assert!(shapes::all().len() >= 1000, "{} shapes", shapes::all().len());
 }
 
 #[test]
@@ -192,4 +194,33 @@ fn contact_sheet() {
     for (i, s) in all.iter().enumerate() {
         eprintln!("{:2} row {} col {}: {}", i, i as u32 / cols, i as u32 % cols, s.name);
     }
+}
+
+/// FNV-1a of a mask's pixels: a fingerprint that changes with any pixel.
+fn fingerprint(m: &Mask) -> u64 {
+    m.data.iter().fold(0xcbf29ce484222325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x100000001b3))
+}
+
+/// The hand-picked shapes' masks at 256 (the suite's resolution) as they were before the
+/// library grew past them (measured on the 108-shape font, see `curated-masks.txt`): the
+/// evaluation's figures depend on every pixel.
+#[test]
+fn the_hand_picked_shapes_keep_their_emoji_and_masks() {
+    use rayon::prelude::*;
+    let table = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/mask/curated-masks.txt")).unwrap();
+    let want: Vec<(&str, &str, u64)> = table
+        .lines()
+        .map(|l| {
+            let mut p = l.split('\t');
+            let (name, emoji, hash) = (p.next().unwrap(), p.next().unwrap(), p.next().unwrap());
+            (name, emoji, u64::from_str_radix(hash, 16).unwrap())
+        })
+        .collect();
+    assert_eq!(want.len(), 108);
+    want.par_iter().enumerate().for_each(|(i, &(name, emoji, hash))| {
+        let s = &shapes::all()[i];
+        assert_eq!((s.name, s.emoji), (name, emoji), "shape {i}");
+        assert_eq!(fingerprint(&Mask::builtin(name, 256).unwrap()), hash, "{name}'s mask changed");
+    });
+    assert_eq!(shapes::find("camel").unwrap().emoji, "🐫");
 }

@@ -1,7 +1,7 @@
 //! `mst`: the engine without a server, for artists, debugging and benchmarks.
 //!
 //! - `mst run`: candidates for one word and shape, written to a folder;
-//! - `mst shapes` / `mst fonts`: what is built in and installed;
+//! - `mst shapes` / `mst fonts`: what is built in and installed (`--search WORD` finds shapes);
 //! - `mst eval`: the benchmark suite through the whole pipeline, read back, reported;
 //! - `mst ablate`: the local level with and without each constraint, read back;
 //! - `mst bench`: speed figures (medians over repeated runs).
@@ -10,6 +10,7 @@ mod ablate;
 mod bench;
 mod eval;
 mod run;
+mod shapes;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,8 +26,8 @@ struct Cli {
 enum Command {
     /// Fit a word to a shape: every candidate's SVG and PNG, a contact sheet and report.json.
     Run(run::RunArgs),
-    /// List the built-in silhouettes.
-    Shapes,
+    /// List the built-in silhouettes, or search them by name or keyword (`--search fox`, `--search 狐狸`).
+    Shapes(shapes::ShapesArgs),
     /// List the fonts the engine can use.
     Fonts,
     /// Run the evaluation suite: eval/report.md, report.json and a contact sheet per language.
@@ -41,12 +42,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => run::run(a),
-        Command::Shapes => {
-            for s in mst::mask::shapes::all() {
-                println!("{:<14} {}  {}", s.name, s.emoji, s.synonyms.join(", "));
-            }
-            Ok(())
-        }
+        Command::Shapes(a) => shapes::shapes(a),
         Command::Fonts => {
             for f in mst::text::available_fonts() {
                 let scripts: Vec<String> = f.scripts.iter().map(|s| s.to_string()).collect();
