@@ -199,8 +199,8 @@ mod tests {
         let kinds: Vec<Match> = hits.iter().map(|h| h.matched).collect();
         assert!(kinds.is_sorted(), "ranked by kind: {kinds:?}");
         assert!(kinds.contains(&Match::Keyword), "other cats by keyword: {:?}", names("cat"));
-        assert!(hits.iter().any(|h| h.matched == Match::Prefix), "'cat' starts 'caterpillar'?");
-        assert!(names("cat").contains(&"caterpillar") || names("cat").iter().any(|n| n.contains("cat")));
+        let cow = hits.iter().find(|h| h.shape.name == "cow").expect("cattle, a synonym of cow, starts with 'cat'");
+        assert_eq!(cow.matched, Match::Prefix);
     }
 
     #[test]
