@@ -78,7 +78,11 @@ fn shape_info(s: &shapes::Shape, matched: Option<shapes::Match>) -> ShapeInfo {
         emoji: Some(s.emoji.to_string()),
         thumbnail: format!("/v1/shapes/{}.png", s.name.replace(' ', "%20").replace('\'', "%27")),
         names: s.labels.iter().filter(|l| !l.name.is_empty()).map(|l| (l.lang.into(), l.name.into())).collect(),
-        keywords: s.labels.iter().map(|l| (l.lang.into(), l.keywords.iter().map(|k| k.to_string()).collect())).collect(),
+        keywords: s
+            .labels
+            .iter()
+            .map(|l| (l.lang.into(), l.keywords.iter().map(|k| k.to_string()).collect()))
+            .collect(),
         matched: matched.map(|m| m.as_str().to_string()),
     }
 }

@@ -9,7 +9,11 @@ use std::collections::HashSet;
 fn enc(s: &str) -> String {
     s.bytes()
         .map(|b| {
-            if b.is_ascii_alphanumeric() || b"-_.~".contains(&b) { (b as char).to_string() } else { format!("%{b:02X}") }
+            if b.is_ascii_alphanumeric() || b"-_.~".contains(&b) {
+                (b as char).to_string()
+            } else {
+                format!("%{b:02X}")
+            }
         })
         .collect()
 }
@@ -58,7 +62,8 @@ fn the_catalogue_pages_through_a_thousand_shapes_and_searches_five_languages() {
     let unique: HashSet<&str> = names(&all).into_iter().collect();
     assert_eq!(unique.len(), all.len(), "each shape once over the pages");
 
-    for (q, want) in [("狐狸", "fox"), ("고양이", "cat"), ("teapot", "teapot"), ("サメ", "shark"), ("قطة", "cat")] {
+    for (q, want) in [("狐狸", "fox"), ("고양이", "cat"), ("teapot", "teapot"), ("サメ", "shark"), ("قطة", "cat")]
+    {
         let p = page(&server, &format!("?q={}", enc(q)));
         assert_eq!(p["shapes"][0]["name"], want, "{q}: {p}");
         assert_eq!(p["shapes"][0]["matched"], "name", "{q}");
@@ -152,7 +157,8 @@ fn a_job_may_name_a_concept_and_says_which_shape_it_got() {
     // A concept and an uploaded mask: one too many as well.
     let spec = json!({ "word": "TEA", "concept": "teapot" }).to_string();
     let png = ellipse_png(64);
-    let (ct, body) = multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some("m.png"), "image/png", &png)]);
+    let (ct, body) =
+        multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some("m.png"), "image/png", &png)]);
     let r = server.call("POST", "/v1/jobs", Some(&key), &[("Content-Type", &ct)], &body);
     assert_eq!((r.status, r.code().as_str()), (422, "invalid_field"), "{}", r.text());
     assert_eq!(server.stats()["jobs"], jobs, "refused jobs store nothing");

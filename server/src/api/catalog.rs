@@ -68,9 +68,7 @@ pub async fn thumbnail(State(app): State<SharedApp>, Path(file): Path<String>) -
     let name = file
         .strip_suffix(".png")
         .filter(|n| {
-            !n.is_empty()
-                && n.len() <= 64
-                && n.bytes().all(|b| b.is_ascii_alphanumeric() || b"_- '".contains(&b))
+            !n.is_empty() && n.len() <= 64 && n.bytes().all(|b| b.is_ascii_alphanumeric() || b"_- '".contains(&b))
         })
         // Names may hold spaces and apostrophes ("maple leaf", "man's shoe"): the path
         // arrives percent-decoded.

@@ -71,7 +71,10 @@ fn unknown_concept(concept: &str, closest: &[String]) -> String {
     if closest.is_empty() {
         format!("no built-in shape matches the concept '{concept}' by name or keyword, and none has a similar name")
     } else {
-        format!("no built-in shape matches the concept '{concept}' by name or keyword; close names: {}", closest.join(", "))
+        format!(
+            "no built-in shape matches the concept '{concept}' by name or keyword; close names: {}",
+            closest.join(", ")
+        )
     }
 }
 

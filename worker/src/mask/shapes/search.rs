@@ -69,7 +69,7 @@ fn terms() -> &'static [Terms] {
 /// Whether a query this short may match inside words: Latin letters need two,
 /// a CJK or other ideographic character is a word on its own.
 fn long_enough(q: &str) -> bool {
-    q.chars().count() >= 2 || q.chars().any(|c| !c.is_ascii())
+    q.chars().count() >= 2 || !q.is_ascii()
 }
 
 /// How well `q` (normalised) matches one shape's words, if at all.
@@ -121,11 +121,8 @@ pub fn search(query: &str) -> Vec<Hit> {
 }
 
 fn ranked(q: &str) -> Vec<Hit> {
-    let mut hits: Vec<Hit> = all()
-        .iter()
-        .zip(terms())
-        .filter_map(|(shape, t)| rank(q, t).map(|matched| Hit { shape, matched }))
-        .collect();
+    let mut hits: Vec<Hit> =
+        all().iter().zip(terms()).filter_map(|(shape, t)| rank(q, t).map(|matched| Hit { shape, matched })).collect();
     hits.sort_by_key(|h| h.matched); // stable: the library's order within a kind
     hits
 }
@@ -220,7 +217,9 @@ mod tests {
 
     #[test]
     fn every_language_of_the_data_finds_its_shapes() {
-        for (q, want) in [("狐狸", "fox"), ("고양이", "cat"), ("サメ", "shark"), ("سمكة قرش", "shark"), ("鲨鱼", "shark")] {
+        for (q, want) in
+            [("狐狸", "fox"), ("고양이", "cat"), ("サメ", "shark"), ("سمكة قرش", "shark"), ("鲨鱼", "shark")]
+        {
             assert_eq!(names(q).first().copied(), Some(want), "{q}");
         }
         // A single CJK character is a word: 猫 is a keyword of the cat.
