@@ -24,7 +24,7 @@ pub fn mask_code(e: &MaskError) -> ErrorCode {
         MaskError::Empty => ErrorCode::MaskEmpty,
         MaskError::TooSmall { .. } => ErrorCode::MaskTooSmall,
         MaskError::TooLarge { .. } => ErrorCode::MaskTooLarge,
-        MaskError::UnknownShape { .. } => ErrorCode::UnknownShape,
+        MaskError::UnknownShape { .. } | MaskError::UnknownConcept { .. } => ErrorCode::UnknownShape,
         // The service's own mismatch (a level's size the mask was not stored at).
         MaskError::NotStored { .. } => ErrorCode::Internal,
     }
