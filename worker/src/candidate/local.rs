@@ -15,6 +15,8 @@ pub struct LocalLossSample {
     pub collision_inter: f32,
     pub collision_pairs: u32,
     pub arap: f32,
+    #[serde(default)]
+    pub reach: f32,
 }
 
 /// Where the time went, in milliseconds.
@@ -36,6 +38,8 @@ pub struct UsedWeights {
     pub collision: f32,
     pub inter: f32,
     pub arap: f32,
+    #[serde(default)]
+    pub reach: f32,
 }
 
 /// Whether the OCR term really ran.

@@ -27,6 +27,7 @@ mod guidance;
 mod ocr;
 mod points;
 mod problem;
+mod reach;
 pub mod untangle;
 
 pub use arap::arap;
@@ -35,6 +36,7 @@ pub use guidance::{FillGuidance, Guidance, GuidanceKind, Sds};
 pub use ocr::{OcrCrops, OcrLoss};
 pub use points::{ControlPoints, Ring};
 pub use problem::Problem;
+pub use reach::{Reach, ReachValue};
 
 use crate::candidate::Candidate;
 use crate::candidate::Progress;
@@ -52,11 +54,13 @@ pub struct LocalWeights {
     /// `λ_inter` inside `L_coll = L_self + λ_inter L_inter`.
     pub inter: f32,
     pub arap: f32,
+    /// `L_reach` (see [`Reach`]): 0 is the paper's `L_loc`.
+    pub reach: f32,
 }
 
 impl Default for LocalWeights {
     fn default() -> Self {
-        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5 }
+        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5, reach: 0.0 }
     }
 }
 
@@ -99,6 +103,13 @@ pub struct LocalSettings {
     /// Rounds of gradient smoothing along each contour (see
     /// [`ControlPoints::smooth`]); 0 is the raw gradient.
     pub smooth_passes: u32,
+    /// `L_reach`'s dead zone, local pixels: mask farther than this from the
+    /// word pulls it.
+    pub reach_px: f32,
+    /// Spacing of `L_reach`'s mask points, local pixels.
+    pub reach_stride: u32,
+    /// `L_reach`'s pulls move each glyph as a whole (affine), not its samples.
+    pub reach_affine: bool,
     /// Collision threshold τ, local pixels.
     pub tau_px: f32,
     /// Samples within this many steps on one contour are neighbours.
@@ -126,6 +137,9 @@ impl Default for LocalSettings {
             max_segment_px: 12.0,
             samples_per_segment: 3,
             smooth_passes: 4,
+            reach_px: 12.0,
+            reach_stride: 4,
+            reach_affine: true,
             tau_px: 9.0,
             exclude: 2,
             record_every: 5,

@@ -7,6 +7,7 @@ use super::collision::Collision;
 use super::guidance::{self, Guidance};
 use super::ocr::OcrLoss;
 use super::points::ControlPoints;
+use super::reach::Reach;
 use super::untangle::{drop_collapsed, untangle};
 use super::{LocalSettings, RefineError, ocr_weight, resample};
 use crate::candidate::{Candidate, PlacedGlyph};
@@ -36,6 +37,7 @@ pub struct Problem {
     guidance: Box<dyn Guidance>,
     ocr: Option<Box<dyn OcrLoss>>,
     collision: Option<Collision>,
+    reach: Option<Reach>,
     faces: Vec<FaceRest>,
     adam: Adam,
     x: Vec<f32>,
@@ -104,6 +106,8 @@ impl Problem {
         let faces = if s.arap { mesh_faces(&outlines, &samples, &points, m) } else { Vec::new() };
         let collision =
             s.collision.then(|| Collision::new(&points.rings, &samples, s.tau_px, s.exclude, s.weights.inter));
+        let reach = (s.weights.reach > 0.0)
+            .then(|| Reach::new(&mask.data, size, s.reach_stride, &points.rings, &samples, s.reach_px, s.reach_affine));
         let ocr_status = match (s.ocr, &ocr) {
             (false, _) => OcrStatus::Off,
             (true, Some(_)) => OcrStatus::On,
@@ -114,6 +118,7 @@ impl Problem {
             collision: if s.collision { s.weights.collision } else { 0.0 },
             inter: s.weights.inter,
             arap: if s.arap { s.weights.arap } else { 0.0 },
+            reach: if reach.is_some() { s.weights.reach } else { 0.0 },
         };
         let x: Vec<f32> = points.params.iter().flat_map(|p| [p.x, p.y]).collect();
         let seg_grads: Vec<Vec<SegmentGrad>> =
@@ -143,6 +148,7 @@ impl Problem {
             guidance,
             ocr,
             collision,
+            reach,
             faces,
             sample_grad: vec![Vec2::ZERO; ns],
             arap_grad: vec![Vec2::ZERO; ns],
@@ -210,6 +216,10 @@ impl Problem {
             Some(c) => c.evaluate(&self.samples, w.collision, &mut self.sample_grad),
             None => Default::default(),
         };
+        let reach = match (self.reach.as_ref(), self.guidance.coverage()) {
+            (Some(r), Some(cov)) => r.evaluate(&self.samples, cov, w.reach, &mut self.sample_grad).value,
+            _ => 0.0,
+        };
         let t3 = Instant::now();
         self.arap_grad.fill(Vec2::ZERO);
         let arap_value = arap(&self.faces, &self.samples, self.outlines.len(), &mut self.arap_grad);
@@ -220,7 +230,8 @@ impl Problem {
         let t4 = Instant::now();
 
         let total =
-            guide + w.ocr * self.ocr_value + w.collision * (coll.self_ + w.inter * coll.inter) + w.arap * arap_value;
+            guide + w.ocr * self.ocr_value + w.collision * (coll.self_ + w.inter * coll.inter) + w.arap * arap_value
+            + w.reach * reach;
         self.points.smooth(&mut self.param_grad, self.s.smooth_passes, &mut self.smooth_scratch);
         for (f, g) in self.flat_grad.chunks_exact_mut(2).zip(&self.param_grad) {
             f[0] = g.x;
@@ -248,6 +259,7 @@ impl Problem {
                 collision_inter: coll.inter,
                 collision_pairs: coll.pairs,
                 arap: arap_value,
+                reach,
             });
         }
         total
