@@ -7,6 +7,7 @@
 mod deform;
 mod layout;
 mod problem;
+mod units;
 
 pub use deform::{Bound, Deformation, LearningRates};
 pub use layout::{LayoutSettings, Placement, Row, candidate_rows, placements};

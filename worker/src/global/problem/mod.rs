@@ -3,6 +3,7 @@
 
 use super::GlobalSettings;
 use super::deform::{Bound, Deformation};
+use super::units::{group, shares};
 use super::layout::{candidate_rows, placements};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
 use crate::geom::{Mesh, Outline, Rect, Vec2};
@@ -376,123 +377,5 @@ fn centroid(o: &Outline) -> Vec2 {
     s / n.max(1) as f32
 }
 
-/// How much of `p` each piece's unit moves: 1 for the nearest piece (inside
-/// it counts as distance 0), falling linearly to 0 for pieces `width` farther
-/// away, normalised. Continuous in `p`, so the run's outline stays whole.
-fn shares(pieces: &[(usize, Vec<Vec<Vec2>>)], p: Vec2, width: f32) -> Vec<(usize, f32)> {
-    let d: Vec<f32> = pieces
-        .iter()
-        .map(|(_, rings)| {
-            if crate::geom::winding(rings, p) != 0 {
-                return 0.0;
-            }
-            rings.iter().flatten().map(|q| q.distance_squared(p)).fold(f32::INFINITY, f32::min).sqrt()
-        })
-        .collect();
-    let best = d.iter().copied().fold(f32::INFINITY, f32::min);
-    let mut out: Vec<(usize, f32)> = Vec::new();
-    for ((u, _), di) in pieces.iter().zip(&d) {
-        let w = (1.0 - (di - best) / width.max(1e-3)).max(0.0);
-        match out.iter_mut().find(|(v, _)| v == u) {
-            Some(e) => e.1 += w,
-            None => out.push((*u, w)),
-        }
-    }
-    let total: f32 = out.iter().map(|x| x.1).sum::<f32>().max(1e-6);
-    out.iter_mut().for_each(|x| x.1 /= total);
-    out
-}
-
-/// Units of adjacent glyphs: one per glyph for short words; for longer
-/// words, pairs (and a few singles, placed by the seed).
-fn group(n: usize, group_above: usize, rng: &mut ChaCha8Rng, seed: u64) -> Vec<std::ops::Range<usize>> {
-    if n <= group_above {
-        return (0..n).map(|i| i..i + 1).collect();
-    }
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < n {
-        let len = if i + 1 < n && (seed == 0 || rng.random_bool(0.75)) { 2 } else { 1 };
-        out.push(i..i + len);
-        i += len;
-    }
-    out
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::text::{FontRequest, shape_word};
-
-    /// The whole chain — rasters, losses, edge sampling, lattice, Jacobian —
-    /// against central differences of `L_glob` on a sample of parameters of
-    /// a jittered start (seed 3: lattice noise, so nothing sits at the
-    /// identity). Glyph edges are away from the mask's edges there; at
-    /// convergence they lie on them, where the fill loss's per-pixel
-    /// derivative jumps within a pixel and half-pixel differences no longer
-    /// measure the derivative at a point.
-    #[test]
-    fn global_gradient_matches_finite_differences() {
-        gradient_check("SHARK", "shark", 3, 1.0, 1e-2);
-    }
-
-    /// The same with a joined run: one glyph, a unit per letter, the outline
-    /// blended between the letters' lattices at the joins. Without lattice
-    /// noise (seed 0) and the word well inside the canvas (off it is a wall
-    /// in the gradient, not in the loss). The run's union is a polyline of
-    /// many short edges, and half-pixel differences of its raster are
-    /// noisier than of the font's Béziers: a plain Arabic word with no run
-    /// (دار) measures 1–2 % there too, hence 3 %.
-    #[test]
-    fn global_gradient_matches_finite_differences_for_joined_runs() {
-        let word = shape_word("سمكة", None, &FontRequest::Default).unwrap();
-        let mask = Mask::builtin("fish", 256).unwrap();
-        let p = Problem::new(&word, &mask, &GlobalSettings::default(), 0);
-        assert_eq!(p.glyphs.len(), 1);
-        assert_eq!(p.deform.units(), 4, "one unit per letter");
-        let points = &p.glyphs[0].points;
-        assert!(points.iter().any(|b| b.blend.is_some()), "joins are blended");
-        assert!(
-            points.iter().filter(|b| b.blend.is_none()).count() > points.len() / 2,
-            "letters away from joins are not"
-        );
-        gradient_check("سمكة", "fish", 0, 0.8, 3e-2);
-    }
-
-    fn gradient_check(text: &str, shape: &str, seed: u64, span: f32, tol: f64) {
-        let word = shape_word(text, None, &FontRequest::Default).unwrap();
-        let mask = Mask::builtin(shape, 256).unwrap();
-        let mut settings = GlobalSettings::default();
-        settings.layout.span = span;
-        let mut p = Problem::new(&word, &mask, &settings, seed);
-        p.evaluate(0);
-        let analytic = p.param_grad.clone();
-        let base = p.deform.params.clone();
-        let per_unit = super::super::deform::UNIT_PARAMS;
-        // Per unit: translation x and y, scale, and two lattice coordinates.
-        let picks: Vec<usize> = (0..p.deform.units())
-            .flat_map(|u| {
-                let o = u * per_unit;
-                [o, o + 1, o + 2, o + 3 + 2 * (u % 12), o + 4 + 2 * ((u + 5) % 12)]
-            })
-            .collect();
-        let mut a = Vec::new();
-        let mut n = Vec::new();
-        for &k in &picks {
-            let h = if k % per_unit == 2 { 0.01 } else { 0.5 };
-            let mut at = |v: f32| {
-                p.deform.params.copy_from_slice(&base);
-                p.deform.params[k] = v;
-                p.evaluate(0).total as f64
-            };
-            n.push((at(base[k] + h) - at(base[k] - h)) / (2.0 * h as f64));
-            a.push(analytic[k] as f64);
-        }
-        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let diff: Vec<f64> = a.iter().zip(&n).map(|(x, y)| x - y).collect();
-        let rel = norm(&diff) / norm(&n);
-        assert!(rel < tol, "{text}: relative error of the sampled gradient {rel:.3e}");
-        let floor = 0.02 * a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        crate::loss::fd::assert_close(&a, &n, 5e-2, floor);
-    }
-}
+mod tests;
