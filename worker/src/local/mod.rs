@@ -54,13 +54,14 @@ pub struct LocalWeights {
     /// `λ_inter` inside `L_coll = L_self + λ_inter L_inter`.
     pub inter: f32,
     pub arap: f32,
-    /// `L_reach` (see [`Reach`]): 0 is the paper's `L_loc`.
-    pub reach: f32,
+    /// `L_reach` (see [`Reach`]); `None` takes the per-script default, 0 is
+    /// the paper's `L_loc`.
+    pub reach: Option<f32>,
 }
 
 impl Default for LocalWeights {
     fn default() -> Self {
-        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5, reach: 0.0 }
+        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5, reach: None }
     }
 }
 
@@ -71,6 +72,18 @@ pub fn ocr_weight(script: Script) -> f32 {
     match script {
         Script::Chinese | Script::Korean => 0.2,
         _ => 0.4,
+    }
+}
+
+/// λ_reach by script: on where the ranking reads the word back (PP-OCR
+/// reads Latin, Chinese and Japanese, so a refinement that reaches at
+/// legibility's cost ranks below one that does not); off for Korean, Arabic
+/// and other scripts, where nothing in the pipeline reads the result and the
+/// pull cost tesseract's reading (measured in the quality issue's note).
+pub fn reach_weight(script: Script) -> f32 {
+    match script {
+        Script::Latin | Script::Chinese | Script::Japanese => 2.0,
+        Script::Korean | Script::Arabic | Script::Other => 0.0,
     }
 }
 
@@ -108,14 +121,14 @@ pub struct LocalSettings {
     pub reach_px: f32,
     /// Spacing of `L_reach`'s mask points, local pixels.
     pub reach_stride: u32,
-    /// `L_reach`'s pulls move each glyph as a whole (affine), not its samples.
-    pub reach_affine: bool,
+    /// Width of the Gaussian `L_reach`'s pull is spread over, local pixels.
+    pub reach_spread_px: f32,
     /// Collision threshold τ, local pixels.
     pub tau_px: f32,
     /// Samples within this many steps on one contour are neighbours.
     pub exclude: u32,
     pub record_every: u32,
-    /// Every this many iterations (and at the end) the outlines are checked
+    /// Every this many iterations (from the start, and at the end) the outlines are checked
     /// (hull IoU, exact crossing count) and kept as a checkpoint; the result
     /// is the crossing-free checkpoint with the best hull IoU (0: the last
     /// iterate, unchecked).
@@ -139,7 +152,7 @@ impl Default for LocalSettings {
             smooth_passes: 4,
             reach_px: 12.0,
             reach_stride: 4,
-            reach_affine: true,
+            reach_spread_px: 24.0,
             tau_px: 9.0,
             exclude: 2,
             record_every: 5,

@@ -9,7 +9,7 @@ use super::ocr::OcrLoss;
 use super::points::ControlPoints;
 use super::reach::Reach;
 use super::untangle::{drop_collapsed, untangle};
-use super::{LocalSettings, RefineError, ocr_weight, resample};
+use super::{LocalSettings, RefineError, ocr_weight, reach_weight, resample};
 use crate::candidate::{Candidate, PlacedGlyph};
 use crate::candidate::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, OcrStatus, UsedWeights};
 use crate::geom::intersections::{self, Intersections};
@@ -106,8 +106,9 @@ impl Problem {
         let faces = if s.arap { mesh_faces(&outlines, &samples, &points, m) } else { Vec::new() };
         let collision =
             s.collision.then(|| Collision::new(&points.rings, &samples, s.tau_px, s.exclude, s.weights.inter));
-        let reach = (s.weights.reach > 0.0)
-            .then(|| Reach::new(&mask.data, size, s.reach_stride, &points.rings, &samples, s.reach_px, s.reach_affine));
+        let reach_w = s.weights.reach.unwrap_or(reach_weight(word.script));
+        let reach = (reach_w > 0.0)
+            .then(|| Reach::new(&mask.data, size, s.reach_stride, &points.rings, &samples, s.reach_px, s.reach_spread_px));
         let ocr_status = match (s.ocr, &ocr) {
             (false, _) => OcrStatus::Off,
             (true, Some(_)) => OcrStatus::On,
@@ -118,7 +119,7 @@ impl Problem {
             collision: if s.collision { s.weights.collision } else { 0.0 },
             inter: s.weights.inter,
             arap: if s.arap { s.weights.arap } else { 0.0 },
-            reach: if reach.is_some() { s.weights.reach } else { 0.0 },
+            reach: if reach.is_some() { reach_w } else { 0.0 },
         };
         let x: Vec<f32> = points.params.iter().flat_map(|p| [p.x, p.y]).collect();
         let seg_grads: Vec<Vec<SegmentGrad>> =
@@ -185,7 +186,7 @@ impl Problem {
         let t0 = Instant::now();
         self.forward();
         let every = self.s.check_every;
-        if every > 0 && it > 0 && it.is_multiple_of(every) {
+        if every > 0 && it.is_multiple_of(every) {
             self.checkpoint(it);
         }
         for g in &mut self.seg_grads {

@@ -13,12 +13,13 @@
 //! an O's counter is not reaching.
 //!
 //! A pull on one sample alone drags a spike out of the glyph (the outer side
-//! of a stroke moves, the inner side stays: a stroke torn away to fill a
-//! part), so each glyph's pulls are projected onto the glyph's affine
-//! motions, the least-squares affine field closest to them over all its
-//! samples: the glyph moves, stretches or leans towards the part as a whole,
-//! its strokes together. The projection is a preconditioner (a descent
-//! direction, like the smoothing along contours); the value is unchanged.
+//! of a stroke moves, the inner side stays), so the gradient is spread over
+//! the glyph's samples near the pulled one with a Gaussian of width `spread`
+//! (a Sobolev-style preconditioner, like the smoothing along contours; a
+//! descent direction): the stroke moves as a whole, both its sides, and the
+//! glyph stretches towards the part. The value is unchanged by it. (Projecting
+//! the pulls onto each glyph's affine motions instead was measured and
+//! dropped: half the gain, and some refinements ended below their start.)
 //!
 //! The nearest sample is found in an R-tree rebuilt from the samples on each
 //! evaluation (`rstar`); the mask points sit on a coarse grid.
@@ -41,8 +42,8 @@ pub struct Reach {
     glyphs: Vec<std::ops::Range<usize>>,
     /// The dead zone, local pixels.
     pub reach: f32,
-    /// Project the pulls onto each glyph's affine motions (off: raw pulls).
-    pub affine: bool,
+    /// Width of the Gaussian the gradient is spread with, local pixels (0: raw).
+    pub spread: f32,
 }
 
 /// The value and how many mask points pulled.
@@ -55,7 +56,7 @@ pub struct ReachValue {
 impl Reach {
     /// `mask` is `size`² (0/1); `rings`/`rest` are the samples at binding
     /// (orientation of each ring decides outer or hole, as in collision).
-    pub fn new(mask: &[u8], size: u32, stride: u32, rings: &[Ring], rest: &[Vec2], reach: f32, affine: bool) -> Reach {
+    pub fn new(mask: &[u8], size: u32, stride: u32, rings: &[Ring], rest: &[Vec2], reach: f32, spread: f32) -> Reach {
         let stride = stride.max(1);
         let (mut points, mut pixels) = (Vec::new(), Vec::new());
         let mut y = stride / 2;
@@ -89,7 +90,7 @@ impl Reach {
                 }
             }
         }
-        Reach { points, pixels, outer, glyphs, reach, affine }
+        Reach { points, pixels, outer, glyphs, reach, spread }
     }
 
     /// Mask points the term looks at.
@@ -97,8 +98,8 @@ impl Reach {
         self.points.len()
     }
 
-    /// Returns `L_reach` and adds `scale · ∂L/∂samples` into `grad`, projected
-    /// as [`Reach::affine`] says. `coverage` is the word's rendered union at the
+    /// Returns `L_reach` and adds `scale · ∂L/∂samples` into `grad`, spread
+    /// by [`Reach::spread`]. `coverage` is the word's rendered union at the
     /// mask's size.
     pub fn evaluate(&self, samples: &[Vec2], coverage: &[f32], scale: f32, grad: &mut [Vec2]) -> ReachValue {
         let mut v = ReachValue::default();
@@ -126,49 +127,45 @@ impl Reach {
             v.pulling += 1;
             pulled.push((j, d * (scale / (len * n))));
         }
-        self.project_into(samples, &pulled, grad);
+        self.spread_into(samples, &pulled, grad);
         v
     }
 
-    /// Adds the pulls on each glyph, projected onto the glyph's affine
-    /// motions (least squares over its samples), into `grad`; the raw pulls
-    /// when `affine` is off.
-    fn project_into(&self, samples: &[Vec2], pulled: &[(usize, Vec2)], grad: &mut [Vec2]) {
-        if !self.affine {
+    /// Adds each pull to the samples of its glyph, Gaussian-weighted by their
+    /// distance to the pulled sample (only the pulled sample when `spread` is 0).
+    fn spread_into(&self, samples: &[Vec2], pulled: &[(usize, Vec2)], grad: &mut [Vec2]) {
+        if self.spread <= 0.0 {
             for &(j, f) in pulled {
                 grad[j] += f;
             }
             return;
         }
+        // Pulls on one sample add up first: a few distinct sources per glyph.
+        let mut sources: Vec<(usize, Vec2)> = pulled.to_vec();
+        sources.sort_by_key(|&(j, _)| j);
+        sources.dedup_by(|b, a| {
+            let same = a.0 == b.0;
+            if same {
+                a.1 += b.1;
+            }
+            same
+        });
+        let inv = 1.0 / (2.0 * self.spread * self.spread);
+        let cutoff = 9.0 * self.spread * self.spread;
         for range in &self.glyphs {
-            let mine = pulled.iter().filter(|(j, _)| range.contains(j));
-            let pts = &samples[range.clone()];
-            if pts.is_empty() {
+            let mine: Vec<(Vec2, Vec2)> =
+                sources.iter().filter(|(j, _)| range.contains(j)).map(|&(j, f)| (samples[j], f)).collect();
+            if mine.is_empty() {
                 continue;
             }
-            let n = pts.len() as f32;
-            let c = pts.iter().copied().sum::<Vec2>() / n;
-            // Σ f, Σ f (s − c)ᵀ, and the samples' second moment Σ (s − c)(s − c)ᵀ.
-            let (mut t, mut m) = (Vec2::ZERO, glam::Mat2::ZERO);
-            let mut any = false;
-            for &(j, f) in mine {
-                let d = samples[j] - c;
-                t += f;
-                m += glam::Mat2::from_cols(f * d.x, f * d.y);
-                any = true;
-            }
-            if !any {
-                continue;
-            }
-            let mut cov = glam::Mat2::from_diagonal(Vec2::splat(n));
-            for p in pts {
-                let d = *p - c;
-                cov += glam::Mat2::from_cols(d * d.x, d * d.y);
-            }
-            let b = m * cov.inverse();
-            let a = t / n;
-            for (k, p) in range.clone().zip(pts) {
-                grad[k] += a + b * (*p - c);
+            for k in range.clone() {
+                let p = samples[k];
+                for &(q, f) in &mine {
+                    let d2 = (p - q).length_squared();
+                    if d2 < cutoff {
+                        grad[k] += f * (-d2 * inv).exp();
+                    }
+                }
             }
         }
     }
@@ -220,7 +217,7 @@ mod tests {
 
     fn reach_for(samples: &[Vec2]) -> Reach {
         let rings = [Ring { start: 0, len: samples.len() as u32, glyph: 0 }];
-        Reach::new(&body_and_ear(), 64, 1, &rings, samples, 4.0, false)
+        Reach::new(&body_and_ear(), 64, 1, &rings, samples, 4.0, 0.0)
     }
 
     #[test]
@@ -249,7 +246,7 @@ mod tests {
             }
         }
         let rings = [Ring { start: 0, len: s.len() as u32, glyph: 0 }];
-        let r = Reach::new(&m, 64, 1, &rings, &s, 4.0, false);
+        let r = Reach::new(&m, 64, 1, &rings, &s, 4.0, 0.0);
         let mut grad = vec![Vec2::ZERO; s.len()];
         let v = r.evaluate(&s, &cover(48, 24, 10), 1.0, &mut grad);
         assert_eq!(v, ReachValue::default());
@@ -298,7 +295,7 @@ mod tests {
 }
 
 #[cfg(test)]
-mod affine_tests {
+mod spread_tests {
     use super::*;
 
     /// A bar (one outer ring, 40 × 6) and a mask point far beyond its right end.
@@ -321,28 +318,22 @@ mod affine_tests {
     }
 
     #[test]
-    fn the_glyph_follows_the_pull_as_a_whole() {
+    fn the_pull_moves_both_sides_of_a_stroke() {
         let (s, rings) = bar();
         let mut mask = vec![0u8; 64 * 64];
         mask[33 * 64 + 62] = 1;
         let cov = vec![0.0; 64 * 64];
-        let raw = Reach::new(&mask, 64, 1, &rings, &s, 2.0, false);
-        let affine = Reach::new(&mask, 64, 1, &rings, &s, 2.0, true);
+        let raw = Reach::new(&mask, 64, 1, &rings, &s, 2.0, 0.0);
+        let wide = Reach::new(&mask, 64, 1, &rings, &s, 2.0, 6.0);
         let (mut g0, mut g1) = (vec![Vec2::ZERO; s.len()], vec![Vec2::ZERO; s.len()]);
         let v0 = raw.evaluate(&s, &cov, 1.0, &mut g0);
-        let v1 = affine.evaluate(&s, &cov, 1.0, &mut g1);
-        assert_eq!(v0, v1, "the projection changes the gradient, not the value");
+        let v1 = wide.evaluate(&s, &cov, 1.0, &mut g1);
+        assert_eq!(v0, v1, "spreading changes the gradient, not the value");
         assert_eq!(g0.iter().filter(|g| **g != Vec2::ZERO).count(), 1, "raw: one sample pulled");
-        // Both sides of the bar's end move right (descent: −grad), the far end less:
-        // the bar stretches towards the point instead of sprouting a spike.
+        // Both sides of the bar's end move right (descent: −grad), its far end not at all.
         let (top_end, bottom_end) = (39, 47); // (49, 30) and (49, 36)
         assert!(-g1[top_end].x > 0.0 && -g1[bottom_end].x > 0.0, "{:?} {:?}", g1[top_end], g1[bottom_end]);
-        assert!((g1[top_end].x - g1[bottom_end].x).abs() < 0.2 * g1[top_end].x.abs());
-        assert!(g1[0].x.abs() < g1[top_end].x.abs());
-        // The field is affine: the mean of the ends is the middle's motion.
-        let mid = (g1[top_end] + g1[85]) * 0.5; // (49, 30) and (11, 36)
-        let centre_ish = (g1[20] + g1[66]) * 0.5; // (30, 30) and (30, 36)
-        assert!((mid - centre_ish).length() < 1e-3 * g1[top_end].length().max(1e-9), "{mid:?} {centre_ish:?}");
+        assert_eq!(g1[0], Vec2::ZERO);
         // A descent direction of the value.
         let dot: f32 = g0.iter().zip(&g1).map(|(a, b)| a.dot(*b)).sum();
         assert!(dot > 0.0);
