@@ -75,16 +75,13 @@ pub fn ocr_weight(script: Script) -> f32 {
     }
 }
 
-/// λ_reach by script: on where the ranking reads the word back (PP-OCR
-/// reads Latin, Chinese and Japanese, so a refinement that reaches at
-/// legibility's cost ranks below one that does not); off for Korean, Arabic
-/// and other scripts, where nothing in the pipeline reads the result and the
-/// pull cost tesseract's reading (measured in the quality issue's note).
-pub fn reach_weight(script: Script) -> f32 {
-    match script {
-        Script::Latin | Script::Chinese | Script::Japanese => 2.0,
-        Script::Korean | Script::Arabic | Script::Other => 0.0,
-    }
+/// λ_reach by script: off by default until the whole suite is measured with
+/// it. On the tuning subset (10 entries, 16 candidates, top 2) λ 2 raised the
+/// local gain from +0.006 to +0.023 with PP-OCR unchanged, but tesseract read
+/// less of the Korean and Arabic results; the measured choice is 2 where the
+/// ranking reads the word back (Latin, Chinese, Japanese) and 0 elsewhere.
+pub fn reach_weight(_script: Script) -> f32 {
+    0.0
 }
 
 /// Settings of one refinement. The paper's iterations and λ, but not all its
@@ -128,7 +125,7 @@ pub struct LocalSettings {
     /// Samples within this many steps on one contour are neighbours.
     pub exclude: u32,
     pub record_every: u32,
-    /// Every this many iterations (from the start, and at the end) the outlines are checked
+    /// Every this many iterations (and at the end) the outlines are checked
     /// (hull IoU, exact crossing count) and kept as a checkpoint; the result
     /// is the crossing-free checkpoint with the best hull IoU (0: the last
     /// iterate, unchecked).

@@ -186,7 +186,7 @@ impl Problem {
         let t0 = Instant::now();
         self.forward();
         let every = self.s.check_every;
-        if every > 0 && it.is_multiple_of(every) {
+        if every > 0 && it > 0 && it.is_multiple_of(every) {
             self.checkpoint(it);
         }
         for g in &mut self.seg_grads {
