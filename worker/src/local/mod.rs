@@ -27,6 +27,7 @@ mod guidance;
 mod ocr;
 mod points;
 mod problem;
+mod reach;
 pub mod untangle;
 
 pub use arap::arap;
@@ -35,6 +36,7 @@ pub use guidance::{FillGuidance, Guidance, GuidanceKind, Sds};
 pub use ocr::{OcrCrops, OcrLoss};
 pub use points::{ControlPoints, Ring};
 pub use problem::Problem;
+pub use reach::{Reach, ReachValue};
 
 use crate::candidate::Candidate;
 use crate::candidate::Progress;
@@ -52,11 +54,14 @@ pub struct LocalWeights {
     /// `λ_inter` inside `L_coll = L_self + λ_inter L_inter`.
     pub inter: f32,
     pub arap: f32,
+    /// `L_reach` (see [`Reach`]); `None` takes the per-script default, 0 is
+    /// the paper's `L_loc`.
+    pub reach: Option<f32>,
 }
 
 impl Default for LocalWeights {
     fn default() -> Self {
-        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5 }
+        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5, reach: None }
     }
 }
 
@@ -68,6 +73,15 @@ pub fn ocr_weight(script: Script) -> f32 {
         Script::Chinese | Script::Korean => 0.2,
         _ => 0.4,
     }
+}
+
+/// λ_reach by script: off by default until the whole suite is measured with
+/// it. On the tuning subset (10 entries, 16 candidates, top 2) λ 2 raised the
+/// local gain from +0.006 to +0.023 with PP-OCR unchanged, but tesseract read
+/// less of the Korean and Arabic results; the measured choice is 2 where the
+/// ranking reads the word back (Latin, Chinese, Japanese) and 0 elsewhere.
+pub fn reach_weight(_script: Script) -> f32 {
+    0.0
 }
 
 /// Settings of one refinement. The paper's iterations and λ, but not all its
@@ -99,6 +113,13 @@ pub struct LocalSettings {
     /// Rounds of gradient smoothing along each contour (see
     /// [`ControlPoints::smooth`]); 0 is the raw gradient.
     pub smooth_passes: u32,
+    /// `L_reach`'s dead zone, local pixels: mask farther than this from the
+    /// word pulls it.
+    pub reach_px: f32,
+    /// Spacing of `L_reach`'s mask points, local pixels.
+    pub reach_stride: u32,
+    /// Width of the Gaussian `L_reach`'s pull is spread over, local pixels.
+    pub reach_spread_px: f32,
     /// Collision threshold τ, local pixels.
     pub tau_px: f32,
     /// Samples within this many steps on one contour are neighbours.
@@ -126,6 +147,9 @@ impl Default for LocalSettings {
             max_segment_px: 12.0,
             samples_per_segment: 3,
             smooth_passes: 4,
+            reach_px: 12.0,
+            reach_stride: 4,
+            reach_spread_px: 24.0,
             tau_px: 9.0,
             exclude: 2,
             record_every: 5,
