@@ -11,8 +11,9 @@ use std::sync::{Arc, Mutex, OnceLock};
 use mst::candidate::Candidate;
 use mst::input::WordInput;
 use mst::mask::{Mask, MaskError, shapes};
+use mst::service::codes::{mask_code, text_code};
 use mst::text::TextError;
-use mst_proto::{ErrorCode, FontView};
+use mst_proto::{ErrorCode, FontView, ShapeInfo};
 use serde::Deserialize;
 
 use crate::api::error::ApiError;
@@ -45,29 +46,33 @@ fn sentence(s: impl std::fmt::Display) -> String {
 }
 
 fn text_error(e: TextError) -> ApiError {
-    let code = match &e {
-        TextError::Empty => ErrorCode::WordEmpty,
-        TextError::TooLong { .. } => ErrorCode::WordTooLong,
-        TextError::Uncovered { .. } => ErrorCode::UncoveredCharacter,
-        TextError::Font { .. } => ErrorCode::UnknownFont,
-    };
-    ApiError::new(code, sentence(e))
+    ApiError::new(text_code(&e), sentence(e))
 }
 
 fn mask_error(e: MaskError) -> ApiError {
-    let code = match &e {
-        MaskError::NotAnImage { .. } | MaskError::Io { .. } => ErrorCode::MaskNotImage,
-        MaskError::Empty => ErrorCode::MaskEmpty,
-        MaskError::TooSmall { .. } => ErrorCode::MaskTooSmall,
-        MaskError::TooLarge { .. } => ErrorCode::MaskTooLarge,
-        MaskError::UnknownShape { .. } => ErrorCode::UnknownShape,
-    };
-    ApiError::new(code, sentence(e))
+    ApiError::new(mask_code(&e), sentence(e))
 }
 
 fn font_names() -> &'static [String] {
     static NAMES: OnceLock<Vec<String>> = OnceLock::new();
     NAMES.get_or_init(|| mst::text::available_fonts().into_iter().map(|f| f.name).collect())
+}
+
+/// A shape as the catalogue lists it.
+fn shape_info(s: &shapes::Shape, matched: Option<shapes::Match>) -> ShapeInfo {
+    ShapeInfo {
+        name: s.name.to_string(),
+        synonyms: s.synonyms.iter().map(|x| x.to_string()).collect(),
+        emoji: Some(s.emoji.to_string()),
+        thumbnail: format!("/v1/shapes/{}.png", s.name.replace(' ', "%20").replace('\'', "%27")),
+        names: s.labels.iter().filter(|l| !l.name.is_empty()).map(|l| (l.lang.into(), l.name.into())).collect(),
+        keywords: s
+            .labels
+            .iter()
+            .map(|l| (l.lang.into(), l.keywords.iter().map(|k| k.to_string()).collect()))
+            .collect(),
+        matched: matched.map(|m| m.as_str().to_string()),
+    }
 }
 
 impl Engine {
@@ -78,6 +83,11 @@ impl Engine {
     /// The canonical name of a built-in shape (accepts synonyms, any case).
     pub fn check_shape(&self, name: &str) -> Result<String, ApiError> {
         shapes::find(name).map(|s| s.name.to_string()).map_err(mask_error)
+    }
+
+    /// The built-in shape a free-text concept names best (see `mst::mask::shapes::concept`).
+    pub fn concept_shape(&self, concept: &str) -> Result<String, ApiError> {
+        shapes::concept(concept).map(|h| h.shape.name.to_string()).map_err(mask_error)
     }
 
     /// The cached verdict on a word, if it was checked before (no thread hop needed).
@@ -123,19 +133,16 @@ impl Engine {
         word.shape().map(|_| ()).map_err(text_error)
     }
 
-    /// Decodes an upload as the worker will (same size, same thresholding).
-    pub fn check_upload(&self, bytes: &[u8], canvas: u32) -> Result<(), ApiError> {
-        Mask::from_bytes(bytes, canvas).map(|_| ()).map_err(mask_error)
+    /// Decodes an upload once (bounded in memory) and binarises it on each canvas
+    /// size: `(size, PNG)`, what is stored and every later reader takes as it is.
+    pub fn prepare_upload(&self, bytes: &[u8], sizes: &[u32]) -> Result<Vec<(u32, Vec<u8>)>, ApiError> {
+        let masks = Mask::from_bytes_at(bytes, sizes).map_err(mask_error)?;
+        Ok(masks.into_iter().map(|m| (m.size, m.to_png())).collect())
     }
 
-    /// The mask as used, as PNG.
-    pub fn mask_png(&self, shape: Option<&str>, upload: Option<&[u8]>, canvas: u32) -> Result<Vec<u8>, ApiError> {
-        let mask = match (shape, upload) {
-            (Some(name), _) => Mask::builtin(name, canvas),
-            (None, Some(bytes)) => Mask::from_bytes(bytes, canvas),
-            (None, None) => return Err(ApiError::not_found("mask")),
-        };
-        Ok(mask.map_err(mask_error)?.to_png())
+    /// A built-in shape's mask as used, as PNG.
+    pub fn shape_png(&self, name: &str, canvas: u32) -> Result<Vec<u8>, ApiError> {
+        Ok(Mask::builtin(name, canvas).map_err(mask_error)?.to_png())
     }
 
     fn candidate(json: &str) -> Result<Candidate, ApiError> {
@@ -174,13 +181,15 @@ impl Engine {
         Ok(mst::export::png(&Self::candidate(candidate)?, size))
     }
 
-    pub fn shapes(&self) -> Vec<(String, Vec<String>, Option<String>)> {
-        shapes::all()
-            .iter()
-            .map(|s| {
-                (s.name.to_string(), s.synonyms.iter().map(|x| x.to_string()).collect(), Some(s.emoji.to_string()))
-            })
-            .collect()
+    /// One page of the shapes `query` finds, ranked (all of them in the library's order
+    /// without a query), and how many there are over every page.
+    pub fn shapes(&self, query: Option<&str>, offset: usize, limit: usize) -> (Vec<ShapeInfo>, usize) {
+        let hits: Vec<(&shapes::Shape, Option<shapes::Match>)> = match query {
+            Some(q) => shapes::search(q).into_iter().map(|h| (h.shape, Some(h.matched))).collect(),
+            None => shapes::all().iter().map(|s| (s, None)).collect(),
+        };
+        let page = hits.iter().skip(offset).take(limit).map(|&(s, m)| shape_info(s, m)).collect();
+        (page, hits.len())
     }
 
     pub fn thumbnail(&self, name: &str) -> Result<Vec<u8>, ApiError> {

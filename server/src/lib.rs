@@ -9,6 +9,7 @@
 //! - [`api`]: the axum router: `/v1` for clients and workers, health, metrics, OpenAPI;
 //! - [`engine`]: the only place that calls the typography engine (validation at submit
 //!   time, rendering downloads, the shape and font catalogue);
+//! - [`masks`]: the mask as used (a shape drawn, an upload as binarised at submit);
 //! - [`scheduler`]: the background loop (lease expiry, job reconciliation);
 //! - [`metrics`]: Prometheus counters and histograms;
 //! - [`signin`]: the studio's one-time sign-in link, printed at start on loopback;
@@ -22,6 +23,7 @@ pub mod config;
 pub mod embedded;
 pub mod engine;
 pub mod lifecycle;
+pub mod masks;
 pub mod metrics;
 pub mod private_file;
 pub mod ranking;
@@ -61,6 +63,7 @@ impl App {
             ttl_ms: self.cfg.lease_ttl_ms as i64,
             max_attempts: self.cfg.max_attempts as i64,
             canvas: self.cfg.canvas,
+            local_canvas: mst::local::LocalSettings::default().resolution,
         }
     }
 

@@ -16,7 +16,7 @@ const WHO = 'mst.who';
 const client = new Client(sessionStorage.getItem(KEY) || '');
 const seedSupported = client.seedSupported();
 
-const shape = new ShapeSource();
+const shape = new ShapeSource(client);
 const jobList = new History({ client, onOpen: (job) => jobView.show(job), onUnauthorized: signOut });
 const composer = new Composer({
   client, shape, seedSupported, onUnauthorized: signOut,
@@ -78,10 +78,8 @@ function takeSignInToken() {
 }
 
 async function start() {
-  client.catalog().then(({ shapes, fonts }) => {
-    shape.setShapes(shapes);
-    composer.setFonts(fonts);
-  }, (e) => showError('shape', e.message));
+  shape.load();
+  client.fonts().then((fonts) => composer.setFonts(fonts), (e) => showError('font', e.message));
   seedSupported.then((yes) => { $('seed-field').hidden = !yes; });
   const token = takeSignInToken();
   let linkError = null;

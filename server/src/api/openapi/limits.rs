@@ -9,24 +9,19 @@
 use mst_proto::{PROTOCOL_VERSION, bounds};
 use serde_json::{Value, json};
 
-use crate::api::{admin, jobs, worker};
+use crate::api::{admin, catalog, jobs, worker};
 
-/// The closed sets the server checks names against.
+/// The closed sets the server checks names against. (Shapes are not among them: the
+/// library has a thousand, with synonyms and keywords in five languages, searchable at
+/// `/v1/shapes?q=`; an unknown one is a refusal, `unknown_shape`.)
 pub(super) struct Catalog {
-    /// Built-in shape names and their synonyms, as `shapes::find` accepts them.
-    pub shapes: Vec<String>,
     pub scripts: Vec<String>,
     pub fonts: Vec<String>,
 }
 
 impl Catalog {
     pub(super) fn of(engine: &crate::engine::Engine) -> Catalog {
-        let mut shapes: Vec<String> =
-            engine.shapes().into_iter().flat_map(|(name, synonyms, _)| std::iter::once(name).chain(synonyms)).collect();
-        shapes.sort();
-        shapes.dedup();
         Catalog {
-            shapes,
             scripts: mst::text::Script::ALL.iter().map(|s| s.name().to_string()).collect(),
             fonts: engine.fonts().into_iter().map(|f| f.name).collect(),
         }
@@ -99,7 +94,11 @@ pub(super) fn apply(doc: &mut Value, cat: &Catalog) {
     bound_integers(&mut doc["components"]["schemas"]);
     let spec = "/components/schemas/JobSpec/properties";
     restrict(doc, &format!("{spec}/word"), json!({ "minLength": 1, "maxLength": mst::text::MAX_CHARS }));
-    restrict(doc, &format!("{spec}/shape"), json!({ "enum": cat.shapes }));
+    restrict(doc, &format!("{spec}/shape"), json!({ "minLength": 1 }));
+    // Trimmed before it is checked: something besides white space (what Rust trims is
+    // white space to the schema's `\s` too).
+    let concept = json!({ "minLength": 1, "maxLength": jobs::MAX_CONCEPT, "pattern": "\\S" });
+    restrict(doc, &format!("{spec}/concept"), concept);
     restrict(doc, &format!("{spec}/script"), json!({ "enum": cat.scripts }));
     restrict(doc, &format!("{spec}/font"), json!({ "enum": cat.fonts }));
     let (k0, k1) = (*bounds::CANDIDATES.start(), *bounds::CANDIDATES.end());
@@ -142,6 +141,12 @@ pub(super) fn apply(doc: &mut Value, cat: &Catalog) {
         param(doc, path, "get", "file", json!({ "type": "string", "pattern": DOWNLOAD }));
     }
     param(doc, "/v1/shapes/{file}", "get", "file", json!({ "type": "string", "pattern": THUMBNAIL }));
+    param(doc, "/v1/shapes", "get", "q", json!({ "type": "string", "maxLength": catalog::MAX_QUERY }));
+    param(doc, "/v1/shapes", "get", "cursor", json!({ "type": "string", "pattern": "^[1-9][0-9]{0,8}$" }));
+    let s1 = catalog::SHAPES_PAGE_MAX;
+    param(doc, "/v1/shapes", "get", "limit", json!({ "type": "integer", "minimum": 1, "maximum": s1 }));
+    let user = json!({ "type": "string", "pattern": format!("^[A-Za-z0-9._@-]{{1,{}}}$", admin::MAX_USER_NAME) });
+    param(doc, "/v1/jobs", "get", "user", user);
     let states: Vec<&str> = mst_proto::JobState::ALL.iter().map(|s| s.as_str()).collect();
     param(doc, "/v1/jobs", "get", "state", json!({ "type": "string", "enum": states }));
     param(doc, "/v1/jobs", "get", "cursor", json!({ "type": "string", "pattern": JOB_ID }));
@@ -157,19 +162,21 @@ pub(super) fn apply(doc: &mut Value, cat: &Catalog) {
 }
 
 /// `POST /v1/jobs` takes a JobSpec two ways: as JSON, naming a built-in `shape`, or as
-/// multipart with the spec (no `shape`) beside the `mask` image. Each gets the JobSpec
-/// schema with `shape` required or left out, so neither allows the `mask_missing` case.
+/// multipart with the spec (no `shape`, no `concept`) beside the `mask` image: JobSpec
+/// with one of them required, or both left out, so neither allows `mask_missing`.
 fn submission_bodies(doc: &mut Value) {
     let spec = doc["components"]["schemas"]["JobSpec"].clone();
     let mut named = spec.clone();
-    named["properties"]["shape"]["type"] = json!("string");
-    if let Some(e) = named["properties"]["shape"]["enum"].as_array_mut() {
-        e.retain(|v| !v.is_null());
+    // As JSON: exactly one of `shape` and `concept`, a string.
+    for field in ["shape", "concept"] {
+        named["properties"][field]["type"] = json!("string");
     }
-    required(&mut named, "shape");
+    named["oneOf"] = json!([{ "required": ["shape"] }, { "required": ["concept"] }]);
     let mut uploaded = spec;
-    uploaded["properties"].as_object_mut().expect("JobSpec has properties").remove("shape");
-    uploaded["description"] = json!("The JobSpec of a job whose mask is the uploaded image: no 'shape'.");
+    for field in ["shape", "concept"] {
+        uploaded["properties"].as_object_mut().expect("JobSpec has properties").remove(field);
+    }
+    uploaded["description"] = json!("The JobSpec of a job whose mask is the uploaded image: no 'shape', no 'concept'.");
     doc["components"]["schemas"]["JobSubmission"] = named;
     doc["components"]["schemas"]["JobUploadSpec"] = uploaded;
 
@@ -194,13 +201,4 @@ fn submission_bodies(doc: &mut Value) {
             }
         }
     });
-}
-
-fn required(schema: &mut Value, name: &str) {
-    let list = schema.as_object_mut().expect("an object schema").entry("required").or_insert_with(|| json!([]));
-    if let Some(l) = list.as_array_mut()
-        && !l.iter().any(|v| v == name)
-    {
-        l.push(json!(name));
-    }
 }

@@ -104,17 +104,9 @@ fn the_limits_are_the_ones_the_server_enforces() {
     assert_eq!(spec["iterations"]["minimum"], *bounds::ITERATIONS.start());
     assert_eq!(spec["iterations"]["maximum"], *bounds::ITERATIONS.end());
     assert_eq!(spec["seed"]["maximum"], bounds::MAX_SEED);
-    let shapes = spec["shape"]["enum"].as_array().unwrap();
-    assert!(shapes.iter().any(|s| s == "shark") && shapes.iter().any(|s| s.is_null()), "names, and null (absent)");
-    for (name, synonyms, _) in crate::engine::Engine::new().shapes() {
-        assert!(shapes.iter().any(|s| *s == name.as_str()), "{name}");
-        for syn in synonyms {
-            assert!(shapes.iter().any(|s| *s == syn.as_str()), "{syn}, a synonym the server accepts");
-        }
-    }
     let submission = &doc["components"]["schemas"]["JobSubmission"];
-    assert!(submission["required"].as_array().unwrap().iter().any(|r| r == "shape"), "JSON names a shape");
-    assert!(!submission["properties"]["shape"]["enum"].as_array().unwrap().iter().any(Value::is_null));
+    assert_eq!(submission["oneOf"][0]["required"][0], "shape", "JSON names a shape or a concept");
+    assert_eq!(submission["properties"]["shape"]["type"], "string", "not null");
     assert!(doc["components"]["schemas"]["JobUploadSpec"]["properties"].get("shape").is_none());
     let lease = &doc["components"]["schemas"]["LeaseRequest"]["properties"];
     assert_eq!(lease["protocol"]["enum"][0], mst_proto::PROTOCOL_VERSION);
