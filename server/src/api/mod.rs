@@ -3,7 +3,7 @@
 //! [`events`] (SSE), [`catalog`] (shapes, fonts), [`worker`] (lease protocol),
 //! [`admin`] (users, task audit), [`health`] (healthz, readyz, metrics, studio page),
 //! [`body`] (early 413 on a declared length, the deadline on slow bodies),
-//! [`openapi`] (the document).
+//! [`openapi`] (the document), [`studio`] (the page) and [`signin`] (its local sign-in).
 
 pub mod admin;
 pub mod body;
@@ -13,7 +13,9 @@ pub mod error;
 pub mod events;
 pub mod health;
 pub mod jobs;
+pub mod json_integers;
 pub mod openapi;
+pub mod signin;
 pub mod studio;
 pub mod worker;
 

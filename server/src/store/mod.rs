@@ -14,7 +14,8 @@
 //! - [`outcomes`]: a task's end under its lease (complete, fail, expiry);
 //! - [`advance`]: moving a job along, as [`crate::lifecycle::next_step`] says;
 //! - [`task_queries`]: read-only task queries (results to download, the admin audit);
-//! - [`events`]: the per-job event log behind the SSE stream.
+//! - [`events`]: the per-job event log behind the SSE stream;
+//! - [`signin`]: the studio's one-time sign-in tokens (hashed).
 
 pub mod advance;
 pub mod events;
@@ -23,6 +24,7 @@ pub mod jobs;
 pub mod leases;
 pub mod masks;
 pub mod outcomes;
+pub mod signin;
 pub mod submit;
 pub mod task_queries;
 pub mod users;
