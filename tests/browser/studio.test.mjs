@@ -91,25 +91,6 @@ test('the printed sign-in link opens the page signed in as the local user, and s
   await shot('1-signed-in.png');
 });
 
-test('the sign-in link works once: a second tab opening it is told so and offered the key form', async () => {
-  const other = await context.newPage();
-  try {
-    await other.goto(SIGNIN_URL);
-    await other.locator('#key-error').getByText(/This sign-in link is not valid \(any more\)/).waitFor();
-    assert.equal(await other.getByLabel('API key').isVisible(), true);
-    assert.equal(other.url(), URL_ + '/');
-    assert.equal(await other.evaluate(() => sessionStorage.getItem('mst.key')), null);
-    const token = SIGNIN_URL.split('#signin=')[1];
-    const again = await fetch(URL_ + '/studio/sign-in', {
-      method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ token }),
-    });
-    assert.equal(again.status, 401);
-    assert.equal((await again.json()).error.code, 'unauthorized');
-  } finally {
-    await other.close();
-  }
-});
-
 test('the shape picker searches a thousand shapes in the user\'s language, with thumbnails', async () => {
   const labels = page.locator('#gallery label');
   await page.getByLabel('Search shapes').fill('');
@@ -133,6 +114,25 @@ test('the shape picker searches a thousand shapes in the user\'s language, with 
   await page.getByText(/The mask that will be used: built-in “teapot”/).waitFor();
   await page.getByLabel('Search shapes').fill('qqqqzzzz');
   await page.getByText('No shape matches.').waitFor();
+});
+
+test('the sign-in link works once: a second tab opening it is told so and offered the key form', async () => {
+  const other = await context.newPage();
+  try {
+    await other.goto(SIGNIN_URL);
+    await other.locator('#key-error').getByText(/This sign-in link is not valid \(any more\)/).waitFor();
+    assert.equal(await other.getByLabel('API key').isVisible(), true);
+    assert.equal(other.url(), URL_ + '/');
+    assert.equal(await other.evaluate(() => sessionStorage.getItem('mst.key')), null);
+    const token = SIGNIN_URL.split('#signin=')[1];
+    const again = await fetch(URL_ + '/studio/sign-in', {
+      method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ token }),
+    });
+    assert.equal(again.status, 401);
+    assert.equal((await again.json()).error.code, 'unauthorized');
+  } finally {
+    await other.close();
+  }
 });
 
 test('a validation error is shown next to the word, in the API\'s words', async () => {
