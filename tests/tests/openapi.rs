@@ -8,6 +8,9 @@
 //!
 //! The server runs with no workers (jobs stay queued: nothing long-running), an in-flight
 //! cap high enough that submissions are not all 429, and lease long polls cut to 50 ms.
+//! schemathesis runs one worker: with two, Hypothesis hit an internal race ("AST
+//! constructor recursion depth mismatch", a run error, not a server failure) in one run of
+//! four here; with one, none of the runs since failed, in the same ~20 s.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -53,7 +56,7 @@ fn the_live_server_keeps_to_its_openapi_document() {
         .arg("run")
         .arg(format!("{}/v1/openapi.json", server.url()))
         .args(["--header", &format!("Authorization: Bearer {}", server.admin_key)])
-        .args(["--max-examples", EXAMPLES, "--seed", "13", "--workers", "2"])
+        .args(["--max-examples", EXAMPLES, "--seed", "13", "--workers", "1"])
         .args(["--phases", "examples,coverage,fuzzing"])
         .args(["--request-timeout", "10", "--no-color", "--generation-database", "none"])
         .env("SCHEMATHESIS_HOOKS", "hooks")
