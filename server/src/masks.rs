@@ -39,9 +39,7 @@ pub async fn canvas_png(app: &SharedApp, id: &str, size: u32) -> Result<Vec<u8>,
     masks.into_iter().find(|(s, _)| *s == size).map(|(_, png)| png).ok_or_else(|| ApiError::not_found("mask"))
 }
 
-async fn blocking<T: Send + 'static>(
-    f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
-) -> Result<T, ApiError> {
+async fn blocking<T: Send + 'static>(f: impl FnOnce() -> Result<T, ApiError> + Send + 'static) -> Result<T, ApiError> {
     tokio::task::spawn_blocking(f)
         .await
         .map_err(|_| ApiError::new(ErrorCode::Internal, "Drawing the mask failed unexpectedly."))?

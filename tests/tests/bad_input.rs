@@ -450,7 +450,8 @@ fn invisible_characters_in_a_word_are_refused_at_the_door() {
         ("\u{7}", "U+0007"),
         ("FI\u{0}SH", "U+0000"),
     ] {
-        let r = server.post_json("/v1/jobs", &alice, &json!({ "word": word, "shape": "fish", "candidates": 2, "top": 1 }));
+        let r =
+            server.post_json("/v1/jobs", &alice, &json!({ "word": word, "shape": "fish", "candidates": 2, "top": 1 }));
         assert_eq!(r.status, 422, "{word:?}: {}", r.text());
         let v = r.json();
         assert_eq!(v["error"]["code"], "invalid_word", "{word:?}: {v}");

@@ -47,10 +47,8 @@ fn eight_big_masks_at_once_keep_the_server_small_and_answering() {
     let alice = server.create_user("alice", "user");
     let png = big_png(SIDE);
     let spec = json!({ "word": "FISH", "candidates": 1, "top": 1, "iterations": 20, "refine": false }).to_string();
-    let (ct, body) = multipart(&[
-        ("spec", None, "application/json", spec.as_bytes()),
-        ("mask", Some("big.png"), "image/png", &png),
-    ]);
+    let (ct, body) =
+        multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some("big.png"), "image/png", &png)]);
     let start_kb = peak_rss_kb(server.pid());
 
     // /healthz, polled all along.

@@ -163,7 +163,11 @@ async fn read_multipart(app: &SharedApp, req: Request) -> Result<(JobSpec, Optio
             Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
                 return Err(ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit."));
             }
-            Err(e) => return Err(slow(&e).unwrap_or_else(|| bad(format!("The multipart body is malformed: {}.", e.body_text())))),
+            Err(e) => {
+                return Err(
+                    slow(&e).unwrap_or_else(|| bad(format!("The multipart body is malformed: {}.", e.body_text())))
+                );
+            }
         };
         let name = field.name().unwrap_or("").to_string();
         // A repeated part would silently win over the first: refuse it before reading it.
@@ -189,8 +193,9 @@ async fn read_multipart(app: &SharedApp, req: Request) -> Result<(JobSpec, Optio
                     return Err(ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit."));
                 }
                 Err(e) => {
-                    return Err(slow(&e)
-                        .unwrap_or_else(|| bad(format!("The multipart body is malformed: {}.", e.body_text()))));
+                    return Err(
+                        slow(&e).unwrap_or_else(|| bad(format!("The multipart body is malformed: {}.", e.body_text())))
+                    );
                 }
             }
         }

@@ -19,7 +19,8 @@ impl Store {
         let record = match row.get::<Option<&str>, _>("input") {
             Some(json) => InputRecord::parse(json).map_err(|e| sqlx::Error::Decode(e.into()))?,
             None => {
-                let spec = serde_json::from_str(row.get::<&str, _>("spec")).map_err(|e| sqlx::Error::Decode(e.into()))?;
+                let spec =
+                    serde_json::from_str(row.get::<&str, _>("spec")).map_err(|e| sqlx::Error::Decode(e.into()))?;
                 InputRecord::legacy(&spec, sizes)
             }
         };

@@ -107,8 +107,9 @@ impl Problem {
         let collision =
             s.collision.then(|| Collision::new(&points.rings, &samples, s.tau_px, s.exclude, s.weights.inter));
         let reach_w = s.weights.reach.unwrap_or(reach_weight(word.script));
-        let reach = (reach_w > 0.0)
-            .then(|| Reach::new(&mask.data, size, s.reach_stride, &points.rings, &samples, s.reach_px, s.reach_spread_px));
+        let reach = (reach_w > 0.0).then(|| {
+            Reach::new(&mask.data, size, s.reach_stride, &points.rings, &samples, s.reach_px, s.reach_spread_px)
+        });
         let ocr_status = match (s.ocr, &ocr) {
             (false, _) => OcrStatus::Off,
             (true, Some(_)) => OcrStatus::On,
@@ -230,8 +231,10 @@ impl Problem {
         self.points.add_sample_grad(&self.sample_grad, &mut self.param_grad);
         let t4 = Instant::now();
 
-        let total =
-            guide + w.ocr * self.ocr_value + w.collision * (coll.self_ + w.inter * coll.inter) + w.arap * arap_value
+        let total = guide
+            + w.ocr * self.ocr_value
+            + w.collision * (coll.self_ + w.inter * coll.inter)
+            + w.arap * arap_value
             + w.reach * reach;
         self.points.smooth(&mut self.param_grad, self.s.smooth_passes, &mut self.smooth_scratch);
         for (f, g) in self.flat_grad.chunks_exact_mut(2).zip(&self.param_grad) {

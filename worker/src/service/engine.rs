@@ -12,9 +12,9 @@ use std::sync::Arc;
 
 use mst_proto::{CandidateSummary, ErrorCode, MaskRef, TaskKind, TaskPayload, TaskProgress};
 
+use super::codes::input_code;
 use crate::candidate::{Candidate, Progress};
 use crate::global::GlobalSettings;
-use super::codes::input_code;
 use crate::input::{InputError, JobInput, MaskSource, ValidInput, WordInput};
 use crate::local::{LocalSettings, RefineError};
 use crate::mask::Mask;
@@ -44,7 +44,11 @@ fn malformed(e: impl std::fmt::Display) -> Failure {
 
 /// The job's input does not run here: the client's code, so the job fails at once.
 fn refused(e: InputError) -> Failure {
-    Failure::Error { message: format!("The job's input cannot run: {e}."), retryable: false, code: Some(input_code(&e)) }
+    Failure::Error {
+        message: format!("The job's input cannot run: {e}."),
+        retryable: false,
+        code: Some(input_code(&e)),
+    }
 }
 
 /// The task's input as the engine takes it: the same parser and the same

@@ -3,8 +3,8 @@
 
 use super::GlobalSettings;
 use super::deform::{Bound, Deformation};
-use super::units::{group, shares};
 use super::layout::{candidate_rows, placements};
+use super::units::{group, shares};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
 use crate::geom::{Mesh, Outline, Rect, Vec2};
 use crate::loss::{self, FaceRest};

@@ -31,10 +31,7 @@ fn global_gradient_matches_finite_differences_for_joined_runs() {
     assert_eq!(p.deform.units(), 4, "one unit per letter");
     let points = &p.glyphs[0].points;
     assert!(points.iter().any(|b| b.blend.is_some()), "joins are blended");
-    assert!(
-        points.iter().filter(|b| b.blend.is_none()).count() > points.len() / 2,
-        "letters away from joins are not"
-    );
+    assert!(points.iter().filter(|b| b.blend.is_none()).count() > points.len() / 2, "letters away from joins are not");
     gradient_check("سمكة", "fish", 0, 0.8, 3e-2);
 }
 
