@@ -2,6 +2,10 @@
 //! filled, against the mask (perception judges a silhouette by its outer
 //! contour, so the hull, not the ink, is compared), and plain pixel IoU.
 //! The global level reports these, culling and evaluation read them.
+//!
+//! A mask in several pieces is compared with the union of one hull per piece,
+//! over the glyphs that lie in it: one hull over both of two discs would
+//! bridge the gap between them, which no glyph fills.
 
 use crate::candidate::Candidate;
 use crate::geom::Outline;
@@ -24,6 +28,47 @@ const MIN_EDGE: f64 = 0.04;
 /// mask (0/1) on the candidate's canvas.
 pub fn hull_mask(c: &Candidate) -> Vec<u8> {
     hull_mask_of(c.outlines(), c.canvas)
+}
+
+/// The filled hull of `outlines` as scored against `mask`: one hull for a
+/// one-piece mask ([`hull_mask_of`]); otherwise the union of a hull per piece
+/// over the outlines that lie in it (each outline goes to the piece holding
+/// most of its samples, or the nearest piece when it lies in none).
+pub fn hull_mask_in<'a>(outlines: impl Iterator<Item = &'a Outline>, mask: &Mask) -> Vec<u8> {
+    let pieces = mask.pieces();
+    if pieces.len() <= 1 {
+        return hull_mask_of(outlines, mask.size);
+    }
+    let spacing = HULL_SPACING * mask.size as f32;
+    let mut groups: Vec<Vec<&Outline>> = vec![Vec::new(); pieces.len()];
+    for o in outlines {
+        let mut inside = vec![0u32; pieces.len()];
+        for p in o.contours.iter().flat_map(|ct| ct.sample_spaced(spacing)) {
+            if p.x >= 0.0 && p.y >= 0.0 {
+                for (k, piece) in pieces.iter().enumerate() {
+                    inside[k] += piece.get(p.x as u32, p.y as u32) as u32;
+                }
+            }
+        }
+        let centre = o.bbox().center();
+        let nearest = |a: &usize, b: &usize| {
+            let d = |k: usize| pieces[k].frame.centre.distance_squared(centre);
+            d(*b).total_cmp(&d(*a))
+        };
+        let k = if inside.iter().any(|&n| n > 0) {
+            (0..pieces.len()).max_by_key(|&k| (inside[k], std::cmp::Reverse(k))).unwrap_or(0)
+        } else {
+            (0..pieces.len()).max_by(nearest).unwrap_or(0)
+        };
+        groups[k].push(o);
+    }
+    let mut out = vec![0u8; (mask.size * mask.size) as usize];
+    for g in groups.into_iter().filter(|g| !g.is_empty()) {
+        for (o, h) in out.iter_mut().zip(hull_mask_of(g.into_iter(), mask.size)) {
+            *o |= h;
+        }
+    }
+    out
 }
 
 /// The filled concave hull of `outlines` on a `size`×`size` canvas.
@@ -58,14 +103,16 @@ pub fn hull_mask_of<'a>(outlines: impl Iterator<Item = &'a Outline>, size: u32) 
     out
 }
 
-/// IoU of the candidate's filled concave hull with the mask.
+/// IoU of the candidate's filled concave hull (per piece, see [`hull_mask_in`])
+/// with the mask.
 pub fn hull_iou(c: &Candidate, mask: &Mask) -> f32 {
-    binary_iou(&hull_mask(c), &mask.data)
+    let hull = if c.canvas == mask.size { hull_mask_in(c.outlines(), mask) } else { hull_mask(c) };
+    binary_iou(&hull, &mask.data)
 }
 
 /// [`hull_iou`] of bare outlines drawn on the mask's canvas.
 pub fn hull_iou_of<'a>(outlines: impl Iterator<Item = &'a Outline>, mask: &Mask) -> f32 {
-    binary_iou(&hull_mask_of(outlines, mask.size), &mask.data)
+    binary_iou(&hull_mask_in(outlines, mask), &mask.data)
 }
 
 fn binary_iou(a: &[u8], b: &[u8]) -> f32 {

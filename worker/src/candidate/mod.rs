@@ -87,6 +87,22 @@ pub struct CandidateReport {
     /// What the local level did, for refined candidates only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub local: Option<LocalReport>,
+    /// How the mask's pieces were used; absent when the mask is one piece and
+    /// no speck was dropped (the word in one piece, as always).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pieces: Option<PiecesReport>,
+}
+
+/// How a word was laid across a mask in several pieces (see `mask::PIECE_SHARE`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PiecesReport {
+    /// Pieces that hold glyphs.
+    pub used: u32,
+    /// Pieces that got none: the smallest, when there are more pieces than glyphs.
+    pub left_out: u32,
+    /// Specks of the source image dropped before fitting (0 for a mask read back from
+    /// its stored canvas, which holds only what was kept).
+    pub dropped_specks: u32,
 }
 
 impl Candidate {

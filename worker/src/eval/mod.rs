@@ -123,6 +123,10 @@ pub struct EntryResult {
     pub times: EntryTimes,
     #[serde(default)]
     pub arrangement: Arrangement,
+    /// How a mask in several pieces was used (the final result's; absent for one
+    /// piece with nothing dropped).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pieces: Option<crate::candidate::PiecesReport>,
     #[serde(skip)]
     pub results: Option<Box<Results>>,
 }
@@ -209,6 +213,7 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
         global_seed: best_global.seed,
         refined_seed: best_refined.seed,
         arrangement,
+        pieces: best_refined.report.pieces,
         times: EntryTimes { global_ms, cull_ms, local_ms, read_ms, total_ms: started.elapsed().as_secs_f64() * 1e3 },
         results: Some(Box::new(Results { mask, baseline, global: best_global, refined: best_refined, lines })),
     })

@@ -201,6 +201,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         results.iter().map(|r| r.arrangement.final_max_tilt).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_max_tilt > 30.0).count(),
     );
+    pieces_section(&mut md, results);
     let _ = writeln!(md, "\n## Cost\n");
     let _ = writeln!(md, "Wall time per stage (the machine's cores shared by the candidates).\n");
     let _ = writeln!(md, "| language | word | global s | cull ms | local s | reading s | total s |");
@@ -220,4 +221,35 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         );
     }
     md
+}
+
+/// The entries whose mask is in several pieces or lost specks (none in the
+/// built-in suites: then no section, and the report reads as it always did).
+fn pieces_section(md: &mut String, results: &[EntryResult]) {
+    let with: Vec<_> = results.iter().filter_map(|r| r.pieces.map(|p| (r, p))).collect();
+    if with.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "\n## Pieces\n");
+    let _ = writeln!(
+        md,
+        "Masks in several pieces: the word is laid across the pieces in reading order. *used*: pieces that hold \
+         glyphs; *left out*: the smallest, when there are more pieces than glyphs; *specks*: pieces under {}% of the \
+         object's ink, dropped. Every other entry's mask is one piece.\n",
+        crate::mask::PIECE_SHARE * 100.0
+    );
+    let _ = writeln!(md, "| language | word | concept | used | left out | specks |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for (r, p) in with {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} |",
+            r.entry.language.name(),
+            r.entry.word,
+            r.entry.concept,
+            p.used,
+            p.left_out,
+            p.dropped_specks
+        );
+    }
 }

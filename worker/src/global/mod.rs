@@ -6,11 +6,13 @@
 
 mod deform;
 mod layout;
+mod pieces;
 mod problem;
 mod units;
 
 pub use deform::{Bound, Deformation, LearningRates};
 pub use layout::{LayoutSettings, Placement, Row, candidate_rows, placements};
+pub use pieces::{PiecePlan, plan};
 pub use problem::Problem;
 
 use crate::candidate::{Candidate, Progress};

@@ -48,3 +48,23 @@ pub(super) fn group(n: usize, group_above: usize, rng: &mut ChaCha8Rng, seed: u6
     }
     out
 }
+
+/// `units` cut wherever `part` (of a piece index) changes inside a unit, so no
+/// unit spans two parts; unchanged where none does.
+pub(super) fn split_runs(
+    units: Vec<std::ops::Range<usize>>,
+    part: impl Fn(usize) -> usize,
+) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::with_capacity(units.len());
+    for r in units {
+        let mut start = r.start;
+        for k in r.start + 1..r.end {
+            if part(k) != part(k - 1) {
+                out.push(start..k);
+                start = k;
+            }
+        }
+        out.push(start..r.end);
+    }
+    out
+}

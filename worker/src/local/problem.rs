@@ -78,7 +78,13 @@ impl Problem {
         }
         let size = s.resolution.max(16);
         let data = if mask.size == size { mask.data.clone() } else { resample(&mask.data, mask.size, size) };
-        let mask = Mask { size, area: data.iter().map(|&v| v as u32).sum(), data, frame: mask.frame };
+        let mask = Mask {
+            size,
+            area: data.iter().map(|&v| v as u32).sum(),
+            data,
+            frame: mask.frame,
+            dropped_specks: mask.dropped_specks,
+        };
         let n = c.glyphs.len();
         let guidance = guidance::build(s.guidance, &mask.data, size, n)?;
         let k = size as f32 / c.canvas.max(1) as f32;

@@ -10,13 +10,11 @@ use super::morph::Bitmap;
 /// when that coverage is at least one half, so the edge stays clean.
 pub(crate) fn fit(b: &Bitmap, size: u32, padding: f32) -> Bitmap {
     let mut out = Bitmap::new(size, size);
-    let Some((x0, y0, x1, y1)) = b.bbox() else {
+    let Some(t) = Transform::new(b, size, padding) else {
         return out;
     };
-    let (w, h) = ((x1 - x0) as f32, (y1 - y0) as f32);
-    let inner = size as f32 * (1.0 - 2.0 * padding);
-    let scale = inner / w.max(h);
-    let (ox, oy) = ((size as f32 - w * scale) * 0.5, (size as f32 - h * scale) * 0.5);
+    let (w, h) = (t.w, t.h);
+    let (scale, ox, oy) = (t.scale, t.ox, t.oy);
     let k = (1.0 / scale).ceil().clamp(3.0, 12.0) as u32;
     let half = (k * k).div_ceil(2);
     let (px0, py0) = (ox.floor().max(0.0) as u32, oy.floor().max(0.0) as u32);
@@ -31,7 +29,7 @@ pub(crate) fn fit(b: &Bitmap, size: u32, padding: f32) -> Bitmap {
                 }
                 for sx in 0..k {
                     let x = (px as f32 + (sx as f32 + 0.5) / k as f32 - ox) / scale;
-                    if x >= 0.0 && x < w && b.get(x0 + x as u32, y0 + y as u32) {
+                    if x >= 0.0 && x < w && b.get(t.x0 + x as u32, t.y0 + y as u32) {
                         hits += 1;
                     }
                 }
@@ -40,6 +38,37 @@ pub(crate) fn fit(b: &Bitmap, size: u32, padding: f32) -> Bitmap {
         }
     }
     out
+}
+
+/// How [`fit`] maps the source onto the canvas: the object's box `(x0, y0)`
+/// + `w` × `h` in source pixels, scaled by `scale` and offset by `(ox, oy)`.
+pub(crate) struct Transform {
+    x0: u32,
+    y0: u32,
+    w: f32,
+    h: f32,
+    scale: f32,
+    ox: f32,
+    oy: f32,
+}
+
+impl Transform {
+    /// The fit of `b`'s object into a `size`² canvas; `None` when `b` is empty.
+    pub(crate) fn new(b: &Bitmap, size: u32, padding: f32) -> Option<Transform> {
+        let (x0, y0, x1, y1) = b.bbox()?;
+        let (w, h) = ((x1 - x0) as f32, (y1 - y0) as f32);
+        let inner = size as f32 * (1.0 - 2.0 * padding);
+        let scale = inner / w.max(h);
+        let (ox, oy) = ((size as f32 - w * scale) * 0.5, (size as f32 - h * scale) * 0.5);
+        Some(Transform { x0, y0, w, h, scale, ox, oy })
+    }
+
+    /// The source pixel under canvas pixel `(px, py)`'s centre, if inside the source's box.
+    pub(crate) fn source(&self, px: u32, py: u32) -> Option<(u32, u32)> {
+        let x = (px as f32 + 0.5 - self.ox) / self.scale;
+        let y = (py as f32 + 0.5 - self.oy) / self.scale;
+        (x >= 0.0 && y >= 0.0 && x < self.w && y < self.h).then(|| (self.x0 + x as u32, self.y0 + y as u32))
+    }
 }
 
 #[cfg(test)]

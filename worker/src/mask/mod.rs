@@ -2,8 +2,9 @@
 //! frame.
 //!
 //! Every source (an uploaded PNG/JPEG/WebP, a file, a built-in shape) goes
-//! through one pipeline: binarise, fill holes, keep the largest piece, check
-//! the object's share of the image, then fit it into the canvas. The canvas
+//! through one pipeline: binarise, fill holes, keep every piece but specks
+//! (module `pieces`), check the object's share of the image, then fit it into
+//! the canvas. The canvas
 //! is the frame every later stage draws in, so results and `mask.png` line up.
 //!
 //! Uploads are decoded with bounded memory (module `decode`: the side checked from
@@ -18,10 +19,12 @@ mod fit;
 mod load;
 mod morph;
 mod pca;
+mod pieces;
 pub mod shapes;
 mod shrink;
 
 pub use pca::PcaFrame;
+pub use pieces::PIECE_SHARE;
 
 use morph::Bitmap;
 use std::path::Path;
@@ -46,7 +49,12 @@ pub struct Mask {
     pub data: Vec<u8>,
     /// Number of object pixels.
     pub area: u32,
+    /// The PCA frame of all the pieces together.
     pub frame: PcaFrame,
+    /// Pieces of the source image dropped as specks (below [`PIECE_SHARE`] of the
+    /// object's ink); 0 for a canvas read back with [`Mask::from_canvas_png`],
+    /// which holds only what was kept.
+    pub dropped_specks: u32,
 }
 
 /// Why an image cannot be a mask.
@@ -112,9 +120,9 @@ impl Mask {
     /// ```
     pub fn from_bytes_at(bytes: &[u8], sizes: &[u32]) -> Result<Vec<Mask>, MaskError> {
         let planes = decode::decode(bytes)?;
-        let (object, percent) = object(load::binarise(&planes))?;
+        let object = pieces::object(load::binarise(&planes))?;
         drop(planes);
-        sizes.iter().map(|&size| fitted(&object, size, percent)).collect()
+        sizes.iter().map(|&size| pieces::fitted(&object, size)).collect()
     }
 
     pub fn from_path(path: &Path, size: u32) -> Result<Mask, MaskError> {
@@ -130,8 +138,7 @@ impl Mask {
     }
 
     fn from_bitmap(b: Bitmap, size: u32) -> Result<Mask, MaskError> {
-        let (object, percent) = object(b)?;
-        fitted(&object, size, percent)
+        pieces::fitted(&pieces::object(b)?, size)
     }
 
     /// A canvas as [`Mask::to_png`] wrote it, taken back as it is (no refit): how a
@@ -159,7 +166,7 @@ impl Mask {
         if area == 0 {
             return Err(MaskError::Empty);
         }
-        Ok(Mask { size, area, frame: pca::frame(&b), data: b.data })
+        Ok(Mask { size, area, frame: pca::frame(&b), data: b.data, dropped_specks: 0 })
     }
 
     /// Whether pixel `(x, y)` is object; false outside the canvas.
@@ -180,40 +187,6 @@ impl Mask {
         img.write_to(&mut out, image::ImageFormat::Png).expect("PNG encoding to memory");
         out.into_inner()
     }
-}
-
-/// The object of a binarised image: holes filled, the largest piece kept, its share
-/// of the image checked (returned in percent).
-fn object(mut b: Bitmap) -> Result<(Bitmap, f32), MaskError> {
-    let total = b.data.len() as f32;
-    morph::fill_holes(&mut b);
-    let b = morph::largest_component(&b);
-    let area = b.count();
-    if area == 0 {
-        return Err(MaskError::Empty);
-    }
-    let percent = 100.0 * area as f32 / total;
-    if percent < MIN_PERCENT {
-        return Err(MaskError::TooSmall { percent });
-    }
-    if percent > MAX_PERCENT {
-        return Err(MaskError::TooLarge { percent });
-    }
-    Ok((b, percent))
-}
-
-/// The object fitted into a `size`² canvas.
-fn fitted(b: &Bitmap, size: u32, percent: f32) -> Result<Mask, MaskError> {
-    let size = size.max(1);
-    // Resampling can open a pinhole or cut a thread-thin part loose.
-    let mut c = fit::fit(b, size, DEFAULT_PADDING);
-    morph::fill_holes(&mut c);
-    let c = morph::largest_component(&c);
-    let area = c.count();
-    if area == 0 {
-        return Err(MaskError::TooSmall { percent });
-    }
-    Ok(Mask { size, area, frame: pca::frame(&c), data: c.data })
 }
 
 #[cfg(test)]

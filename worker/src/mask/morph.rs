@@ -1,5 +1,5 @@
 //! Binary-image morphology: the few operations that turn a thresholded
-//! picture into one solid object.
+//! picture into solid pieces.
 
 /// A binary image, row-major, one byte per pixel (0 or 1).
 #[derive(Clone, Debug, PartialEq)]
@@ -79,19 +79,19 @@ pub(crate) fn fill_holes(b: &mut Bitmap) {
     }
 }
 
-/// Only the largest 8-connected piece of the object survives: specks,
-/// captions and detached parts would pull the layout off the object.
-pub(crate) fn largest_component(b: &Bitmap) -> Bitmap {
+/// The object's 8-connected pieces: a label per pixel (0 = background, `k` =
+/// the `k`-th piece found in row-major scan order) and each piece's pixel count
+/// (`sizes[k - 1]`).
+pub(crate) fn components(b: &Bitmap) -> (Vec<u32>, Vec<u32>) {
     let (w, h) = (b.w as i64, b.h as i64);
     let mut label = vec![0u32; b.data.len()];
-    let mut best = (0u32, 0usize);
-    let mut next = 0u32;
+    let mut sizes = Vec::new();
     let mut stack = Vec::new();
     for start in 0..b.data.len() {
         if b.data[start] == 0 || label[start] != 0 {
             continue;
         }
-        next += 1;
+        let next = sizes.len() as u32 + 1;
         label[start] = next;
         stack.push(start);
         let mut size = 0;
@@ -112,11 +112,33 @@ pub(crate) fn largest_component(b: &Bitmap) -> Bitmap {
                 }
             }
         }
+        sizes.push(size);
+    }
+    (label, sizes)
+}
+
+/// The pixels whose label `keep` accepts, as a bitmap.
+pub(crate) fn select(b: &Bitmap, labels: &[u32], keep: impl Fn(u32) -> bool) -> Bitmap {
+    Bitmap { w: b.w, h: b.h, data: labels.iter().map(|&l| (l != 0 && keep(l)) as u8).collect() }
+}
+
+/// The label of the largest piece in `sizes` (the first found among equals); 0 when empty.
+pub(crate) fn largest(sizes: &[u32]) -> u32 {
+    let mut best = (0u32, 0u32);
+    for (k, &size) in sizes.iter().enumerate() {
         if size > best.1 {
-            best = (next, size);
+            best = (k as u32 + 1, size);
         }
     }
-    Bitmap { w: b.w, h: b.h, data: label.iter().map(|&l| (l != 0 && l == best.0) as u8).collect() }
+    best.0
+}
+
+/// Only the largest 8-connected piece of the object survives (the first found
+/// among equals).
+pub(crate) fn largest_component(b: &Bitmap) -> Bitmap {
+    let (labels, sizes) = components(b);
+    let best = largest(&sizes);
+    select(b, &labels, |l| l == best)
 }
 
 #[cfg(test)]

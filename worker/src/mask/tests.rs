@@ -68,18 +68,91 @@ fn an_ellipse_gives_its_major_axis() {
 }
 
 #[test]
-fn holes_are_filled_and_the_largest_component_wins() {
-    // A ring (with a hole) and a small separate blob.
+fn holes_are_filled_and_specks_are_dropped_and_counted() {
+    // A ring (with a hole) and three small separate blobs, each under 2% of the ink.
     let img = RgbaImage::from_fn(200, 200, |x, y| {
         let d = Vec2::new(x as f32 - 80.0, y as f32 - 100.0).length();
-        let blob = Vec2::new(x as f32 - 175.0, y as f32 - 30.0).length() < 10.0;
+        let blob = [(175.0, 30.0), (175.0, 170.0), (20.0, 190.0)]
+            .iter()
+            .any(|&(bx, by)| Vec2::new(x as f32 - bx, y as f32 - by).length() < 6.0);
         if (30.0..=60.0).contains(&d) || blob { BLACK } else { WHITE }
     });
     let m = Mask::from_bytes(&png(&img), 100).unwrap();
     assert!(m.get(50, 50), "the ring's hole is filled");
     let want = std::f32::consts::FRAC_PI_4 * (1.0 - 2.0 * DEFAULT_PADDING).powi(2);
-    assert!((m.fraction() - want).abs() < 0.02, "the blob is dropped: {}", m.fraction());
+    assert!((m.fraction() - want).abs() < 0.02, "the blobs are dropped: {}", m.fraction());
     assert!((m.frame.centre - Vec2::splat(50.0)).length() < 1.0);
+    assert_eq!((m.dropped_specks, m.pieces().len()), (3, 1));
+    // Exactly the mask of the ring alone.
+    let ring = RgbaImage::from_fn(200, 200, |x, y| {
+        let d = Vec2::new(x as f32 - 80.0, y as f32 - 100.0).length();
+        if (30.0..=60.0).contains(&d) { BLACK } else { WHITE }
+    });
+    let alone = Mask::from_bytes(&png(&ring), 100).unwrap();
+    assert_eq!((alone.data == m.data, alone.dropped_specks), (true, 0));
+}
+
+/// Filled discs `(cx, cy, r)` on white.
+fn discs(w: u32, h: u32, discs: &[(f32, f32, f32)]) -> RgbaImage {
+    RgbaImage::from_fn(w, h, |x, y| {
+        let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+        if discs.iter().any(|&(cx, cy, r)| p.distance(Vec2::new(cx, cy)) < r) { BLACK } else { WHITE }
+    })
+}
+
+#[test]
+fn every_piece_above_the_share_is_kept() {
+    // Two discs, and a third just above 2% of the ink.
+    let m = Mask::from_bytes(
+        &png(&discs(400, 200, &[(100.0, 100.0, 60.0), (290.0, 100.0, 60.0), (380.0, 20.0, 13.0)])),
+        128,
+    )
+    .unwrap();
+    let pieces = m.pieces();
+    assert_eq!((pieces.len(), m.dropped_specks), (3, 0));
+    assert_eq!(pieces.iter().map(|p| p.area).sum::<u32>(), m.area);
+    assert!(pieces[0].area.abs_diff(pieces[1].area) < pieces[0].area / 50, "the discs are alike");
+    assert!(pieces[2].area < pieces[1].area / 10, "largest first");
+    // Each piece's frame is its own: the discs' centres, left and right of the canvas's.
+    let xs = [pieces[0].frame.centre.x, pieces[1].frame.centre.x];
+    assert!(xs.iter().any(|&x| x < 45.0) && xs.iter().any(|&x| x > 80.0), "{xs:?}");
+}
+
+#[test]
+fn the_size_checks_apply_to_the_kept_union() {
+    // Two discs of 0.6% each: together over the 1% floor (the largest alone is not).
+    let r = (0.006f32 * 500.0 * 500.0 / std::f32::consts::PI).sqrt();
+    let img = discs(500, 500, &[(120.0, 250.0, r), (380.0, 250.0, r)]);
+    let m = Mask::from_bytes(&png(&img), 128).unwrap();
+    assert_eq!(m.pieces().len(), 2);
+    let one = discs(500, 500, &[(120.0, 250.0, r)]);
+    assert!(matches!(Mask::from_bytes(&png(&one), 128), Err(MaskError::TooSmall { .. })));
+}
+
+#[test]
+fn a_thin_part_cut_loose_by_resampling_is_no_new_piece() {
+    // A disc with a 1-pixel thread out to a knob: one piece at the source, but the
+    // thread vanishes on a small canvas and the knob would come loose.
+    let thread = |img: &mut RgbaImage, y: u32, x0: u32, x1: u32| {
+        for x in x0..x1 {
+            img.put_pixel(x, y, BLACK);
+        }
+    };
+    let mut one = discs(600, 300, &[(150.0, 150.0, 100.0), (520.0, 150.0, 30.0)]);
+    thread(&mut one, 150, 240, 500);
+    let m = Mask::from_bytes(&png(&one), 64).unwrap();
+    assert_eq!((m.pieces().len(), m.dropped_specks), (1, 0), "one source piece, one canvas piece");
+    // The same next to a second, separate disc: two pieces, not three.
+    let mut two = discs(900, 300, &[(150.0, 150.0, 100.0), (520.0, 150.0, 30.0), (760.0, 150.0, 100.0)]);
+    thread(&mut two, 150, 240, 500);
+    let m = Mask::from_bytes(&png(&two), 64).unwrap();
+    assert_eq!(m.pieces().len(), 2);
+    assert!(!m.get(36, 31) && !m.get(36, 32), "the knob (at x≈36 of 64) is dropped as a sliver");
+    // Without the thread the knob is a piece of its own at the source, and stays one.
+    let three = discs(900, 300, &[(150.0, 150.0, 100.0), (520.0, 150.0, 30.0), (760.0, 150.0, 100.0)]);
+    let m = Mask::from_bytes(&png(&three), 64).unwrap();
+    assert_eq!(m.pieces().len(), 3);
+    assert!(m.get(36, 31) || m.get(36, 32), "the knob is on the canvas");
 }
 
 #[test]
@@ -223,4 +296,25 @@ fn the_hand_picked_shapes_keep_their_emoji_and_masks() {
         assert_eq!(fingerprint(&Mask::builtin(name, 256).unwrap()), hash, "{name}'s mask changed");
     });
     assert_eq!(shapes::find("camel").unwrap().emoji, "🐫");
+}
+
+/// One-off measurement (run by hand, `--ignored`): every built-in shape's fingerprint at
+/// the canvases the levels use, written to `$MST_FINGERPRINTS`, to diff before and after
+/// a change to the mask pipeline.
+#[test]
+#[ignore]
+fn dump_every_builtin_fingerprint() {
+    use rayon::prelude::*;
+    let out = std::env::var("MST_FINGERPRINTS").expect("MST_FINGERPRINTS names the output file");
+    let lines: Vec<String> = shapes::all()
+        .par_iter()
+        .map(|s| {
+            let hashes: Vec<String> = [64, 256, 512]
+                .iter()
+                .map(|&n| format!("{:016x}", fingerprint(&Mask::builtin(s.name, n).unwrap())))
+                .collect();
+            format!("{}\t{}", s.name, hashes.join("\t"))
+        })
+        .collect();
+    std::fs::write(out, lines.join("\n") + "\n").unwrap();
 }

@@ -207,6 +207,7 @@ pub(crate) fn run(a: RunArgs) -> Result<()> {
         "shape": a.shape,
         "mask": a.mask,
         "canvas": mask.size,
+        "pieces": ranked.first().and_then(|c| c.report.pieces),
         "settings": settings,
         "wall_ms": wall.as_secs_f64() * 1e3,
         "candidates": entries,
@@ -230,6 +231,12 @@ pub(crate) fn run(a: RunArgs) -> Result<()> {
             l.contours_dropped,
             l.ocr,
             l.timings.total_ms
+        );
+    }
+    if let Some(p) = ranked.first().and_then(|c| c.report.pieces) {
+        println!(
+            "mask in pieces: the word across {} piece(s), {} left out (more pieces than glyphs), {} speck(s) dropped",
+            p.used, p.left_out, p.dropped_specks
         );
     }
     let best = ranked.first().map(|c| c.report.hull_iou).unwrap_or(0.0);

@@ -4,8 +4,9 @@
 use super::GlobalSettings;
 use super::deform::{Bound, Deformation};
 use super::layout::{candidate_rows, placements};
-use super::units::{group, shares};
-use crate::candidate::{Candidate, CandidateReport, LossSample, PlacedGlyph, Timings};
+use super::pieces::{plan, report};
+use super::units::{group, shares, split_runs};
+use crate::candidate::{Candidate, CandidateReport, LossSample, PiecesReport, PlacedGlyph, Timings};
 use crate::geom::{Mesh, Outline, Rect, Vec2};
 use crate::loss::{self, FaceRest};
 use crate::mask::Mask;
@@ -46,7 +47,10 @@ pub struct Problem<'a> {
     settings: GlobalSettings,
     mask: &'a Mask,
     seed: u64,
-    dir: Vec2,
+    /// The reading direction of each run of glyphs (one run, the whole word,
+    /// unless the mask is in several pieces: then one per piece).
+    order_runs: Vec<(std::ops::Range<usize>, Vec2)>,
+    pieces: Option<PiecesReport>,
     glyphs: Vec<GlyphState>,
     deform: Deformation,
     adam: Adam,
@@ -74,16 +78,38 @@ impl<'a> Problem<'a> {
         // The row whose plain layout's hull fits the object best; a column
         // only by a clear margin where the script is not written in columns.
         let column_handicap = if word.script.reads_in_columns() { 0.0 } else { COLUMN_MARGIN };
-        let (_, dir, placed, maps) = candidate_rows(mask, word.rtl)
-            .iter()
-            .map(|row| {
-                let maps = placements(&em, mask, row, &settings.layout, &jitter, scale_jitter, word.rtl);
-                let placed: Vec<Outline> = maps.iter().zip(&em).map(|(m, g)| m.outline(g)).collect();
-                let handicap = if row.is_column() { column_handicap } else { 0.0 };
-                (metric::hull_iou_of(placed.iter(), mask) - handicap, row.dir, placed, maps)
-            })
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-            .expect("at least one row");
+        let lay = |em: &[&Outline], mask: &Mask, jitter: &[[f32; 2]]| {
+            candidate_rows(mask, word.rtl)
+                .iter()
+                .map(|row| {
+                    let maps = placements(em, mask, row, &settings.layout, jitter, scale_jitter, word.rtl);
+                    let placed: Vec<Outline> = maps.iter().zip(em).map(|(m, g)| m.outline(g)).collect();
+                    let handicap = if row.is_column() { column_handicap } else { 0.0 };
+                    (metric::hull_iou_of(placed.iter(), mask) - handicap, row.dir, placed, maps)
+                })
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .expect("at least one row")
+        };
+        // A mask in several pieces: each piece lays out its run of the word.
+        let plan = plan(mask, n, word.rtl);
+        let (order_runs, placed, maps, piece_of) = match &plan {
+            None => {
+                let (_, dir, placed, maps) = lay(&em, mask, &jitter);
+                (vec![(0..n, dir)], placed, maps, vec![0; n])
+            }
+            Some(plan) => {
+                let (mut runs, mut placed, mut maps, mut piece_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+                for (k, (piece, r)) in plan.runs.iter().enumerate() {
+                    let (_, dir, p, m) = lay(&em[r.clone()], piece, &jitter[r.clone()]);
+                    runs.push((r.clone(), dir));
+                    placed.extend(p);
+                    maps.extend(m);
+                    piece_of.extend(std::iter::repeat_n(k, r.len()));
+                }
+                (runs, placed, maps, piece_of)
+            }
+        };
+        let pieces_report = report(mask, plan.as_ref());
         // Pieces: the letters of a joined run (each gets its own unit, blended
         // at the joins), or the glyph itself.
         let pieces: Vec<(usize, Outline)> = word
@@ -99,6 +125,8 @@ impl<'a> Problem<'a> {
             })
             .collect();
         let units = group(pieces.len(), settings.group_above, &mut rng, seed);
+        // A unit never spans two of the mask's pieces.
+        let units = split_runs(units, |k| piece_of[pieces[k].0]);
 
         let boxes: Vec<Rect> = units
             .iter()
@@ -160,7 +188,8 @@ impl<'a> Problem<'a> {
             settings: settings.clone(),
             mask,
             seed,
-            dir,
+            order_runs,
+            pieces: pieces_report,
             raster: Raster::new(mask.size, n),
             glyphs,
             adam: Adam::new(params),
@@ -232,7 +261,22 @@ impl<'a> Problem<'a> {
         }
         let centroids: Vec<Vec2> = self.outlines.iter().map(centroid).collect();
         let mut d_centroid = vec![Vec2::ZERO; centroids.len()];
-        let order = loss::order(&centroids, self.dir, &mut d_centroid);
+        let order = match self.order_runs.as_slice() {
+            [(_, dir)] => loss::order(&centroids, *dir, &mut d_centroid),
+            runs => {
+                // The mean over the pieces' runs; no term across a gap between pieces.
+                let k = 1.0 / runs.len() as f32;
+                let mut total = 0.0;
+                for (r, dir) in runs {
+                    let mut g = vec![Vec2::ZERO; r.len()];
+                    total += k * loss::order(&centroids[r.clone()], *dir, &mut g);
+                    for (d, g) in d_centroid[r.clone()].iter_mut().zip(g) {
+                        *d += k * g;
+                    }
+                }
+                total
+            }
+        };
         let t2 = Instant::now();
 
         self.param_grad.fill(0.0);
@@ -358,6 +402,7 @@ impl<'a> Problem<'a> {
                 iterations: self.settings.iterations,
                 timings: self.timings,
                 local: None,
+                pieces: self.pieces,
             },
         };
         let t = Instant::now();
