@@ -2,7 +2,7 @@
 // the engine's rule (mask.js), with the object's share in the caption.
 
 import { $ } from './dom.js';
-import { binarise } from './mask.js';
+import { binarise, pieces } from './mask.js';
 
 export class Preview {
   #canvas = $('mask-preview');
@@ -46,8 +46,11 @@ export class Preview {
     }
     ctx.putImageData(px, Math.floor((W - dw) / 2), Math.floor((H - dh) / 2));
     const pct = Math.round((100 * on) / bits.length);
-    c.setAttribute('aria-label', `Mask preview: ${what}, ${pct}% object`);
-    $('mask-caption').textContent = `The mask that will be used: ${what} (${pct}% object).`;
+    const { kept, specks } = pieces(bits, dw, dh);
+    const parts = (kept > 1 ? `, ${kept} pieces, the word across them` : '')
+      + (specks ? `, ${specks} speck${specks > 1 ? 's' : ''} dropped` : '');
+    c.setAttribute('aria-label', `Mask preview: ${what}, ${pct}% object${parts}`);
+    $('mask-caption').textContent = `The mask that will be used: ${what} (${pct}% object${parts}).`;
   }
 }
 

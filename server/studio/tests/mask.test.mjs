@@ -7,7 +7,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
-import { binarise, otsu } from '../mask.js';
+import { binarise, otsu, pieces } from '../mask.js';
 
 const DIR = fileURLToPath(new URL('../../../worker/tests/fixtures/binarise/', import.meta.url));
 
@@ -72,4 +72,41 @@ test('otsu: two levels split between them; a flat image is one class', () => {
   const t = otsu(Uint8Array.from([...Array(100).fill(30), ...Array(50).fill(200)]));
   assert.ok(t >= 30 && t < 200, `t = ${t}`);
   assert.equal(otsu(new Uint8Array(10).fill(7)), 255);
+});
+
+/** RGBA of black discs `[cx, cy, r]` on white, `w`×`h`. */
+function discs(w, h, list) {
+  const data = new Uint8Array(w * h * 4).fill(255);
+  for (let y = 0; y < h; y++) {
+    for (let x = 0; x < w; x++) {
+      if (list.some(([cx, cy, r]) => (x + 0.5 - cx) ** 2 + (y + 0.5 - cy) ** 2 < r * r)) {
+        data.fill(20, (y * w + x) * 4, (y * w + x) * 4 + 3);
+      }
+    }
+  }
+  return data;
+}
+
+test('two discs: the preview shows both, and says two pieces and one speck dropped', () => {
+  const w = 200, h = 100;
+  const bits = binarise(discs(w, h, [[50, 50, 40], [150, 50, 40], [195, 5, 3]]), w, h);
+  assert.equal(bits[50 * w + 50], 1, 'the left disc is object');
+  assert.equal(bits[50 * w + 150], 1, 'the right disc is object');
+  assert.equal(bits[50 * w + 100], 0, 'the gap is not');
+  assert.deepEqual(pieces(bits, w, h), { kept: 2, specks: 1 });
+});
+
+test('pieces: holes are filled first, so a ring and its dot are one piece; the largest is always kept', () => {
+  const w = 60, h = 60, bits = new Uint8Array(w * h);
+  for (let y = 0; y < h; y++) {
+    for (let x = 0; x < w; x++) {
+      const d = Math.hypot(x - 30, y - 30);
+      bits[y * w + x] = (d >= 15 && d <= 25) || d < 2 ? 1 : 0;
+    }
+  }
+  assert.deepEqual(pieces(bits, w, h), { kept: 1, specks: 0 });
+  // Sixty equal dots (each under 2% of the ink): the first largest is kept.
+  const dots = new Uint8Array(300 * 2);
+  for (let i = 0; i < 60; i++) dots[i * 5] = 1;
+  assert.deepEqual(pieces(dots, 300, 2), { kept: 1, specks: 59 });
 });
