@@ -98,10 +98,11 @@ pub struct CandidateReport {
 pub struct PiecesReport {
     /// Pieces that hold glyphs.
     pub used: u32,
-    /// Pieces that got none: the smallest, when there are more pieces than glyphs.
+    /// Pieces that got none: the smallest, when there are more pieces than glyphs, and any
+    /// under half the mean area per glyph (see `global::MIN_SHARE_OF_A_GLYPH`).
     pub left_out: u32,
-    /// Specks of the source image dropped before fitting (0 for a mask read back from
-    /// its stored canvas, which holds only what was kept).
+    /// Specks of the source image dropped before fitting (for a service job, as the
+    /// server counted them at submit: its stored canvases hold only what was kept).
     pub dropped_specks: u32,
 }
 

@@ -234,7 +234,8 @@ fn pieces_section(md: &mut String, results: &[EntryResult]) {
     let _ = writeln!(
         md,
         "Masks in several pieces: the word is laid across the pieces in reading order. *used*: pieces that hold \
-         glyphs; *left out*: the smallest, when there are more pieces than glyphs; *specks*: pieces under {}% of the \
+         glyphs; *left out*: the smallest, when there are more pieces than glyphs, and any under half the mean \
+         area per glyph; *specks*: pieces under {}% of the \
          object's ink, dropped. Every other entry's mask is one piece.\n",
         crate::mask::PIECE_SHARE * 100.0
     );

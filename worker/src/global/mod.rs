@@ -12,7 +12,7 @@ mod units;
 
 pub use deform::{Bound, Deformation, LearningRates};
 pub use layout::{LayoutSettings, Placement, Row, candidate_rows, placements};
-pub use pieces::{PiecePlan, plan};
+pub use pieces::{MIN_SHARE_OF_A_GLYPH, PiecePlan, plan};
 pub use problem::Problem;
 
 use crate::candidate::{Candidate, Progress};

@@ -5,7 +5,9 @@
 //! dealt out in runs: each piece gets at least one glyph and the rest go by
 //! area (D'Hondt: the next glyph to the piece with the most area per glyph),
 //! so a glyph stays whole in one piece. With more pieces than glyphs the
-//! smallest are left out.
+//! smallest are left out, and so is a piece too small to hold a glyph of the
+//! word's mean share ([`MIN_SHARE_OF_A_GLYPH`]): a rain cloud's drops, a
+//! butterfly's antennae cut loose.
 
 use crate::candidate::PiecesReport;
 use crate::mask::Mask;
@@ -20,14 +22,24 @@ pub struct PiecePlan {
     pub left_out: u32,
 }
 
+/// A piece holds glyphs only if its area is at least this share of the mean
+/// area per glyph (the pieces' total over the word's glyphs): a glyph squeezed
+/// into less would not read, and would pull the word's sizes apart.
+pub const MIN_SHARE_OF_A_GLYPH: f32 = 0.5;
+
 /// The plan for `n` glyphs in `mask`; `None` when the mask is one piece.
 pub fn plan(mask: &Mask, n: usize, rtl: bool) -> Option<PiecePlan> {
     let mut pieces = mask.pieces();
     if pieces.len() <= 1 || n == 0 {
         return None;
     }
-    let left_out = pieces.len().saturating_sub(n) as u32;
+    let all = pieces.len();
+    let per_glyph = pieces.iter().map(|p| p.area as f32).sum::<f32>() / n as f32;
+    // Largest first: the first always stays.
     pieces.truncate(n);
+    let kept = 1 + pieces[1..].iter().take_while(|p| p.area as f32 >= MIN_SHARE_OF_A_GLYPH * per_glyph).count();
+    pieces.truncate(kept);
+    let left_out = (all - kept) as u32;
     // Reading order by the pieces' centres: x (mirrored for RTL), then y.
     let key = |m: &Mask| {
         let c = m.frame.centre;
@@ -79,6 +91,37 @@ fn deal(areas: &[u32], n: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Filled discs `(cx, cy, r)` on a `size`² canvas, as a mask.
+    fn discs(size: u32, discs: &[(f32, f32, f32)]) -> Mask {
+        let img = image::GrayImage::from_fn(size * 2, size, |x, y| {
+            let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
+            let inside = discs.iter().any(|&(cx, cy, r)| (x - cx).powi(2) + (y - cy).powi(2) < r * r);
+            image::Luma([if inside { 0 } else { 255 }])
+        });
+        let mut png = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut png, image::ImageFormat::Png).unwrap();
+        Mask::from_bytes(png.get_ref(), 128).unwrap()
+    }
+
+    #[test]
+    fn pieces_read_in_the_script_direction_and_tiny_ones_hold_no_glyph() {
+        // A big disc on the right, a middling one on the left, a small one (≈ 3%) between.
+        let m = discs(200, &[(90.0, 100.0, 60.0), (195.0, 100.0, 18.0), (300.0, 100.0, 80.0)]);
+        assert_eq!(m.pieces().len(), 3);
+        let x = |p: &PiecePlan| p.runs.iter().map(|(m, r)| (m.frame.centre.x < 64.0, r.clone())).collect::<Vec<_>>();
+        // Five glyphs: ≈ 20% of the area each; the small disc is under half of that.
+        let p = plan(&m, 5, false).unwrap();
+        assert_eq!((x(&p), p.left_out), (vec![(true, 0..2), (false, 2..5)], 1));
+        let p = plan(&m, 5, true).unwrap();
+        assert_eq!((x(&p), p.left_out), (vec![(false, 0..3), (true, 3..5)], 1), "right to left");
+        // Two glyphs: the two largest pieces.
+        assert_eq!(plan(&m, 2, false).unwrap().left_out, 1);
+        // Twenty glyphs: 5% each, and the small disc holds one.
+        let p = plan(&m, 20, false).unwrap();
+        assert_eq!((p.runs.len(), p.left_out), (3, 0));
+        assert_eq!(p.runs[1].1.len(), 1);
+    }
 
     #[test]
     fn glyphs_go_by_area_each_piece_one_at_least() {

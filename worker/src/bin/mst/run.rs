@@ -235,7 +235,7 @@ pub(crate) fn run(a: RunArgs) -> Result<()> {
     }
     if let Some(p) = ranked.first().and_then(|c| c.report.pieces) {
         println!(
-            "mask in pieces: the word across {} piece(s), {} left out (more pieces than glyphs), {} speck(s) dropped",
+            "mask in pieces: the word across {} piece(s), {} left out (too small for a glyph, or more pieces than glyphs), {} speck(s) dropped",
             p.used, p.left_out, p.dropped_specks
         );
     }
