@@ -199,6 +199,27 @@ pub struct CandidateSummary {
     /// Wall time the worker spent, in milliseconds.
     #[serde(default)]
     pub elapsed_ms: u64,
+    /// How the mask's pieces were used, when the mask is in several pieces or specks
+    /// were dropped; absent for a one-piece mask (the word in one piece).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pieces: Option<PiecesSummary>,
+}
+
+/// A mask in several pieces, as one candidate used it: the word is laid across the pieces
+/// in reading order, a glyph in one piece.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct PiecesSummary {
+    /// Pieces that hold glyphs.
+    pub used: u32,
+    /// Pieces left without a glyph: the smallest, when there are more pieces than glyphs, and
+    /// any under half the mean area per glyph.
+    #[serde(default)]
+    pub left_out: u32,
+    /// Specks of the uploaded image (pieces under 2% of the object's ink) dropped when the
+    /// server binarised it at submit (the task tells the worker; `MaskRef::Stored`).
+    #[serde(default)]
+    pub dropped_specks: u32,
 }
 
 /// One ranked result (after local refinement, or the culled global candidate).

@@ -69,7 +69,19 @@ pub enum MaskRef {
     /// size in `sizes` (the global canvas and the local level's): GET `url?size=N`
     /// (relative to the server) with the worker key for the `N`² canvas as a grey PNG,
     /// black object on white, to take as it is (no decoding of the upload, no refit).
-    Stored { url: String, sizes: Vec<u32> },
+    Stored {
+        url: String,
+        sizes: Vec<u32>,
+        /// Specks of the upload (pieces under 2% of the object's ink) dropped when it was
+        /// binarised: the canvases hold only what was kept, so the count travels here
+        /// (absent: none, or a server from before it).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        dropped_specks: u32,
+    },
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 /// Everything a worker needs to run a task (small: the mask travels by reference).

@@ -21,6 +21,15 @@ use crate::api::error::ApiError;
 const CACHE_MAX: usize = 10_000;
 const THUMBNAIL: u32 = 128;
 
+/// An upload binarised at submit: `(size, PNG)` per canvas, what is stored and every later
+/// reader takes as it is, and how many specks were dropped (the canvases keep only the
+/// pieces, so the count is kept beside them).
+#[derive(Clone, Debug, Default)]
+pub struct PreparedUpload {
+    pub canvases: Vec<(u32, Vec<u8>)>,
+    pub dropped_specks: u32,
+}
+
 #[derive(Clone, Default)]
 pub struct Engine(Arc<Inner>);
 
@@ -134,10 +143,11 @@ impl Engine {
     }
 
     /// Decodes an upload once (bounded in memory) and binarises it on each canvas
-    /// size: `(size, PNG)`, what is stored and every later reader takes as it is.
-    pub fn prepare_upload(&self, bytes: &[u8], sizes: &[u32]) -> Result<Vec<(u32, Vec<u8>)>, ApiError> {
+    /// size (see [`PreparedUpload`]).
+    pub fn prepare_upload(&self, bytes: &[u8], sizes: &[u32]) -> Result<PreparedUpload, ApiError> {
         let masks = Mask::from_bytes_at(bytes, sizes).map_err(mask_error)?;
-        Ok(masks.into_iter().map(|m| (m.size, m.to_png())).collect())
+        let dropped_specks = masks.first().map_or(0, |m| m.dropped_specks);
+        Ok(PreparedUpload { canvases: masks.into_iter().map(|m| (m.size, m.to_png())).collect(), dropped_specks })
     }
 
     /// A built-in shape's mask as used, as PNG.

@@ -34,7 +34,7 @@ pub async fn canvas_png(app: &SharedApp, id: &str, size: u32) -> Result<Vec<u8>,
     let bytes = std::fs::read(app.cfg.data.join("uploads").join(id)).map_err(|_| ApiError::not_found("mask"))?;
     let engine = app.engine.clone();
     let all = sizes.clone();
-    let masks = blocking(move || engine.prepare_upload(&bytes, &all)).await?;
+    let masks = blocking(move || engine.prepare_upload(&bytes, &all)).await?.canvases;
     app.store.store_masks(id, &masks).await?;
     masks.into_iter().find(|(s, _)| *s == size).map(|(_, png)| png).ok_or_else(|| ApiError::not_found("mask"))
 }

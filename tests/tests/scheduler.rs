@@ -5,7 +5,7 @@
 //! This test plays the worker, completing with a small real candidate.
 
 use mst_proto::PROTOCOL_VERSION;
-use mst_tests::{Server, ServerOpts};
+use mst_tests::{Server, ServerOpts, multipart};
 use serde_json::{Value, json};
 
 fn lease(server: &Server, key: &str, kinds: &[&str]) -> Option<Value> {
@@ -131,4 +131,62 @@ fn local_work_waits_for_gpu_workers_when_there_are_any() {
     let gpu = json!({ "worker": "gpu", "protocol": PROTOCOL_VERSION, "capabilities": { "kinds": ["local"], "gpu": true }, "wait_ms": 0 });
     let t = server.post_json("/v1/worker/lease", &w, &gpu).json()["task"].clone();
     assert_eq!(t["kind"], "local");
+}
+
+/// A worker's account of a mask in several pieces (`summary.pieces`, issue 12) is stored
+/// and shown in the job view, with each candidate and result; absent, it stays absent.
+#[test]
+fn the_pieces_a_candidate_used_show_in_the_job_view() {
+    let server = Server::start(ServerOpts::default());
+    let w = server.create_user("w", "worker");
+    let alice = server.create_user("alice", "user");
+    let spec = json!({ "word": "HI", "shape": "shark", "candidates": 2, "top": 1, "iterations": 10, "refine": false });
+    let id = server.submit(&alice, &spec)["id"].as_str().unwrap().to_string();
+    for k in 0..2 {
+        let t = lease(&server, &w, &["global"]).expect("a global task");
+        let seed = t["payload"]["seed"].clone();
+        let mut candidate = mst_tests::square_candidate(10.0);
+        candidate["seed"] = seed.clone();
+        let mut summary = json!({ "seed": seed, "hull_iou": 0.5, "score": 0.5 + k as f64 });
+        if k == 1 {
+            summary["pieces"] = json!({ "used": 2, "left_out": 1, "dropped_specks": 0 });
+        }
+        let body = json!({ "lease_id": t["lease_id"], "candidate": candidate, "summary": summary });
+        let r = server.post_json(&format!("/v1/worker/tasks/{}/complete", t["task_id"].as_str().unwrap()), &w, &body);
+        assert_eq!(r.status, 200, "{}", r.text());
+    }
+    let v = server.job(&id, &alice);
+    assert_eq!(v["state"], "succeeded", "{v}");
+    let best = &v["results"][0];
+    assert_eq!(best["pieces"], json!({ "used": 2, "left_out": 1, "dropped_specks": 0 }), "{v}");
+    let plain: Vec<&Value> =
+        v["global_candidates"].as_array().unwrap().iter().filter(|c| c["pieces"].is_null()).collect();
+    assert_eq!(plain.len(), 1, "the one-piece candidate says nothing of pieces: {v}");
+}
+
+/// An upload with specks: the server drops them when it binarises the upload at submit,
+/// and the task tells the worker how many (its stored canvases hold only what was kept).
+#[test]
+fn the_specks_dropped_at_submit_travel_with_the_task() {
+    let server = Server::start(ServerOpts::default());
+    let w = server.create_user("w", "worker");
+    let alice = server.create_user("alice", "user");
+    // Two discs and two one-pixel-square specks, black on white.
+    let img = image::GrayImage::from_fn(300, 150, |x, y| {
+        let disc = |cx: f32| (x as f32 - cx).powi(2) + (y as f32 - 75.0).powi(2) < 50.0f32.powi(2);
+        let speck = (x, y) == (5, 5) || (x, y) == (290, 140);
+        image::Luma([if disc(70.0) || disc(230.0) || speck { 0 } else { 255 }])
+    });
+    let mut png = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut png, image::ImageFormat::Png).unwrap();
+    let spec = json!({ "word": "HI", "candidates": 1, "top": 1, "iterations": 10, "refine": false }).to_string();
+    let (ct, body) = multipart(&[
+        ("spec", None, "application/json", spec.as_bytes()),
+        ("mask", Some("discs.png"), "image/png", png.get_ref()),
+    ]);
+    let r = server.call("POST", "/v1/jobs", Some(&alice), &[("Content-Type", &ct)], &body);
+    assert!(r.status == 201 || r.status == 202 || r.status == 200, "{} {}", r.status, r.text());
+    let t = lease(&server, &w, &["global"]).expect("a global task");
+    assert_eq!(t["payload"]["mask"]["type"], "stored", "{t}");
+    assert_eq!(t["payload"]["mask"]["dropped_specks"], 2, "{t}");
 }

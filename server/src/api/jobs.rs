@@ -16,6 +16,7 @@ use super::error::{ApiError, parse_json, read_body};
 use super::job_id;
 use crate::SharedApp;
 use crate::auth::Caller;
+use crate::engine::PreparedUpload;
 use crate::store::input::{InputRecord, MaskRecord};
 use crate::store::jobs::{Cancelled, NewJob, Submitted};
 use crate::store::users::Role;
@@ -54,7 +55,7 @@ pub async fn submit(
             "Send the job as application/json, or as multipart/form-data with a 'spec' part and a 'mask' image.",
         ));
     };
-    let (spec, masks) = validate(&app, spec, upload.as_deref()).await?;
+    let (spec, PreparedUpload { canvases: masks, dropped_specks }) = validate(&app, spec, upload.as_deref()).await?;
 
     let mut hasher = Sha256::new();
     hasher.update(serde_json::to_vec(&spec).unwrap_or_default());
@@ -69,7 +70,8 @@ pub async fn submit(
         (Some(name), _) => (format!("shape:{name}"), MaskRecord::Shape { name: name.clone() }),
         (None, bytes) => {
             let sha256 = crate::store::hex(&Sha256::digest(bytes.as_deref().unwrap_or_default()));
-            ("upload".to_string(), MaskRecord::Upload { sizes: masks.iter().map(|(s, _)| *s).collect(), sha256 })
+            let sizes = masks.iter().map(|(s, _)| *s).collect();
+            ("upload".to_string(), MaskRecord::Upload { sizes, sha256, dropped_specks })
         }
     };
     // The upload itself is not kept: its binarised canvases are what every reader uses.
@@ -215,7 +217,7 @@ async fn validate(
     app: &SharedApp,
     mut spec: JobSpec,
     upload: Option<&[u8]>,
-) -> Result<(JobSpec, Vec<(u32, Vec<u8>)>), ApiError> {
+) -> Result<(JobSpec, PreparedUpload), ApiError> {
     if !bounds::CANDIDATES.contains(&spec.candidates) {
         return Err(ApiError::field(format!(
             "'candidates' must be between {} and {}.",
@@ -274,7 +276,7 @@ async fn validate(
     if upload.is_none()
         && let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref())
     {
-        return verdict.map(|_| (spec, Vec::new()));
+        return verdict.map(|_| (spec, PreparedUpload::default()));
     }
     // Shaping and decoding are CPU work: off the async threads.
     let engine = app.engine.clone();
@@ -285,7 +287,7 @@ async fn validate(
         engine.check_word(&word, script.as_deref(), font.as_deref())?;
         match upload {
             Some(bytes) => engine.prepare_upload(&bytes, &sizes),
-            None => Ok(Vec::new()),
+            None => Ok(PreparedUpload::default()),
         }
     })
     .await

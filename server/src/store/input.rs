@@ -34,7 +34,15 @@ pub enum MaskRecord {
         sizes: Vec<u32>,
         /// Of the upload as received (hex).
         sha256: String,
+        /// Specks dropped when it was binarised (issue 12): absent when none, and on
+        /// records from before.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        dropped_specks: u32,
     },
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 impl InputRecord {
@@ -67,7 +75,7 @@ impl InputRecord {
     pub fn legacy(spec: &JobSpec, sizes: &[u32]) -> InputRecord {
         let mask = match &spec.shape {
             Some(name) => MaskRecord::Shape { name: name.clone() },
-            None => MaskRecord::Upload { sizes: sizes.to_vec(), sha256: String::new() },
+            None => MaskRecord::Upload { sizes: sizes.to_vec(), sha256: String::new(), dropped_specks: 0 },
         };
         InputRecord::new(spec, mask)
     }
@@ -89,7 +97,7 @@ mod tests {
     fn a_record_round_trips_in_its_documented_shape() {
         let r = InputRecord::new(
             &spec(serde_json::json!({ "word": "FISH", "script": "latin" })),
-            MaskRecord::Upload { sizes: vec![256, 512], sha256: "ab".into() },
+            MaskRecord::Upload { sizes: vec![256, 512], sha256: "ab".into(), dropped_specks: 0 },
         );
         let v: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
         assert_eq!(

@@ -2,7 +2,7 @@
 
 use mst_proto::{
     CandidateSummary, CandidateView, Counts, ErrorCode, ErrorDetail, JobEvent, JobSpec, JobState, JobView, Links,
-    LocalStatus, Progress, ResultView, TaskKind,
+    LocalStatus, PiecesSummary, Progress, ResultView, TaskKind,
 };
 use sqlx::Row;
 use sqlx::sqlite::SqliteRow;
@@ -86,7 +86,7 @@ macro_rules! task_cols {
     () => {
         "t.kind AS t_kind, t.seed AS t_seed, t.state AS t_state, t.progress_iter AS t_iter, \
          t.progress_total AS t_total, t.hull_iou AS t_hull, t.score AS t_score, t.loss AS t_loss, \
-         t.elapsed_ms AS t_elapsed"
+         t.elapsed_ms AS t_elapsed, t.pieces AS t_pieces"
     };
 }
 
@@ -99,7 +99,13 @@ fn summary_of(r: &SqliteRow) -> Option<CandidateSummary> {
         score: score? as f32,
         loss: r.get::<Option<f64>, _>("t_loss").map(|l| l as f32),
         elapsed_ms: r.get::<Option<i64>, _>("t_elapsed").unwrap_or(0).max(0) as u64,
+        pieces: pieces_of(r.get("t_pieces")),
     })
+}
+
+/// The stored `tasks.pieces` (JSON, NULL when the mask was one piece with nothing dropped).
+pub(super) fn pieces_of(column: Option<&str>) -> Option<PiecesSummary> {
+    serde_json::from_str(column?).ok()
 }
 
 /// A task brief from a row carrying [`task_cols`] (None for a job with no tasks).

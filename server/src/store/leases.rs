@@ -130,8 +130,8 @@ impl Store {
             tx.commit().await?;
             let mask = match input.mask {
                 MaskRecord::Shape { name } => MaskRef::Builtin { name },
-                MaskRecord::Upload { sizes, .. } => {
-                    MaskRef::Stored { url: format!("/v1/worker/jobs/{job_id}/mask"), sizes }
+                MaskRecord::Upload { sizes, dropped_specks, .. } => {
+                    MaskRef::Stored { url: format!("/v1/worker/jobs/{job_id}/mask"), sizes, dropped_specks }
                 }
             };
             return Ok(Some(Leased {

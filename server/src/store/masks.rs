@@ -101,7 +101,7 @@ mod tests {
         assert_eq!(lease.job_id, old);
         assert_eq!((lease.payload.word.as_str(), lease.payload.script.as_deref()), ("FISH", Some("latin")));
         let url = format!("/v1/worker/jobs/{old}/mask");
-        assert_eq!(lease.payload.mask, MaskRef::Stored { url, sizes: vec![256, 512] });
+        assert_eq!(lease.payload.mask, MaskRef::Stored { url, sizes: vec![256, 512], dropped_specks: 0 });
         // A row with a record: the record is what workers get (here it differs from the spec).
         let input = r#"{"version":1,"word":"CAT","script":null,"font":null,"mask":{"source":"shape","name":"cat"}}"#;
         let new = job(&store, &user.id, r#"{"word":"FISH"}"#, Some(input)).await;

@@ -32,7 +32,7 @@ impl Store {
         let mut tx = self.write.begin().await?;
         let row = sqlx::query(
             "UPDATE tasks SET state = 'done', result = $3, hull_iou = $4, score = $5, loss = $6, elapsed_ms = $7, \
-             completions = completions + 1, lease_deadline = NULL, error = NULL, updated_at = $8 \
+             completions = completions + 1, lease_deadline = NULL, error = NULL, updated_at = $8, pieces = $9 \
              WHERE id = $1 AND lease_id = $2 AND state = 'leased' RETURNING job_id, kind",
         )
         .bind(task)
@@ -43,6 +43,7 @@ impl Store {
         .bind(s.loss.map(|l| l as f64))
         .bind(s.elapsed_ms as i64)
         .bind(now)
+        .bind(s.pieces.map(|p| serde_json::to_string(&p).unwrap_or_default()))
         .fetch_optional(&mut *tx)
         .await?;
         let Some(row) = row else {

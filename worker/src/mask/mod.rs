@@ -53,7 +53,7 @@ pub struct Mask {
     pub frame: PcaFrame,
     /// Pieces of the source image dropped as specks (below [`PIECE_SHARE`] of the
     /// object's ink); 0 for a canvas read back with [`Mask::from_canvas_png`],
-    /// which holds only what was kept.
+    /// which holds only what was kept (a service's task carries the count).
     pub dropped_specks: u32,
 }
 

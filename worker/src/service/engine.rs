@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use std::sync::Arc;
 
-use mst_proto::{CandidateSummary, ErrorCode, MaskRef, TaskKind, TaskPayload, TaskProgress};
+use mst_proto::{CandidateSummary, ErrorCode, MaskRef, PiecesSummary, TaskKind, TaskPayload, TaskProgress};
 
 use super::codes::input_code;
 use crate::candidate::{Candidate, Progress};
@@ -59,9 +59,14 @@ fn job_input(p: &TaskPayload, stored: &[(u32, Vec<u8>)]) -> Result<ValidInput, F
     let mask = match &p.mask {
         MaskRef::Builtin { name } => MaskSource::Shape(name.clone()),
         MaskRef::Stored { .. } if stored.is_empty() => return Err(malformed("the stored mask is missing")),
-        MaskRef::Stored { .. } => {
-            let masks: Result<Vec<Mask>, _> =
-                stored.iter().map(|(size, png)| Mask::from_canvas_png(png, *size)).collect();
+        MaskRef::Stored { dropped_specks, .. } => {
+            // The canvases hold only what was kept; the server counted what it dropped.
+            let masks: Result<Vec<Mask>, _> = stored
+                .iter()
+                .map(|(size, png)| {
+                    Mask::from_canvas_png(png, *size).map(|m| Mask { dropped_specks: *dropped_specks, ..m })
+                })
+                .collect();
             MaskSource::Binarised(Arc::from(masks.map_err(malformed)?))
         }
     };
@@ -111,6 +116,11 @@ pub fn execute(
         score: candidate.report.score,
         loss: candidate.report.losses.last().map(|l| l.total),
         elapsed_ms: t.elapsed().as_millis() as u64,
+        pieces: candidate.report.pieces.map(|p| PiecesSummary {
+            used: p.used,
+            left_out: p.left_out,
+            dropped_specks: p.dropped_specks,
+        }),
     };
     let candidate = serde_json::to_value(&candidate).map_err(|e| Failure::Error {
         message: format!("The candidate could not be encoded: {e}."),

@@ -70,7 +70,7 @@ async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::R
     tracing::info!(%task, kind = lease.kind.as_str(), attempt = lease.attempt, "running");
     // An upload, as the server binarised it at submit: one small PNG per canvas size.
     let mut stored: Vec<(u32, Vec<u8>)> = Vec::new();
-    if let MaskRef::Stored { url, sizes } = &lease.payload.mask {
+    if let MaskRef::Stored { url, sizes, .. } = &lease.payload.mask {
         for &size in sizes {
             match api.get_bytes(&format!("{url}?size={size}"), Duration::from_secs(60)).await {
                 Ok(b) => stored.push((size, b.to_vec())),
