@@ -290,6 +290,20 @@ impl Worker {
         let Some(mut c) = self.child.take() else { return false };
         terminate(&mut c, secs)
     }
+
+    /// Waits up to `secs` for the worker to exit on its own; its status if it did.
+    pub fn exited_within(&mut self, secs: f64) -> Option<std::process::ExitStatus> {
+        let end = std::time::Instant::now() + Duration::from_secs_f64(secs);
+        let c = self.child.as_mut()?;
+        while std::time::Instant::now() < end {
+            if let Ok(Some(status)) = c.try_wait() {
+                self.child = None;
+                return Some(status);
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        None
+    }
 }
 
 impl Drop for Worker {

@@ -1,7 +1,8 @@
 //! What a worker says when a task cannot end well: a result the server refuses is
 //! reported as the task's failure with the server's reason (not left to its lease
 //! expiring three times), and an input that cannot run where it landed fails the job
-//! at once with the client-error code, not `internal`.
+//! at once with the client-error code, not `internal`. A worker the server will not
+//! lease to at all (a wrong key or role, another protocol) exits and says why.
 
 use mst_tests::{Server, ServerOpts, Worker};
 use serde_json::json;
@@ -65,6 +66,19 @@ const FONT: &str = "ServerOnlySpartan-X";
 
 /// League Spartan under another name: an installed font the engine's embedded copy
 /// does not stand in for (names in the `name` table are ASCII or UTF-16BE).
+/// A key without the worker role: every lease is refused (403), and no retry can mend
+/// that, so the worker exits non-zero naming the refusal instead of polling forever.
+#[test]
+fn a_worker_the_server_refuses_to_lease_to_exits_and_says_why() {
+    let server = Server::start(ServerOpts { embedded_workers: 0, ..ServerOpts::default() });
+    let alice = server.create_user("alice", "user");
+    let mut worker = Worker::start(&server, &alice, 2, "refused");
+    let status = worker.exited_within(20.0).expect("the refused worker must exit on its own");
+    assert!(!status.success(), "a refused worker exits non-zero: {status}");
+    let log = std::fs::read_to_string(server.data.join("worker-refused.log")).unwrap();
+    assert!(log.contains("refused to lease") && log.contains("403"), "the log says why: {log}");
+}
+
 fn renamed_font() -> Vec<u8> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worker/assets/fonts/LeagueSpartan-Black.otf");
     let mut bytes = std::fs::read(path).expect("the embedded font's source file");

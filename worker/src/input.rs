@@ -47,9 +47,11 @@ impl MaskSource {
 /// The word to typeset: its text, and the script and font when given.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WordInput {
+    /// The text as given (normalised when shaped).
     pub word: String,
     /// `None`: guessed from the characters.
     pub script: Option<Script>,
+    /// The font asked for.
     pub font: FontRequest,
 }
 
@@ -71,7 +73,9 @@ impl WordInput {
 /// A job's whole input, as a front end received it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JobInput {
+    /// The word to typeset.
     pub word: WordInput,
+    /// Where the silhouette comes from.
     pub mask: MaskSource,
 }
 
@@ -80,6 +84,7 @@ pub struct JobInput {
 pub struct ValidInput {
     /// The input as checked (a built-in shape under its canonical name).
     pub input: JobInput,
+    /// The word shaped into glyph outlines.
     pub word: ShapedWord,
     /// The mask on the canvas the global level renders at.
     pub mask: Mask,
@@ -88,10 +93,13 @@ pub struct ValidInput {
 /// Why an input cannot run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum InputError {
+    /// A script name that is not one of [`Script::ALL`].
     #[error("{0}")]
     Script(String),
+    /// The word cannot be shaped.
     #[error(transparent)]
     Text(#[from] TextError),
+    /// The mask cannot be loaded.
     #[error(transparent)]
     Mask(#[from] MaskError),
 }

@@ -22,22 +22,27 @@
 //! - [`models`]: installed models (OCR gradient graph) found through `MST_MODELS`;
 //! - [`export`]: SVG, PNG and contact sheets.
 
+#[warn(missing_docs)]
 pub mod candidate;
 pub mod cull;
 pub mod eval;
+#[warn(missing_docs)]
 pub mod export;
 pub mod geom;
 pub mod global;
+#[warn(missing_docs)]
 pub mod input;
 pub mod legibility;
 pub mod local;
 pub mod loss;
+#[warn(missing_docs)]
 pub mod mask;
 pub mod metric;
 pub mod models;
 pub mod optim;
 pub mod pipeline;
 pub mod render;
+#[warn(missing_docs)]
 pub mod text;
 
 /// Test helpers: a test needing models, fonts or tesseract skips loudly, or fails under CI.
@@ -46,4 +51,5 @@ pub mod testing;
 
 /// The worker process loop (lease, heartbeat, run, report); off in a lean engine build.
 #[cfg(feature = "service")]
+#[warn(missing_docs)]
 pub mod service;

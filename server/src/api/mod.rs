@@ -1,5 +1,6 @@
 //! The HTTP surface. One file per resource:
-//! [`jobs`] (submit, get, list, cancel), [`downloads`] (SVG/PNG/JSON, masks),
+//! [`jobs`] (submit, get, list, cancel), [`submission`] (what a submitted job must be),
+//! [`downloads`] (SVG/PNG/JSON, masks),
 //! [`events`] (SSE), [`catalog`] (shapes, fonts), [`worker`] (lease protocol),
 //! [`admin`] (users, task audit), [`health`] (healthz, readyz, metrics, studio page),
 //! [`body`] (early 413 on a declared length, the deadline on slow bodies),
@@ -17,6 +18,7 @@ pub mod json_integers;
 pub mod openapi;
 pub mod signin;
 pub mod studio;
+pub mod submission;
 pub mod worker;
 
 use axum::Router;

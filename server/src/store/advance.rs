@@ -5,7 +5,8 @@
 use mst_proto::{CandidateSummary, ErrorCode, JobEvent, JobState, LocalStatus, TaskKind};
 use sqlx::Row;
 
-use super::jobs::{finish_job, result_view, set_state};
+use super::job_views::result_view;
+use super::jobs::{finish_job, set_state};
 use super::{Store, Tx, decode, events, now_ms};
 use crate::lifecycle::{self, Job, Step, Tally, TaskState};
 use crate::ranking::rank_order;

@@ -9,7 +9,8 @@
 //! - [`input`]: a job's validated input record (versioned JSON in `jobs.input`);
 //! - [`masks`]: an upload's canvases, binarised once at submit (`job_masks`);
 //! - [`submit`]: submission, group-committed (one transaction per batch of jobs);
-//! - [`jobs`]: get, list, cancel;
+//! - [`jobs`]: the submitted record, cancel, a job's terminal and state moves;
+//! - [`job_views`]: what clients read: one job's view and pages of them;
 //! - [`leases`]: granting a lease, heartbeats, hand-backs (the lease guard);
 //! - [`outcomes`]: a task's end under its lease (complete, fail, expiry);
 //! - [`advance`]: moving a job along, as [`crate::lifecycle::next_step`] says;
@@ -20,6 +21,7 @@
 pub mod advance;
 pub mod events;
 pub mod input;
+pub mod job_views;
 pub mod jobs;
 pub mod leases;
 pub mod masks;

@@ -6,7 +6,8 @@ use mst_proto::{CandidateSummary, ErrorCode, JobEvent, JobState, TaskKind};
 use sqlx::Row;
 
 use super::advance::{Effects, advance};
-use super::jobs::{candidate_view, finish_job};
+use super::job_views::candidate_view;
+use super::jobs::finish_job;
 use super::leases::{Policy, Under};
 use super::{Store, decode, events, now_ms};
 use crate::lifecycle::{TaskState, after_failed_try};

@@ -63,7 +63,7 @@ impl Store {
         if state != JobState::Succeeded || rank == 0 || rank as i64 > row.get::<i64, _>("top_n") {
             return Ok(None);
         }
-        let level = super::jobs::results_level(row.get("results_level"))?;
+        let level = super::job_views::results_level(row.get("results_level"))?;
         sqlx::query_scalar(concat!(
             "SELECT id FROM tasks WHERE job_id = $1 AND kind = $2 AND state = 'done' ORDER BY ",
             rank_order!(),

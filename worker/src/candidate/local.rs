@@ -7,14 +7,23 @@ use serde::{Deserialize, Serialize};
 /// The loss terms at one iteration (unweighted values; `total` is weighted).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LocalLossSample {
+    /// The iteration sampled.
     pub iteration: u32,
+    /// The weighted sum of the terms.
     pub total: f32,
+    /// Semantic guidance (fill of the mask at the local resolution).
     pub guide: f32,
+    /// OCR feature distance to the undeformed glyphs (0 where OCR is off).
     pub ocr: f32,
+    /// Collision of a glyph's contours with themselves.
     pub collision_self: f32,
+    /// Collision between neighbouring glyphs.
     pub collision_inter: f32,
+    /// Pairs of segments closer than the collision margin.
     pub collision_pairs: u32,
+    /// As-rigid-as-possible distortion of the glyph meshes.
     pub arap: f32,
+    /// Pull of uncovered mask parts towards the nearest outline (`local::reach`).
     #[serde(default)]
     pub reach: f32,
 }
@@ -22,10 +31,15 @@ pub struct LocalLossSample {
 /// Where the time went, in milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LocalTimings {
+    /// The guidance term (render and its gradient).
     pub guide_ms: f64,
+    /// The OCR term (ONNX Runtime).
     pub ocr_ms: f64,
+    /// Both collision terms.
     pub collision_ms: f64,
+    /// The ARAP term.
     pub arap_ms: f64,
+    /// Adam steps and checkpoints.
     pub optimise_ms: f64,
     /// The whole iteration loop.
     pub total_ms: f64,
@@ -34,10 +48,15 @@ pub struct LocalTimings {
 /// Weights as used (0 where a term was switched off or unavailable).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct UsedWeights {
+    /// λ_OCR.
     pub ocr: f32,
+    /// λ of a glyph's self-collision.
     pub collision: f32,
+    /// λ of the collision between glyphs.
     pub inter: f32,
+    /// λ_ARAP.
     pub arap: f32,
+    /// λ_reach.
     #[serde(default)]
     pub reach: f32,
 }
@@ -46,6 +65,7 @@ pub struct UsedWeights {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum OcrStatus {
+    /// Ran with the installed models.
     On,
     /// Switched off (an ablation).
     #[default]
@@ -67,21 +87,29 @@ impl std::fmt::Display for OcrStatus {
     }
 }
 
+/// What one refinement did, and the checks before and after it.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LocalReport {
     /// "fill" or "sds".
     pub guidance: String,
+    /// Whether the OCR term ran.
     pub ocr: OcrStatus,
     /// Why the OCR term is unavailable (empty when it ran).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub ocr_note: String,
+    /// The weights it ran with.
     pub weights: UsedWeights,
+    /// Iterations run.
     pub iterations: u32,
+    /// Side of the canvas it rendered at.
     pub resolution: u32,
-    /// Hull IoU with the mask at the local resolution, before and after.
+    /// Hull IoU with the mask at the local resolution, before refining.
     pub hull_iou_before: f32,
+    /// Hull IoU with the mask at the local resolution, of the kept outlines.
     pub hull_iou_after: f32,
+    /// Crossings of the input outlines.
     pub intersections_before: Intersections,
+    /// Crossings of the kept outlines.
     pub intersections_after: Intersections,
     /// Folds (self-crossing loops of a contour) cut off before refining
     /// (see `local::untangle`).
@@ -94,17 +122,25 @@ pub struct LocalReport {
     pub kept_iteration: u32,
     /// Every checkpoint: iteration, hull IoU, crossings.
     pub checkpoints: Vec<Checkpoint>,
+    /// Bézier control points optimised.
     pub control_points: u32,
+    /// Outline samples the collision and reach terms use.
     pub samples: u32,
+    /// Triangles of the ARAP meshes.
     pub faces: u32,
+    /// Loss terms every few iterations.
     pub losses: Vec<LocalLossSample>,
+    /// Where the time went.
     pub timings: LocalTimings,
 }
 
 /// One checked state of the refinement.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {
+    /// The iteration checked.
     pub iteration: u32,
+    /// Hull IoU at the local resolution.
     pub hull_iou: f32,
+    /// Crossings of the outlines (a checkpoint with any is never kept).
     pub intersections: Intersections,
 }

@@ -13,50 +13,72 @@ use serde::{Deserialize, Serialize};
 /// Reported by a long stage (global run, refinement) every iteration.
 #[derive(Clone, Copy, Debug)]
 pub struct Progress {
+    /// Iterations done so far.
     pub iteration: u32,
+    /// Iterations the stage will run.
     pub total: u32,
+    /// The weighted total loss at this iteration.
     pub loss: f32,
 }
 
 /// One glyph in the canvas frame (pixels, y down), with the character(s) it came from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlacedGlyph {
+    /// The character cluster this glyph draws.
     pub text: String,
+    /// Its deformed outline.
     pub outline: Outline,
 }
 
+/// One arrangement of the word in the mask: what a global run or a refinement
+/// produced, with its figures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
+    /// The seed of the global run it comes from (a refinement keeps it).
     pub seed: u64,
     /// Side of the square canvas the outlines are drawn in (the mask's).
     pub canvas: u32,
     /// Glyphs in reading order.
     pub glyphs: Vec<PlacedGlyph>,
+    /// How well it fits and reads, and what the run did.
     pub report: CandidateReport,
 }
 
 /// The loss terms at one iteration (unweighted values).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LossSample {
+    /// The iteration sampled.
     pub iteration: u32,
+    /// The weighted sum of the terms.
     pub total: f32,
+    /// Mask fill (uncovered mask and ink outside it).
     pub fill: f32,
+    /// Reading order of the glyphs' centres.
     pub order: f32,
+    /// Evenness of the glyphs' areas.
     pub uniformity: f32,
+    /// Ink shared by neighbouring glyphs.
     pub overlap: f32,
+    /// Distortion of the lattice cells (the Jacobian term).
     pub jacobian: f32,
 }
 
 /// Where the time went, in milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Timings {
+    /// Rasterising the glyphs (forward).
     pub render_ms: f64,
+    /// Edge-sampled gradients (backward).
     pub backward_ms: f64,
+    /// Evaluating the loss terms and their gradients.
     pub losses_ms: f64,
+    /// Adam steps and the lattice/mesh updates.
     pub optimise_ms: f64,
+    /// Scoring the result (hull IoU, legibility).
     pub cull_ms: f64,
 }
 
+/// The figures of one candidate.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CandidateReport {
     /// Concave-hull IoU with the mask (on the candidate's canvas).
@@ -82,7 +104,9 @@ pub struct CandidateReport {
     pub tilts: Vec<f32>,
     /// Loss terms every few iterations.
     pub losses: Vec<LossSample>,
+    /// Iterations the global run made.
     pub iterations: u32,
+    /// Where the global run's time went.
     pub timings: Timings,
     /// What the local level did, for refined candidates only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -90,6 +114,7 @@ pub struct CandidateReport {
 }
 
 impl Candidate {
+    /// The glyphs' outlines, in reading order.
     pub fn outlines(&self) -> impl Iterator<Item = &Outline> {
         self.glyphs.iter().map(|g| &g.outline)
     }

@@ -4,6 +4,7 @@ use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Transform};
 
 static FONT: &[u8] = include_bytes!("../../assets/fonts/LeagueSpartan-Black.otf");
 
+/// The sheets' label painter (one embedded font, no text layout beyond kerning-free advances).
 pub struct Label;
 
 impl Label {

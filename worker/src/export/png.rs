@@ -51,6 +51,7 @@ pub fn render_colored(c: &Candidate, size: u32) -> Pixmap {
     pm
 }
 
+/// The candidate as a `size`² PNG, black on white.
 pub fn png(c: &Candidate, size: u32) -> Vec<u8> {
     render(c, size, None).encode_png().unwrap_or_default()
 }

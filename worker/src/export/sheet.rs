@@ -5,8 +5,11 @@ use super::{Label, render};
 use crate::candidate::Candidate;
 use tiny_skia::{Color, Paint, Pixmap, PixmapPaint, Rect, Transform};
 
+/// One cell of a sheet.
 pub struct SheetEntry<'a> {
+    /// What the cell draws.
     pub candidate: &'a Candidate,
+    /// The caption under it.
     pub label: String,
     /// Drawn with a coloured frame (e.g. the culled top N).
     pub highlight: bool,

@@ -4,6 +4,7 @@
 use crate::candidate::Candidate;
 use std::fmt::Write;
 
+/// The candidate as an SVG document.
 pub fn svg(c: &Candidate) -> String {
     let mut s = String::new();
     let _ = writeln!(

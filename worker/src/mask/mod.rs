@@ -46,29 +46,66 @@ pub struct Mask {
     pub data: Vec<u8>,
     /// Number of object pixels.
     pub area: u32,
+    /// The object's principal axes (the global level lays the word along them).
     pub frame: PcaFrame,
 }
 
 /// Why an image cannot be a mask.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum MaskError {
+    /// Not PNG, JPEG or WebP, corrupt, or over the side limit.
     #[error("the mask is not an image that can be read (PNG, JPEG or WebP): {reason}")]
-    NotAnImage { reason: String },
+    NotAnImage {
+        /// What the decoder said.
+        reason: String,
+    },
+    /// One flat colour: nothing to separate from the background.
     #[error("the mask image has no object: it is blank (a single flat colour, or fully transparent)")]
     Empty,
+    /// The object is too small to hold a word.
     #[error("the object covers only {percent:.2}% of the mask image; it must cover at least 1%")]
-    TooSmall { percent: f32 },
+    TooSmall {
+        /// The object's share of the image.
+        percent: f32,
+    },
+    /// The object leaves no background to tell its outline by.
     #[error("the object covers {percent:.1}% of the mask image, leaving no background; it must cover at most 95%")]
-    TooLarge { percent: f32 },
+    TooLarge {
+        /// The object's share of the image.
+        percent: f32,
+    },
+    /// No built-in shape has this name or synonym.
     #[error("{}", unknown_shape(name, closest))]
-    UnknownShape { name: String, closest: Vec<String> },
+    UnknownShape {
+        /// The name asked for.
+        name: String,
+        /// The closest names, best first.
+        closest: Vec<String>,
+    },
+    /// No built-in shape matches this free-text concept.
     #[error("{}", unknown_concept(concept, closest))]
-    UnknownConcept { concept: String, closest: Vec<String> },
+    UnknownConcept {
+        /// The concept asked for.
+        concept: String,
+        /// The closest names, best first.
+        closest: Vec<String>,
+    },
+    /// A mask file that cannot be read.
     #[error("the mask file '{path}' cannot be read: {reason}")]
-    Io { path: String, reason: String },
+    Io {
+        /// The file.
+        path: String,
+        /// What the system said.
+        reason: String,
+    },
     /// A stored (binarised) mask was asked for at a size it was not stored at.
     #[error("the job's mask was stored at {sizes:?} pixels, not at {size}")]
-    NotStored { size: u32, sizes: Vec<u32> },
+    NotStored {
+        /// The size asked for.
+        size: u32,
+        /// The sizes stored.
+        sizes: Vec<u32>,
+    },
 }
 
 fn unknown_shape(name: &str, closest: &[String]) -> String {
@@ -117,6 +154,7 @@ impl Mask {
         sizes.iter().map(|&size| fitted(&object, size, percent)).collect()
     }
 
+    /// A mask from an image file.
     pub fn from_path(path: &Path, size: u32) -> Result<Mask, MaskError> {
         let bytes = std::fs::read(path)
             .map_err(|e| MaskError::Io { path: path.display().to_string(), reason: e.to_string() })?;

@@ -13,12 +13,18 @@ use mst_proto::ErrorBody;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+/// Why a call to the server did not succeed.
 #[derive(Debug)]
 pub enum CallError {
     /// Worth retrying: the server is down, restarting or overloaded.
     Transient(String),
     /// The server answered no (4xx), with its error body when it sent one.
-    Rejected { status: u16, body: Option<ErrorBody> },
+    Rejected {
+        /// The HTTP status.
+        status: u16,
+        /// The server's error body, when it sent one.
+        body: Option<ErrorBody>,
+    },
 }
 
 impl std::fmt::Display for CallError {
@@ -31,6 +37,7 @@ impl std::fmt::Display for CallError {
     }
 }
 
+/// The server's API as the worker calls it: a base URL and a key.
 pub struct Api {
     client: Client<HttpConnector, Full<Bytes>>,
     base: String,
@@ -38,6 +45,7 @@ pub struct Api {
 }
 
 impl Api {
+    /// A client of the server at `base` (plain `http://`) that sends `key`.
     pub fn new(base: &str, key: &str) -> anyhow::Result<Api> {
         let base = base.trim_end_matches('/').to_string();
         if !base.starts_with("http://") {

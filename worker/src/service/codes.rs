@@ -8,6 +8,7 @@ use crate::input::InputError;
 use crate::mask::MaskError;
 use crate::text::TextError;
 
+/// The code for a word that cannot be typeset.
 pub fn text_code(e: &TextError) -> ErrorCode {
     match e {
         TextError::Empty => ErrorCode::WordEmpty,
@@ -18,6 +19,7 @@ pub fn text_code(e: &TextError) -> ErrorCode {
     }
 }
 
+/// The code for a mask that cannot be loaded.
 pub fn mask_code(e: &MaskError) -> ErrorCode {
     match e {
         MaskError::NotAnImage { .. } | MaskError::Io { .. } => ErrorCode::MaskNotImage,
@@ -30,6 +32,7 @@ pub fn mask_code(e: &MaskError) -> ErrorCode {
     }
 }
 
+/// The code for an input that cannot run.
 pub fn input_code(e: &InputError) -> ErrorCode {
     match e {
         InputError::Script(_) => ErrorCode::InvalidField,

@@ -20,17 +20,25 @@ use crate::local::{LocalSettings, RefineError};
 use crate::mask::Mask;
 use crate::pipeline;
 
+/// A task's result, as reported to the server.
 pub struct Outcome {
+    /// The figures the server ranks by.
     pub summary: CandidateSummary,
+    /// The whole candidate (outlines and report), as JSON.
     pub candidate: serde_json::Value,
+    /// Warnings for the task's audit (e.g. the OCR term unavailable).
     pub notes: Vec<String>,
 }
 
+/// Why a task did not produce a result.
 pub enum Failure {
     /// The progress callback asked to stop (cancel, lease lost, shutdown).
     Stopped,
+    /// It failed.
     Error {
+        /// A sentence for the job's error.
         message: String,
+        /// Whether another attempt could succeed.
         retryable: bool,
         /// The client-error code when the job's input is what cannot run.
         code: Option<ErrorCode>,

@@ -18,6 +18,7 @@ use std::sync::Arc;
 use mst_proto::{Capabilities, TaskKind};
 use tokio::sync::watch;
 
+/// How a worker process connects and what it takes on.
 #[derive(Debug, Clone)]
 pub struct WorkerConfig {
     /// Base URL of the server, e.g. `http://127.0.0.1:8080`.
@@ -30,7 +31,9 @@ pub struct WorkerConfig {
     pub name: String,
     /// Task kinds to lease.
     pub kinds: Vec<TaskKind>,
+    /// Whether it has a GPU (the server keeps local refinement for GPU workers then).
     pub gpu: bool,
+    /// Models it has installed, by name.
     pub models: Vec<String>,
     /// Long-poll wait per lease request (also bounds how long a shutdown waits for one).
     pub wait_ms: u64,
@@ -56,19 +59,29 @@ impl Default for WorkerConfig {
 }
 
 impl WorkerConfig {
+    /// What it declares in each lease request.
     pub fn capabilities(&self) -> Capabilities {
         Capabilities { kinds: self.kinds.clone(), gpu: self.gpu, models: self.models.clone() }
     }
 }
 
 /// Runs `concurrency` slots until `stop` turns true; each slot hands back its lease
-/// (if any) before returning.
+/// (if any) before returning. Fails when the server refuses to lease to this worker
+/// (see [`slot::LeaseRefused`]), once the other slots have finished their tasks.
 pub async fn run(cfg: WorkerConfig, stop: watch::Receiver<bool>) -> anyhow::Result<()> {
     let api = Arc::new(client::Api::new(&cfg.server, &cfg.key)?);
     let mut set = tokio::task::JoinSet::new();
     for i in 0..cfg.concurrency.max(1) {
         set.spawn(slot::run(api.clone(), cfg.clone(), format!("{}:{i}", cfg.name), stop.clone()));
     }
-    while set.join_next().await.is_some() {}
-    Ok(())
+    let mut first_error: Option<anyhow::Error> = None;
+    while let Some(done) = set.join_next().await {
+        let error = match done {
+            Ok(Ok(())) => continue,
+            Ok(Err(refused)) => anyhow::Error::new(refused),
+            Err(panicked) => anyhow::anyhow!("a worker slot panicked: {panicked}"),
+        };
+        first_error.get_or_insert(error);
+    }
+    first_error.map_or(Ok(()), Err)
 }

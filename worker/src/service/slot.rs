@@ -22,7 +22,33 @@ use super::engine::{self, Failure};
 /// How long to keep trying to deliver a result (the server may be restarting).
 const REPORT_BUDGET: Duration = Duration::from_secs(180);
 
-pub async fn run(api: Arc<Api>, cfg: WorkerConfig, name: String, mut stop: watch::Receiver<bool>) {
+/// Why a slot stopped leasing before it was told to: the server refused the lease
+/// request itself (a wrong key or role, another protocol version), which no retry
+/// can mend, so the worker exits and says why instead of asking again forever.
+#[derive(Debug)]
+pub struct LeaseRefused {
+    /// The HTTP status of the refusal.
+    pub status: u16,
+    /// The server's sentence.
+    pub reason: String,
+}
+
+impl std::fmt::Display for LeaseRefused {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the server refused to lease tasks to this worker (HTTP {}): {}", self.status, self.reason)
+    }
+}
+
+impl std::error::Error for LeaseRefused {}
+
+/// Leases and runs tasks until `stop` turns true (`Ok`) or the server refuses the
+/// lease request (`Err`).
+pub async fn run(
+    api: Arc<Api>,
+    cfg: WorkerConfig,
+    name: String,
+    mut stop: watch::Receiver<bool>,
+) -> Result<(), LeaseRefused> {
     let req = LeaseRequest {
         worker: name.clone(),
         protocol: PROTOCOL_VERSION,
@@ -32,7 +58,7 @@ pub async fn run(api: Arc<Api>, cfg: WorkerConfig, name: String, mut stop: watch
     let mut backoff = Duration::from_millis(200);
     loop {
         if *stop.borrow() {
-            return;
+            return Ok(());
         }
         // Not raced against `stop`: a lease granted while we were leaving must be
         // handed back, not dropped (the long poll is short enough to wait out).
@@ -42,11 +68,16 @@ pub async fn run(api: Arc<Api>, cfg: WorkerConfig, name: String, mut stop: watch
                 backoff = Duration::from_millis(200);
                 if *stop.borrow() {
                     release(&api, &lease).await;
-                    return;
+                    return Ok(());
                 }
                 run_one(&api, lease, cfg.nice, &mut stop).await;
             }
             Ok(LeaseResponse { task: None }) => backoff = Duration::from_millis(200),
+            Err(CallError::Rejected { status, body }) => {
+                let reason = body.map_or_else(|| "no reason given".to_string(), |b| b.error.message);
+                tracing::error!(slot = %name, status, "lease refused: {reason}");
+                return Err(LeaseRefused { status, reason });
+            }
             Err(e) => {
                 tracing::warn!(slot = %name, "lease failed: {e}");
                 tokio::select! {

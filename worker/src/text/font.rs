@@ -40,17 +40,22 @@ impl FontRequest {
 /// The font a word was actually typeset with.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FontRef {
+    /// The face's name, as clients ask for it.
     pub name: String,
     /// `None` for a font embedded in the binary.
     pub path: Option<PathBuf>,
+    /// The face within a collection file (0 for a single-face file).
     pub face_index: u32,
 }
 
 /// One font face that `FontRequest::Named` can choose, for a "list fonts" API.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FontInfo {
+    /// The face's name, as clients ask for it.
     pub name: String,
+    /// Its file (`None`: embedded in the binary).
     pub path: Option<PathBuf>,
+    /// The face within a collection file.
     pub face_index: u32,
     /// The scripts whose sample characters the face covers.
     pub scripts: Vec<Script>,

@@ -45,36 +45,61 @@ pub struct Glyph {
 pub struct ShapedWord {
     /// The word as shaped: trimmed and NFC-normalised.
     pub word: String,
+    /// The script it was shaped as (given, or guessed from the characters).
     pub script: Script,
     /// Whether the line runs right to left (its glyphs are still in reading order).
     pub rtl: bool,
     /// In reading (logical) order.
     pub glyphs: Vec<Glyph>,
+    /// The font it was typeset with.
     pub font: FontRef,
 }
 
 /// Why a word cannot be typeset.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TextError {
+    /// Nothing but spaces.
     #[error("the word is empty: give at least one character that is not a space")]
     Empty,
+    /// Over [`MAX_CHARS`].
     #[error("the word has {chars} characters, more than the {max} allowed")]
-    TooLong { chars: usize, max: usize },
+    TooLong {
+        /// Its length in characters.
+        chars: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A character no font tried can draw.
     #[error(
         "the character '{character}' (U+{:04X}) is not covered by any font tried: {}",
         *character as u32,
         fonts_tried.join(", ")
     )]
-    Uncovered { character: char, fonts_tried: Vec<String> },
+    Uncovered {
+        /// The first such character.
+        character: char,
+        /// The fonts tried, in order.
+        fonts_tried: Vec<String>,
+    },
+    /// The font asked for is not installed or cannot be parsed.
     #[error("the font '{path}' cannot be used: {reason}")]
-    Font { path: String, reason: String },
+    Font {
+        /// Its name or path.
+        path: String,
+        /// Why it cannot be used.
+        reason: String,
+    },
     /// Control (Cc) or format (Cf) characters other than ZWJ and ZWNJ, each once.
     #[error(
         "the word carries control or format characters, which are not drawn and are refused, not stripped: {} \
          (of the invisible characters only ZWJ U+200D and ZWNJ U+200C are allowed)",
         invisible::code_points(characters)
     )]
-    Invisible { characters: Vec<char> },
+    Invisible {
+        /// The characters refused.
+        characters: Vec<char>,
+    },
+    /// Only blank or invisible characters.
     #[error("the word has no character that can be drawn: every character of it is blank or invisible")]
     NothingToDraw,
 }

@@ -11,15 +11,22 @@ use unicode_script::{Script as Us, UnicodeScript};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase", try_from = "String")]
 pub enum Script {
+    /// Latin letters (and digits, punctuation).
     Latin,
+    /// Han only: Simplified Chinese defaults.
     Chinese,
+    /// Kana, with or without kanji.
     Japanese,
+    /// Hangul.
     Korean,
+    /// Arabic, joined and right to left.
     Arabic,
+    /// Anything else: shaped with the fallback fonts, no per-script defaults.
     Other,
 }
 
 impl Script {
+    /// Every script, in the order the API lists them.
     pub const ALL: [Script; 6] =
         [Script::Latin, Script::Chinese, Script::Japanese, Script::Korean, Script::Arabic, Script::Other];
 

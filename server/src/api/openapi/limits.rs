@@ -9,7 +9,7 @@
 use mst_proto::{PROTOCOL_VERSION, bounds};
 use serde_json::{Value, json};
 
-use crate::api::{admin, catalog, jobs, worker};
+use crate::api::{admin, catalog, jobs, submission, worker};
 
 /// The closed sets the server checks names against. (Shapes are not among them: the
 /// library has a thousand, with synonyms and keywords in five languages, searchable at
@@ -97,7 +97,7 @@ pub(super) fn apply(doc: &mut Value, cat: &Catalog) {
     restrict(doc, &format!("{spec}/shape"), json!({ "minLength": 1 }));
     // Trimmed before it is checked: something besides white space (what Rust trims is
     // white space to the schema's `\s` too).
-    let concept = json!({ "minLength": 1, "maxLength": jobs::MAX_CONCEPT, "pattern": "\\S" });
+    let concept = json!({ "minLength": 1, "maxLength": submission::MAX_CONCEPT, "pattern": "\\S" });
     restrict(doc, &format!("{spec}/concept"), concept);
     restrict(doc, &format!("{spec}/script"), json!({ "enum": cat.scripts }));
     restrict(doc, &format!("{spec}/font"), json!({ "enum": cat.fonts }));
@@ -157,7 +157,7 @@ pub(super) fn apply(doc: &mut Value, cat: &Catalog) {
         "/v1/jobs",
         "post",
         "Idempotency-Key",
-        json!({ "type": "string", "pattern": format!("^[!-~]{{1,{}}}$", jobs::MAX_IDEMPOTENCY_KEY) }),
+        json!({ "type": "string", "pattern": format!("^[!-~]{{1,{}}}$", submission::MAX_IDEMPOTENCY_KEY) }),
     );
 }
 

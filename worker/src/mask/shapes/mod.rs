@@ -32,6 +32,7 @@ pub struct Shape {
     /// The glyph's id in the silhouette font.
     #[serde(skip)]
     pub glyph: u16,
+    /// Its CLDR name and keywords, per language the data has.
     pub labels: Vec<Label>,
 }
 
@@ -40,7 +41,9 @@ pub struct Shape {
 pub struct Label {
     /// One of [`LANGUAGES`].
     pub lang: &'static str,
+    /// The CLDR short name.
     pub name: &'static str,
+    /// The CLDR keywords.
     pub keywords: Vec<&'static str>,
 }
 

@@ -18,14 +18,20 @@ use std::sync::OnceLock;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Match {
+    /// The query is the shape's name (or its CLDR name in a language).
     Name,
+    /// One of its synonyms.
     Synonym,
+    /// One of its CLDR keywords.
     Keyword,
+    /// A name or keyword starts with the query.
     Prefix,
+    /// A name or keyword contains the query.
     Partial,
 }
 
 impl Match {
+    /// The name the API and the CLI print.
     pub fn as_str(self) -> &'static str {
         match self {
             Match::Name => "name",
@@ -40,7 +46,9 @@ impl Match {
 /// One search result.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Hit {
+    /// The shape found.
     pub shape: &'static Shape,
+    /// How it matched.
     pub matched: Match,
 }
 
