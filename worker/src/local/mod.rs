@@ -75,13 +75,15 @@ pub fn ocr_weight(script: Script) -> f32 {
     }
 }
 
-/// λ_reach by script: off by default until the whole suite is measured with
-/// it. On the tuning subset (10 entries, 16 candidates, top 2) λ 2 raised the
-/// local gain from +0.006 to +0.023 with PP-OCR unchanged, but tesseract read
-/// less of the Korean and Arabic results; the measured choice is 2 where the
-/// ranking reads the word back (Latin, Chinese, Japanese) and 0 elsewhere.
-pub fn reach_weight(_script: Script) -> f32 {
-    0.0
+/// λ_reach by script: 2 where the ranking reads the word back (Latin,
+/// Chinese, Japanese), so a pull that costs legibility loses the cull; 0 for
+/// Korean and Arabic, where no reader in the ranking would catch it and
+/// tesseract read less of them on the tuning subset with it on.
+pub fn reach_weight(script: Script) -> f32 {
+    match script {
+        Script::Latin | Script::Chinese | Script::Japanese => 2.0,
+        _ => 0.0,
+    }
 }
 
 /// Settings of one refinement. The paper's iterations and λ, but not all its
