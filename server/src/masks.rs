@@ -14,6 +14,18 @@ use crate::store::input::MaskRecord;
 pub async fn canvas_png(app: &SharedApp, id: &str, size: u32) -> Result<Vec<u8>, ApiError> {
     let (_, input) =
         app.store.job_input(id, &app.policy().mask_sizes()).await?.ok_or_else(|| ApiError::not_found("job"))?;
+    // Only the levels' canvases are served: a built-in shape could be drawn at any
+    // size, but a client must not make the server draw (and allocate) one at 2³¹.
+    let served = match &input.mask {
+        MaskRecord::Shape { .. } => app.policy().mask_sizes(),
+        MaskRecord::Upload { sizes, .. } => sizes.clone(),
+    };
+    if !served.contains(&size) {
+        return Err(ApiError::new(
+            ErrorCode::NotFound,
+            format!("This job's mask is served at {served:?} pixels, not at {size}."),
+        ));
+    }
     let sizes = match input.mask {
         MaskRecord::Shape { name } => {
             let engine = app.engine.clone();
@@ -21,12 +33,6 @@ pub async fn canvas_png(app: &SharedApp, id: &str, size: u32) -> Result<Vec<u8>,
         }
         MaskRecord::Upload { sizes, .. } => sizes,
     };
-    if !sizes.contains(&size) {
-        return Err(ApiError::new(
-            ErrorCode::NotFound,
-            format!("This job's mask is stored at {sizes:?} pixels, not at {size}."),
-        ));
-    }
     if let Some(png) = app.store.stored_mask(id, size).await? {
         return Ok(png);
     }

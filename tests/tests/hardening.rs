@@ -1,5 +1,6 @@
 //! The hostile pass's smaller findings (issue 13): repeated multipart parts, what an
-//! admin may do, the case of the auth scheme, early 413s and slow bodies.
+//! admin may do, the case of the auth scheme, early 413s and slow bodies, and mask
+//! canvases only at the levels' sizes.
 
 use std::time::{Duration, Instant};
 
@@ -129,4 +130,28 @@ fn a_body_that_arrives_too_slowly_is_cut_off_with_408() {
     let r = raw(server.addr, &bytes, Duration::from_secs(20)).expect("an answer");
     assert_eq!((r.status, r.code().as_str()), (408, "request_timeout"), "{}", r.text());
     assert_eq!(server.stats(), before);
+}
+
+/// A built-in shape can be drawn at any size, so the mask routes once drew whatever
+/// `?size=` asked: 2³¹ was a 500 (the drawing thread died allocating it) and 1 an
+/// undocumented 422. Only the levels' canvases are served now, the rest is a 404.
+#[test]
+fn a_mask_is_served_only_at_the_levels_sizes() {
+    let server = Server::start(ServerOpts::default());
+    let alice = server.create_user("alice", "user");
+    let worker = server.create_user("w", "worker");
+    let spec = json!({ "word": "FISH", "shape": "fish", "candidates": 1, "top": 1 });
+    let id = server.submit(&alice, &spec)["id"].as_str().unwrap().to_string();
+    for size in [256, 512] {
+        let r = server.call("GET", &format!("/v1/worker/jobs/{id}/mask?size={size}"), Some(&worker), &[], b"");
+        assert_eq!(r.status, 200, "size {size}: {}", r.text());
+        let png = image::load_from_memory(&r.body).expect("a PNG");
+        assert_eq!((png.width(), png.height()), (size, size));
+    }
+    for size in ["2147483648", "1", "300", "0"] {
+        let r = server.call("GET", &format!("/v1/worker/jobs/{id}/mask?size={size}"), Some(&worker), &[], b"");
+        assert_eq!((r.status, r.code().as_str()), (404, "not_found"), "size {size}: {}", r.text());
+        assert!(r.text().contains("served at [256, 512] pixels"), "{}", r.text());
+    }
+    assert_eq!(server.get("/healthz", None).map(|r| r.status), Some(200), "the server still answers");
 }

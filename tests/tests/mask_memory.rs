@@ -1,8 +1,9 @@
-//! Masks bounded in memory (issue 13): an 8192² PNG, 8 submits at once and then 8
-//! downloads of the masks at once, with embedded workers running the jobs. Before,
-//! each submit decoded the upload in full (≈ 660 MB apiece) and each download decoded
-//! it again; now it is read row by row, averaged down as it arrives, binarised once at
-//! submit and stored, and a download is a row of the store.
+//! Masks bounded in memory (issue 13): an 8192² PNG or JPEG, 8 submits at once and
+//! then 8 downloads of the masks at once, with embedded workers running the jobs.
+//! Before, each submit decoded the upload in full (≈ 660 MB apiece for the PNG) and
+//! each download decoded it again; now a PNG is read row by row and a JPEG's DCT is
+//! undone at a quarter of its size, each averaged down, binarised once at submit and
+//! stored, and a download is a row of the store.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -29,6 +30,18 @@ fn big_png(side: u32) -> Vec<u8> {
     out.into_inner()
 }
 
+/// The same ellipse as a colour baseline JPEG (~1 MB), `side`².
+fn big_jpeg(side: u32) -> Vec<u8> {
+    let c = side as f32 / 2.0;
+    let img = image::RgbImage::from_fn(side, side, |x, y| {
+        let (dx, dy) = ((x as f32 - c) / (0.45 * side as f32), (y as f32 - c) / (0.25 * side as f32));
+        if dx * dx + dy * dy <= 1.0 { [250, 250, 250].into() } else { [10, 20, 30].into() }
+    });
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Jpeg).expect("encode jpeg");
+    out.into_inner()
+}
+
 /// The process's peak resident set (VmHWM), in kB.
 fn peak_rss_kb(pid: u32) -> u64 {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("/proc/PID/status");
@@ -38,6 +51,19 @@ fn peak_rss_kb(pid: u32) -> u64 {
 
 #[test]
 fn eight_big_masks_at_once_keep_the_server_small_and_answering() {
+    eight_at_once(&big_png(SIDE), "big.png", "image/png");
+}
+
+#[test]
+fn eight_big_jpegs_at_once_keep_the_server_small_and_answering() {
+    eight_at_once(&big_jpeg(SIDE), "big.jpg", "image/jpeg");
+}
+
+/// One load at a time: two at once would share the two cores and each other's latency.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn eight_at_once(image: &[u8], file: &str, content_type: &str) {
+    let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let server = Server::start(ServerOpts {
         embedded_workers: 2,
         lease_ttl_ms: 30_000,
@@ -45,10 +71,9 @@ fn eight_big_masks_at_once_keep_the_server_small_and_answering() {
         ..ServerOpts::default()
     });
     let alice = server.create_user("alice", "user");
-    let png = big_png(SIDE);
     let spec = json!({ "word": "FISH", "candidates": 1, "top": 1, "iterations": 20, "refine": false }).to_string();
     let (ct, body) =
-        multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some("big.png"), "image/png", &png)]);
+        multipart(&[("spec", None, "application/json", spec.as_bytes()), ("mask", Some(file), content_type, image)]);
     let start_kb = peak_rss_kb(server.pid());
 
     // /healthz, polled all along.
@@ -104,9 +129,9 @@ fn eight_big_masks_at_once_keep_the_server_small_and_answering() {
     let peak_kb = peak_rss_kb(server.pid());
     let (slowest, polls) = *slowest.lock().unwrap();
     eprintln!(
-        "{AT_ONCE} submits of a {SIDE}² PNG ({} KB) in {submits_took:?}, {AT_ONCE} mask downloads in \
+        "{AT_ONCE} submits of a {SIDE}² {content_type} ({} KB) in {submits_took:?}, {AT_ONCE} mask downloads in \
          {downloads_took:?}; server peak RSS (VmHWM) {} MB (at start {} MB); slowest of {polls} /healthz: {slowest:?}",
-        png.len() / 1024,
+        image.len() / 1024,
         peak_kb / 1024,
         start_kb / 1024
     );

@@ -3,15 +3,19 @@
 //! The side limit is checked from the header before any pixel is decoded. A PNG is
 //! then read row by row (the `png` crate's row reader) and each row box-averaged into
 //! planes of at most [`DECODE_SIDE`] a side as it arrives ([`super::shrink`]), so an
-//! 8192² upload costs a few MB, not the 256 MB of its RGBA pixels. JPEG and WebP are
-//! decoded whole by `image` (their decoders have no row reader) and shrunk the same
-//! way. At most [`CONCURRENT`] decodes run at once in the process, whatever the number
-//! of requests or worker threads.
+//! 8192² upload costs a few MB, not the 256 MB of its RGBA pixels. A JPEG has its DCT
+//! undone at the smallest of 1/8, 1/4, 1/2 or 1 of its size that still covers
+//! [`DECODE_SIDE`] (`jpeg-decoder`'s scaled IDCT), so an 8192² baseline JPEG costs its
+//! 2048² pixels; a progressive JPEG keeps every coefficient until its last scan, so it
+//! is read up to [`MAX_PROGRESSIVE_SIDE`]. WebP has no scaled or row decoder: it is
+//! decoded whole, up to [`MAX_WEBP_SIDE`]. At most [`CONCURRENT`] decodes run at once
+//! in the process, whatever the number of requests or worker threads.
 
 use std::io::Cursor;
 use std::sync::{Condvar, Mutex};
 
 use image::{DynamicImage, ImageFormat, ImageReader, Limits};
+use jpeg_decoder::{CodingProcess, PixelFormat};
 
 use super::MaskError;
 use super::shrink::{Planes, Shrink, pixels};
@@ -23,6 +27,11 @@ pub(crate) const MAX_SIDE: u32 = 8192;
 /// local level's 512² canvas, so an object a quarter of the image's width still fills
 /// that canvas at full resolution, and planes of a few MB at most.
 pub(crate) const DECODE_SIDE: u32 = 2048;
+/// The largest progressive JPEG, a side: its coefficients (2 bytes a sample, up to
+/// three full-size components) are held whole, 100 MB at most at this side.
+pub(crate) const MAX_PROGRESSIVE_SIDE: u32 = 4096;
+/// The largest WebP, a side: decoded whole, 64 MB of RGBA at most at this side.
+pub(crate) const MAX_WEBP_SIDE: u32 = 4096;
 /// Decodes at once in this process; more wait their turn.
 pub(crate) const CONCURRENT: usize = 2;
 
@@ -36,7 +45,9 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<Planes, MaskError> {
     let _turn = Turn::wait();
     match format {
         Some(ImageFormat::Png) => png_rows(bytes),
-        Some(_) => whole(bytes),
+        Some(ImageFormat::Jpeg) => jpeg_scaled(bytes),
+        Some(ImageFormat::WebP) => webp_whole(bytes),
+        Some(other) => Err(not(format!("it is {other:?}, not PNG, JPEG or WebP"))),
         None => Err(not("its content is not PNG, JPEG or WebP")),
     }
 }
@@ -118,31 +129,88 @@ impl Iterator for Adam7 {
     }
 }
 
-/// JPEG and WebP: decoded whole (the side checked from the header first), then shrunk.
-fn whole(bytes: &[u8]) -> Result<Planes, MaskError> {
-    let mut reader = ImageReader::new(Cursor::new(bytes)).with_guessed_format().map_err(|e| not(e.to_string()))?;
-    let mut limits = Limits::default();
-    limits.max_image_width = Some(MAX_SIDE);
-    limits.max_image_height = Some(MAX_SIDE);
-    limits.max_alloc = Some(512 << 20);
-    reader.limits(limits);
-    let img = reader.decode().map_err(|e| not(e.to_string()))?;
-    check_side(img.width(), img.height())?;
-    let (w, h) = (img.width(), img.height());
-    let mut shrink = Shrink::new(w, h, DECODE_SIDE, true);
-    let mut feed = |bytes: &[u8], channels: usize| {
-        for (y, row) in bytes.chunks_exact(w as usize * channels).enumerate() {
-            shrink.add(y as u32, 0, 1, pixels(row, channels));
+/// A JPEG, its DCT undone at the smallest scale that still covers [`DECODE_SIDE`] on
+/// its long side, then averaged down like any other image.
+fn jpeg_scaled(bytes: &[u8]) -> Result<Planes, MaskError> {
+    let mut decoder = jpeg_decoder::Decoder::new(Cursor::new(bytes));
+    decoder.read_info().map_err(|e| not(e.to_string()))?;
+    let info = decoder.info().ok_or_else(|| not("its JPEG header is incomplete"))?;
+    let (w, h) = (u32::from(info.width), u32::from(info.height));
+    check_side(w, h)?;
+    if info.coding_process == CodingProcess::DctProgressive && w.max(h) > MAX_PROGRESSIVE_SIDE {
+        return Err(not(format!(
+            "it is a progressive JPEG of {w}×{h} pixels; progressive JPEGs are read up to \
+             {MAX_PROGRESSIVE_SIDE} a side (baseline JPEG and PNG up to {MAX_SIDE}): save it as a baseline \
+             JPEG or a PNG, or smaller"
+        )));
+    }
+    // The long side asked for is DECODE_SIDE; the scale chosen covers it.
+    let long = w.max(h);
+    let want = |side: u32| (u64::from(side) * u64::from(DECODE_SIDE.min(long)) / u64::from(long)).max(1) as u16;
+    let (sw, sh) = decoder.scale(want(w), want(h)).map_err(|e| not(e.to_string()))?;
+    let (sw, sh) = (u32::from(sw), u32::from(sh));
+    // The scaled pixels and nothing larger (4 bytes a pixel for CMYK).
+    decoder.set_max_decoding_buffer_size(sw as usize * sh as usize * 4);
+    let data = decoder.decode().map_err(|e| not(e.to_string()))?;
+    let mut shrink = Shrink::new(sw, sh, DECODE_SIDE, true);
+    let width = sw as usize;
+    match info.pixel_format {
+        PixelFormat::L8 => feed_rows(&mut shrink, &data, width, 1),
+        PixelFormat::RGB24 => feed_rows(&mut shrink, &data, width, 3),
+        // Big-endian 16-bit grey: the high byte is the 8-bit value.
+        PixelFormat::L16 => {
+            let grey: Vec<u8> = data.chunks_exact(2).map(|p| p[0]).collect();
+            feed_rows(&mut shrink, &grey, width, 1)
         }
-    };
-    match &img {
-        DynamicImage::ImageLuma8(i) => feed(i.as_raw(), 1),
-        DynamicImage::ImageLumaA8(i) => feed(i.as_raw(), 2),
-        DynamicImage::ImageRgb8(i) => feed(i.as_raw(), 3),
-        DynamicImage::ImageRgba8(i) => feed(i.as_raw(), 4),
-        other => feed(other.to_rgba8().as_raw(), 4),
+        PixelFormat::CMYK32 => {
+            let rgb: Vec<u8> = data.chunks_exact(4).flat_map(cmyk_to_rgb).collect();
+            feed_rows(&mut shrink, &rgb, width, 3)
+        }
     }
     Ok(shrink.finish())
+}
+
+/// CMYK as `jpeg-decoder` returns it (0: no ink) to RGB: (1 − c)(1 − k).
+fn cmyk_to_rgb(p: &[u8]) -> [u8; 3] {
+    let k = 255 - u16::from(p[3]);
+    [p[0], p[1], p[2]].map(|c| ((255 - u16::from(c)) * k / 255) as u8)
+}
+
+/// A WebP, decoded whole (the side checked from the header first), then shrunk.
+fn webp_whole(bytes: &[u8]) -> Result<Planes, MaskError> {
+    let open = || ImageReader::with_format(Cursor::new(bytes), ImageFormat::WebP);
+    let (w, h) = open().into_dimensions().map_err(|e| not(e.to_string()))?;
+    check_side(w, h)?;
+    if w.max(h) > MAX_WEBP_SIDE {
+        return Err(not(format!(
+            "it is a WebP of {w}×{h} pixels; WebP is read up to {MAX_WEBP_SIDE} a side (PNG and baseline JPEG \
+             up to {MAX_SIDE}): save it as a PNG, or smaller"
+        )));
+    }
+    let mut limits = Limits::default();
+    limits.max_image_width = Some(MAX_WEBP_SIDE);
+    limits.max_image_height = Some(MAX_WEBP_SIDE);
+    limits.max_alloc = Some(u64::from(MAX_WEBP_SIDE).pow(2) * 4 + (1 << 20));
+    let mut reader = open();
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| not(e.to_string()))?;
+    let (w, h) = (img.width(), img.height());
+    let mut shrink = Shrink::new(w, h, DECODE_SIDE, true);
+    match &img {
+        DynamicImage::ImageLuma8(i) => feed_rows(&mut shrink, i.as_raw(), w as usize, 1),
+        DynamicImage::ImageLumaA8(i) => feed_rows(&mut shrink, i.as_raw(), w as usize, 2),
+        DynamicImage::ImageRgb8(i) => feed_rows(&mut shrink, i.as_raw(), w as usize, 3),
+        DynamicImage::ImageRgba8(i) => feed_rows(&mut shrink, i.as_raw(), w as usize, 4),
+        other => feed_rows(&mut shrink, other.to_rgba8().as_raw(), w as usize, 4),
+    }
+    Ok(shrink.finish())
+}
+
+/// Whole rows, top to bottom, into the accumulator.
+fn feed_rows(shrink: &mut Shrink, data: &[u8], width: usize, channels: usize) {
+    for (y, row) in data.chunks_exact(width * channels).enumerate() {
+        shrink.add(y as u32, 0, 1, pixels(row, channels));
+    }
 }
 
 /// A turn at decoding: at most [`CONCURRENT`] are out at once.
@@ -197,6 +265,50 @@ mod tests {
         img.write_to(&mut Cursor::new(&mut bytes), ImageFormat::Png).unwrap();
         let err = decode(&bytes).unwrap_err();
         assert!(err.to_string().contains("9000×10 pixels; the most is 8192 a side"), "{err}");
+    }
+
+    const JPEGS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/jpeg");
+
+    fn encoded(img: DynamicImage, format: ImageFormat) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        img.write_to(&mut Cursor::new(&mut bytes), format).unwrap();
+        bytes
+    }
+
+    /// Left half black, right half white.
+    fn halves(w: u32, h: u32) -> DynamicImage {
+        DynamicImage::ImageRgb8(image::RgbImage::from_fn(w, h, |x, _| [if x < w / 2 { 0 } else { 255 }; 3].into()))
+    }
+
+    #[test]
+    fn a_large_jpeg_is_decoded_at_a_quarter_of_its_size() {
+        // 8192 wide: the DCT is undone at 1/4 (2048 covers DECODE_SIDE), not at full size.
+        let p = decode(&encoded(halves(8192, 64), ImageFormat::Jpeg)).unwrap();
+        assert_eq!((p.w, p.h), (2048, 16));
+        assert!(p.lum[..1000].iter().all(|&l| l < 16) && p.lum[1048..2048].iter().all(|&l| l > 239));
+        // A small one is decoded at full size, like the old whole decode.
+        let p = decode(&encoded(halves(300, 20), ImageFormat::Jpeg)).unwrap();
+        assert_eq!((p.w, p.h), (300, 20));
+    }
+
+    #[test]
+    fn a_progressive_jpeg_is_read_up_to_its_side_limit() {
+        let read = |name: &str| std::fs::read(format!("{JPEGS}/{name}")).unwrap();
+        let err = decode(&read("progressive-4100.jpg")).unwrap_err().to_string();
+        assert!(err.contains("progressive JPEG of 4100×16 pixels") && err.contains("up to 4096 a side"), "{err}");
+        let p = decode(&read("progressive-64.jpg")).unwrap();
+        assert_eq!((p.w, p.h), (64, 48));
+        let at = |x: usize, y: usize| p.lum[y * 64 + x];
+        assert!(at(32, 24) < 40 && at(2, 2) > 215, "the disc and the background: {} {}", at(32, 24), at(2, 2));
+    }
+
+    #[test]
+    fn a_webp_is_read_up_to_its_side_limit() {
+        let err = decode(&encoded(halves(4100, 8), ImageFormat::WebP)).unwrap_err().to_string();
+        assert!(err.contains("WebP of 4100×8 pixels") && err.contains("up to 4096 a side"), "{err}");
+        let p = decode(&encoded(halves(4096, 8), ImageFormat::WebP)).unwrap();
+        assert_eq!((p.w, p.h), (2048, 4), "decoded whole, then averaged down");
+        assert!(p.lum[0] == 0 && p.lum[2047] == 255);
     }
 
     #[test]

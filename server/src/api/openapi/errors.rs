@@ -57,8 +57,11 @@ pub(super) const TABLE: &[Failures] = &[
             (InvalidWord, "the word has a control or format character, or nothing to draw"),
             (TopExceedsCandidates, "'top' is larger than 'candidates'"),
             (UnknownShape, "no built-in shape has that name, or none matches the concept (see /v1/shapes?q=)"),
-            (MaskNotImage, "the uploaded mask is not a PNG, JPEG or WebP image"),
-            (MaskTooLarge, "the uploaded image is wider or taller than 8192 pixels"),
+            (
+                MaskNotImage,
+                "the uploaded mask is not a PNG, JPEG or WebP image, or is over its side limit (8192; 4096 for WebP and progressive JPEG)",
+            ),
+            (MaskTooLarge, "the uploaded image's object covers over 95% of it, leaving no background"),
             (MaskEmpty, "the uploaded image has no object pixels"),
             (MaskTooSmall, "the uploaded image's object is too small to fill"),
         ],

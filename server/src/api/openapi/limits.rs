@@ -14,6 +14,9 @@ use crate::api::{admin, catalog, jobs, submission, worker};
 /// The closed sets the server checks names against. (Shapes are not among them: the
 /// library has a thousand, with synonyms and keywords in five languages, searchable at
 /// `/v1/shapes?q=`; an unknown one is a refusal, `unknown_shape`.)
+/// Built-in shape names given as examples of `shape`.
+const SHAPE_EXAMPLES: usize = 8;
+
 pub(super) struct Catalog {
     pub scripts: Vec<String>,
     pub fonts: Vec<String>,
@@ -94,7 +97,10 @@ pub(super) fn apply(doc: &mut Value, cat: &Catalog) {
     bound_integers(&mut doc["components"]["schemas"]);
     let spec = "/components/schemas/JobSpec/properties";
     restrict(doc, &format!("{spec}/word"), json!({ "minLength": 1, "maxLength": mst::text::MAX_CHARS }));
-    restrict(doc, &format!("{spec}/shape"), json!({ "minLength": 1 }));
+    // Not an enum (a thousand names and their synonyms), but real names as examples,
+    // so generated requests reach past `unknown_shape` into the rest of the checks.
+    let shapes: Vec<&str> = mst::mask::shapes::all().iter().take(SHAPE_EXAMPLES).map(|s| s.name).collect();
+    restrict(doc, &format!("{spec}/shape"), json!({ "minLength": 1, "examples": shapes }));
     // Trimmed before it is checked: something besides white space (what Rust trims is
     // white space to the schema's `\s` too).
     let concept = json!({ "minLength": 1, "maxLength": submission::MAX_CONCEPT, "pattern": "\\S" });
@@ -192,7 +198,7 @@ fn submission_bodies(doc: &mut Value) {
                 "properties": {
                     "spec": { "$ref": "#/components/schemas/JobUploadSpec" },
                     "mask": { "type": "string", "contentMediaType": "application/octet-stream",
-                              "description": "The mask image: PNG, JPEG or WebP, at most 8192 pixels a side." }
+                              "description": "The mask image: PNG or baseline JPEG at most 8192 pixels a side, WebP or progressive JPEG at most 4096." }
                 }
             },
             "encoding": {
