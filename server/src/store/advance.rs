@@ -5,7 +5,8 @@
 use mst_proto::{CandidateSummary, ErrorCode, JobEvent, JobState, LocalStatus, TaskKind};
 use sqlx::Row;
 
-use super::jobs::{finish_job, result_view, set_state};
+use super::job_views::result_view;
+use super::jobs::{finish_job, set_state};
 use super::{Store, Tx, decode, events, now_ms};
 use crate::lifecycle::{self, Job, Step, Tally, TaskState};
 use crate::ranking::rank_order;
@@ -168,7 +169,7 @@ async fn push_results(tx: &mut Tx<'_>, job: &str, level: TaskKind, top: u32) -> 
             score: r.get::<f64, _>("score") as f32,
             loss: r.get::<Option<f64>, _>("loss").map(|l| l as f32),
             elapsed_ms: r.get::<Option<i64>, _>("elapsed_ms").unwrap_or(0).max(0) as u64,
-            pieces: super::jobs::pieces_of(r.get("pieces")),
+            pieces: super::job_views::pieces_of(r.get("pieces")),
         };
         events::push(tx, job, &JobEvent::Result { result: result_view(job, i as u32 + 1, level, s) }).await?;
     }
