@@ -17,6 +17,7 @@ use super::job_id;
 use super::submission::{idempotency_key, read_multipart, validate};
 use crate::SharedApp;
 use crate::auth::Caller;
+use crate::engine::PreparedUpload;
 use crate::store::input::{InputRecord, MaskRecord};
 use crate::store::jobs::{Cancelled, NewJob, Submitted};
 use crate::store::users::Role;
@@ -53,7 +54,7 @@ pub async fn submit(
             "Send the job as application/json, or as multipart/form-data with a 'spec' part and a 'mask' image.",
         ));
     };
-    let (spec, masks) = validate(&app, spec, upload.as_deref()).await?;
+    let (spec, PreparedUpload { canvases: masks, dropped_specks }) = validate(&app, spec, upload.as_deref()).await?;
 
     let mut hasher = Sha256::new();
     hasher.update(serde_json::to_vec(&spec).unwrap_or_default());
@@ -68,7 +69,8 @@ pub async fn submit(
         (Some(name), _) => (format!("shape:{name}"), MaskRecord::Shape { name: name.clone() }),
         (None, bytes) => {
             let sha256 = crate::store::hex(&Sha256::digest(bytes.as_deref().unwrap_or_default()));
-            ("upload".to_string(), MaskRecord::Upload { sizes: masks.iter().map(|(s, _)| *s).collect(), sha256 })
+            let sizes = masks.iter().map(|(s, _)| *s).collect();
+            ("upload".to_string(), MaskRecord::Upload { sizes, sha256, dropped_specks })
         }
     };
     // The upload itself is not kept: its binarised canvases are what every reader uses.

@@ -8,6 +8,7 @@ use mst_proto::{ErrorCode, JobSpec, bounds};
 
 use super::error::{ApiError, parse_json};
 use crate::SharedApp;
+use crate::engine::PreparedUpload;
 
 /// The longest `Idempotency-Key` (visible ASCII).
 pub const MAX_IDEMPOTENCY_KEY: usize = 200;
@@ -91,7 +92,7 @@ pub(super) async fn validate(
     app: &SharedApp,
     mut spec: JobSpec,
     upload: Option<&[u8]>,
-) -> Result<(JobSpec, Vec<(u32, Vec<u8>)>), ApiError> {
+) -> Result<(JobSpec, PreparedUpload), ApiError> {
     if !bounds::CANDIDATES.contains(&spec.candidates) {
         return Err(ApiError::field(format!(
             "'candidates' must be between {} and {}.",
@@ -150,7 +151,7 @@ pub(super) async fn validate(
     if upload.is_none()
         && let Some(verdict) = app.engine.cached_word(&spec.word, spec.script.as_deref(), spec.font.as_deref())
     {
-        return verdict.map(|_| (spec, Vec::new()));
+        return verdict.map(|_| (spec, PreparedUpload::default()));
     }
     // Shaping and decoding are CPU work: off the async threads.
     let engine = app.engine.clone();
@@ -161,7 +162,7 @@ pub(super) async fn validate(
         engine.check_word(&word, script.as_deref(), font.as_deref())?;
         match upload {
             Some(bytes) => engine.prepare_upload(&bytes, &sizes),
-            None => Ok(Vec::new()),
+            None => Ok(PreparedUpload::default()),
         }
     })
     .await
