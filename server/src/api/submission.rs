@@ -26,9 +26,18 @@ pub(super) fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Api
     }
 }
 
+/// A multipart read that failed: too large (413), too slow (408) or malformed (400).
+fn multipart_error(e: &axum::extract::multipart::MultipartError) -> ApiError {
+    if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+        return ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit.");
+    }
+    super::error::timeout_of(e).unwrap_or_else(|| {
+        ApiError::new(ErrorCode::InvalidMultipart, format!("The multipart body is malformed: {}.", e.body_text()))
+    })
+}
+
 pub(super) async fn read_multipart(app: &SharedApp, req: Request) -> Result<(JobSpec, Option<Vec<u8>>), ApiError> {
     let bad = |m: String| ApiError::new(ErrorCode::InvalidMultipart, m);
-    let slow = |e: &axum::extract::multipart::MultipartError| super::error::timeout_of(e);
     let mut form = Multipart::from_request(req, app)
         .await
         .map_err(|e| bad(format!("The multipart body is malformed: {}.", e.body_text())))?;
@@ -37,14 +46,7 @@ pub(super) async fn read_multipart(app: &SharedApp, req: Request) -> Result<(Job
         let field = match form.next_field().await {
             Ok(Some(f)) => f,
             Ok(None) => break,
-            Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
-                return Err(ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit."));
-            }
-            Err(e) => {
-                return Err(
-                    slow(&e).unwrap_or_else(|| bad(format!("The multipart body is malformed: {}.", e.body_text())))
-                );
-            }
+            Err(e) => return Err(multipart_error(&e)),
         };
         let name = field.name().unwrap_or("").to_string();
         // A repeated part would silently win over the first: refuse it before reading it.
@@ -66,14 +68,7 @@ pub(super) async fn read_multipart(app: &SharedApp, req: Request) -> Result<(Job
                     buf.extend_from_slice(&chunk);
                 }
                 Ok(None) => break,
-                Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
-                    return Err(ApiError::new(ErrorCode::PayloadTooLarge, "The upload is larger than the limit."));
-                }
-                Err(e) => {
-                    return Err(
-                        slow(&e).unwrap_or_else(|| bad(format!("The multipart body is malformed: {}.", e.body_text())))
-                    );
-                }
+                Err(e) => return Err(multipart_error(&e)),
             }
         }
         match name.as_str() {
