@@ -20,6 +20,21 @@ pub(super) struct Failures {
     pub refusals: &'static [(ErrorCode, &'static str)],
 }
 
+/// What a worker's report under its lease (complete, fail, release) can be answered
+/// with: the body's errors, the lease's (`stale_lease`) and the task id's.
+const UNDER_A_LEASE: &[ErrorCode] = &[
+    InvalidId,
+    InvalidJson,
+    Unauthorized,
+    Forbidden,
+    StaleLease,
+    PayloadTooLarge,
+    RequestTimeout,
+    UnsupportedMediaType,
+    InvalidField,
+    Internal,
+];
+
 /// Each operation's failures. `const` slices, so a code here is a code of the enum.
 pub(super) const TABLE: &[Failures] = &[
     Failures {
@@ -145,57 +160,14 @@ pub(super) const TABLE: &[Failures] = &[
     Failures {
         method: "post",
         path: "/v1/worker/tasks/{id}/complete",
-        codes: &[
-            InvalidId,
-            InvalidJson,
-            Unauthorized,
-            Forbidden,
-            StaleLease,
-            PayloadTooLarge,
-            RequestTimeout,
-            UnsupportedMediaType,
-            InvalidField,
-            Internal,
-        ],
+        codes: UNDER_A_LEASE,
         refusals: &[(
             InvalidField,
             "the candidate is not the engine's Candidate (its geometry is checked, not described)",
         )],
     },
-    Failures {
-        method: "post",
-        path: "/v1/worker/tasks/{id}/fail",
-        codes: &[
-            InvalidId,
-            InvalidJson,
-            Unauthorized,
-            Forbidden,
-            StaleLease,
-            PayloadTooLarge,
-            RequestTimeout,
-            UnsupportedMediaType,
-            InvalidField,
-            Internal,
-        ],
-        refusals: &[],
-    },
-    Failures {
-        method: "post",
-        path: "/v1/worker/tasks/{id}/release",
-        codes: &[
-            InvalidId,
-            InvalidJson,
-            Unauthorized,
-            Forbidden,
-            StaleLease,
-            PayloadTooLarge,
-            RequestTimeout,
-            UnsupportedMediaType,
-            InvalidField,
-            Internal,
-        ],
-        refusals: &[],
-    },
+    Failures { method: "post", path: "/v1/worker/tasks/{id}/fail", codes: UNDER_A_LEASE, refusals: &[] },
+    Failures { method: "post", path: "/v1/worker/tasks/{id}/release", codes: UNDER_A_LEASE, refusals: &[] },
     Failures {
         method: "get",
         path: "/v1/worker/jobs/{id}/mask",
