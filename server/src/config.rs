@@ -8,11 +8,20 @@ use std::path::PathBuf;
 #[command(name = "mst-server", about = "MSTypography server: REST API, store, scheduler")]
 pub struct Config {
     /// Address to listen on (port 0 picks a free one; the address is printed).
-    #[arg(long, default_value = "127.0.0.1:8080")]
+    #[arg(long, default_value = "127.0.0.1:8080", env = "MST_BIND")]
     pub bind: SocketAddr,
-    /// Data directory: the SQLite store, uploads, admin.key.
-    #[arg(long, default_value = "./data")]
+    /// Data directory: the SQLite store (unless --database says otherwise), admin.key,
+    /// the studio's sign-in link.
+    #[arg(long, default_value = "./data", env = "MST_DATA")]
     pub data: PathBuf,
+    /// The store: `sqlite://PATH` or `postgres://USER:PASSWORD@HOST:PORT/DB?sslmode=…&max_connections=N`
+    /// (PostgreSQL: the store several replicas share). Default: SQLite in DATA/mst.db.
+    #[arg(long, env = "MST_DATABASE_URL", value_parser = parse_database, hide_env_values = true)]
+    pub database: Option<crate::store::Database>,
+    /// Delete jobs that finished more than this many days ago, with their candidates
+    /// and events (0: keep everything).
+    #[arg(long, default_value_t = 0, env = "MST_KEEP_DAYS")]
+    pub keep_days: u32,
     /// Run this many worker slots in-process (0: external `mst-worker`s only).
     #[arg(long, default_value_t = 0)]
     pub embedded_workers: u32,
@@ -43,7 +52,22 @@ pub struct Config {
     /// The longest a lease request waits for work (a worker's `wait_ms` is cut to it).
     #[arg(long, default_value_t = 20_000)]
     pub max_lease_wait_ms: u64,
+    /// Check the flags and environment, print the store it would use, and exit
+    /// (deployments' tests run this; nothing is opened or written).
+    #[arg(long)]
+    pub check_config: bool,
     /// How long the studio sign-in link printed at start stays good (it works once).
     #[arg(long, default_value_t = 600_000)]
     pub signin_ttl_ms: u64,
+}
+
+impl Config {
+    /// The store this server runs on: `--database`, else SQLite under `--data`.
+    pub fn database(&self) -> crate::store::Database {
+        self.database.clone().unwrap_or_else(|| crate::store::Database::in_data_dir(&self.data))
+    }
+}
+
+fn parse_database(url: &str) -> Result<crate::store::Database, String> {
+    crate::store::Database::parse(url)
 }

@@ -4,14 +4,16 @@
 //! - [`config`]: command-line flags and limits;
 //! - [`lifecycle`]: the job state machine, pure functions over plain data;
 //! - [`ranking`]: the one order candidates are culled and results ranked by;
-//! - [`store`]: SQLite (WAL) through sqlx — users, jobs, tasks, leases, events;
+//! - [`store`]: SQLite (WAL) or PostgreSQL through sqlx — users, jobs, tasks, leases,
+//!   events, worker presence, counters;
 //! - [`auth`]: bearer API keys (sha256 in the store) and roles;
 //! - [`api`]: the axum router: `/v1` for clients and workers, health, metrics, OpenAPI;
 //! - [`engine`]: the only place that calls the typography engine (validation at submit
 //!   time, rendering downloads, the shape and font catalogue);
 //! - [`masks`]: the mask as used (a shape drawn, an upload as binarised at submit);
 //! - [`scheduler`]: the background loop (lease expiry, job reconciliation);
-//! - [`metrics`]: Prometheus counters and histograms;
+//! - [`metrics`]: Prometheus counters and histograms, summed over replicas in the store;
+//! - [`wakeups`]: waking waiting lease requests and event streams, on every replica;
 //! - [`signin`]: the studio's one-time sign-in link, printed at start on loopback;
 //! - [`private_file`]: files only this OS user may read (`admin.key`, `sign-in.url`);
 //! - [`embedded`]: `--embedded-workers N`, the same worker loop as `mst-worker`,
@@ -30,6 +32,7 @@ pub mod ranking;
 pub mod scheduler;
 pub mod signin;
 pub mod store;
+pub mod wakeups;
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -43,15 +46,13 @@ pub struct App {
     pub metrics: metrics::Metrics,
     pub engine: engine::Engine,
     pub auth: auth::KeyCache,
-    /// Woken when tasks are queued (long-polling lease requests wait on it).
+    /// Woken when tasks are queued, here or on another replica (long-polling lease
+    /// requests wait on it; see [`wakeups`]).
     pub work: Notify,
-    /// Woken when any job event is written (SSE streams wait on it).
+    /// Woken when any job event is written, here or on another replica (SSE streams).
     pub events: Notify,
     /// Set on shutdown: stop leasing, end streams.
     pub draining: AtomicBool,
-    /// When a GPU worker last asked for work (ms): while one is around, local tasks are
-    /// kept for GPU workers; CPU workers take them only where no GPU is present.
-    pub gpu_seen_ms: std::sync::atomic::AtomicI64,
     pub shutdown: watch::Receiver<bool>,
 }
 
@@ -72,9 +73,16 @@ impl App {
         for (state, ms) in &fx.finished {
             self.metrics.job_finished(*state, *ms);
         }
-        if fx.queued {
+        self.wake(fx.queued);
+    }
+
+    /// Wakes this replica's and every other replica's waiting event streams, and their
+    /// lease requests too when `work` was queued.
+    pub fn wake(&self, work: bool) {
+        if work {
             self.work.notify_waiters();
         }
         self.events.notify_waiters();
+        wakeups::announce(self, work);
     }
 }

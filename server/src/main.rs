@@ -9,7 +9,7 @@ use tokio::sync::{Notify, watch};
 
 use mst_server::config::Config;
 use mst_server::store::{Store, users::Role};
-use mst_server::{App, api, auth, embedded, engine, metrics, private_file, scheduler, signin};
+use mst_server::{App, api, auth, embedded, engine, metrics, private_file, scheduler, signin, wakeups};
 
 fn main() -> anyhow::Result<()> {
     tracing_subscriber::fmt()
@@ -21,7 +21,12 @@ fn main() -> anyhow::Result<()> {
 }
 
 async fn serve(cfg: Config) -> anyhow::Result<()> {
-    let store = Store::open(&cfg.data).await?;
+    if cfg.check_config {
+        println!("mst-server: configuration is valid; the store would be {}", cfg.database().redacted());
+        return Ok(());
+    }
+    let store = Store::connect(&cfg.database()).await?;
+    tracing::info!("store: {}", store.database.redacted());
     bootstrap_admin(&store, &cfg).await?;
 
     let listener = tokio::net::TcpListener::bind(cfg.bind).await?;
@@ -35,11 +40,11 @@ async fn serve(cfg: Config) -> anyhow::Result<()> {
         work: Notify::new(),
         events: Notify::new(),
         draining: AtomicBool::new(false),
-        gpu_seen_ms: Default::default(),
         shutdown: stop_rx.clone(),
         cfg: cfg.clone(),
     });
     let sched = tokio::spawn(scheduler::run(app.clone()));
+    let listener_task = tokio::spawn(wakeups::listen(app.clone()));
 
     // Workers stop before the HTTP server does: they need it to hand back their leases.
     let (workers_stop_tx, workers_stop_rx) = watch::channel(false);
@@ -71,6 +76,8 @@ async fn serve(cfg: Config) -> anyhow::Result<()> {
     };
     axum::serve(listener, api::router(app.clone())).with_graceful_shutdown(shutdown).await?;
     let _ = sched.await;
+    listener_task.abort();
+    let _ = app.metrics.flush(&store).await;
     store.close().await;
     tracing::info!("stopped");
     Ok(())
@@ -91,14 +98,26 @@ async fn wait_for_signal() {
     let _ = ctrl_c.await;
 }
 
-/// First start on an empty store: create the local admin, print its key once and
-/// write it to DATA_DIR/admin.key (mode 0600).
+/// The admin. With `MST_ADMIN_KEY` set (a deployment's secret), that key is the admin's
+/// on every replica, and nothing is written to disk. Otherwise, on the first start on
+/// an empty store: create the local admin, print its key once and write it to
+/// DATA_DIR/admin.key (mode 0600).
 async fn bootstrap_admin(store: &Store, cfg: &Config) -> anyhow::Result<()> {
+    if let Ok(key) = std::env::var("MST_ADMIN_KEY") {
+        let key = key.trim();
+        anyhow::ensure!(
+            (24..=128).contains(&key.len()) && key.bytes().all(|b| b.is_ascii_graphic()),
+            "MST_ADMIN_KEY must be 24 to 128 printable characters without spaces"
+        );
+        store.ensure_key(signin::LOCAL_ADMIN, Role::Admin, key).await?;
+        return Ok(());
+    }
     if store.user_count().await? > 0 {
         return Ok(());
     }
     let Some((_, key)) = store.create_user(signin::LOCAL_ADMIN, Role::Admin).await? else { return Ok(()) };
     let path = cfg.data.join("admin.key");
+    std::fs::create_dir_all(&cfg.data)?;
     private_file::write(&path, &key)?;
     println!("mst-server: first start; local admin key (also in {}): {key}", path.display());
     Ok(())

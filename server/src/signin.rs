@@ -37,12 +37,14 @@ pub fn offered(bind: SocketAddr) -> bool {
 /// At start: ends the old links and, on a loopback bind, makes a new one, writes it to
 /// [`url_file`] and returns it. `addr` is the bound address (the port is known).
 pub async fn issue(store: &Store, cfg: &Config, addr: SocketAddr) -> anyhow::Result<Option<String>> {
-    store.clear_signin_tokens().await?;
     let path = url_file(cfg);
     let _ = std::fs::remove_file(&path);
     if !offered(cfg.bind) {
         return Ok(None);
     }
+    // Only a loopback server offers the link, and a restart makes the old one void. (A
+    // replica of a shared store that binds elsewhere leaves the tokens alone.)
+    store.clear_signin_tokens().await?;
     let Some(admin) = store.user_by_name(LOCAL_ADMIN).await?.filter(|u| u.role == Role::Admin) else {
         return Ok(None);
     };

@@ -9,9 +9,11 @@
 //! `MST_BIN_DIR` at a folder holding them.
 //!
 //! - [`http`]: the raw client;
-//! - [`procs`]: server and worker processes.
+//! - [`procs`]: server and worker processes;
+//! - [`postgres`]: a real PostgreSQL for the suites that run on both backends.
 
 pub mod http;
+pub mod postgres;
 pub mod procs;
 
 pub use http::{Response, multipart};

@@ -55,12 +55,35 @@ pub struct ServerOpts {
     pub extra: Vec<String>,
     /// Environment variables for the server process only (e.g. `MST_FONT_DIRS`).
     pub env: Vec<(String, String)>,
+    /// `--database URL`. None: SQLite in the data folder, or with
+    /// `MST_TEST_BACKEND=postgres` a new database on the shared PostgreSQL.
+    pub database: Option<String>,
 }
 
 impl Default for ServerOpts {
     fn default() -> Self {
-        ServerOpts { embedded_workers: 0, lease_ttl_ms: 2_000, max_inflight: 32, extra: vec![], env: vec![] }
+        ServerOpts {
+            embedded_workers: 0,
+            lease_ttl_ms: 2_000,
+            max_inflight: 32,
+            extra: vec![],
+            env: vec![],
+            database: None,
+        }
     }
+}
+
+/// The PostgreSQL of `MST_TEST_BACKEND=postgres` runs: `MST_TEST_POSTGRES`, one for the
+/// whole test run (`deploy/with-postgres.sh` starts it and stops it afterwards).
+pub fn shared_postgres() -> &'static crate::postgres::Postgres {
+    static PG: std::sync::OnceLock<crate::postgres::Postgres> = std::sync::OnceLock::new();
+    PG.get_or_init(|| {
+        assert!(
+            std::env::var_os("MST_TEST_POSTGRES").is_some(),
+            "MST_TEST_BACKEND=postgres needs MST_TEST_POSTGRES: run the suites through deploy/with-postgres.sh"
+        );
+        crate::postgres::Postgres::start()
+    })
 }
 
 pub struct Server {
@@ -72,14 +95,20 @@ pub struct Server {
 }
 
 impl Server {
-    pub fn start(opts: ServerOpts) -> Server {
+    pub fn start(mut opts: ServerOpts) -> Server {
+        if opts.database.is_none() && crate::postgres::backend_is_postgres() {
+            opts.database = Some(shared_postgres().new_database());
+        }
         let addr: SocketAddr = format!("127.0.0.1:{}", free_port()).parse().unwrap();
         let mut s = Server { child: None, addr, data: temp_dir(), admin_key: String::new(), opts };
         s.spawn();
-        s.admin_key = std::fs::read_to_string(s.data.join("admin.key"))
-            .expect("admin.key written at first start")
-            .trim()
-            .to_string();
+        s.admin_key = match s.opts.env.iter().find(|(k, _)| k == "MST_ADMIN_KEY") {
+            Some((_, key)) => key.clone(),
+            None => std::fs::read_to_string(s.data.join("admin.key"))
+                .expect("admin.key written at first start")
+                .trim()
+                .to_string(),
+        };
         s
     }
 
@@ -99,6 +128,7 @@ impl Server {
             .arg("200")
             .arg("--max-inflight")
             .arg(self.opts.max_inflight.to_string())
+            .args(self.opts.database.iter().flat_map(|d| ["--database", d.as_str()]))
             .args(&self.opts.extra)
             .envs(self.opts.env.iter().map(|(k, v)| (k, v)))
             .env("RUST_LOG", "info")

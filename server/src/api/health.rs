@@ -28,11 +28,16 @@ pub async fn readyz(State(app): State<SharedApp>) -> Result<&'static str, ApiErr
     Ok("ready\n")
 }
 
-#[utoipa::path(get, path = "/metrics", tag = "operations", responses((status = 200, description = "Prometheus text format")))]
-pub async fn metrics(State(app): State<SharedApp>) -> Response {
-    let queue = app.store.queue_depth().await.unwrap_or_else(|e| {
-        tracing::warn!("queue depth for /metrics: {e}");
-        Vec::new()
-    });
-    (StatusCode::OK, [(header::CONTENT_TYPE, "text/plain; version=0.0.4")], app.metrics.render(&queue)).into_response()
+#[utoipa::path(get, path = "/metrics", tag = "operations", responses((status = 200, description = "Prometheus text format: the cluster's counts, from the store"), (status = 503, body = mst_proto::ErrorBody)))]
+pub async fn metrics(State(app): State<SharedApp>) -> Result<Response, ApiError> {
+    let unavailable = |what: &str, e: sqlx::Error| {
+        tracing::warn!("{what} for /metrics: {e}");
+        ApiError::new(ErrorCode::Unavailable, "The store does not answer.")
+    };
+    app.metrics.flush(&app.store).await.map_err(|e| unavailable("counters", e))?;
+    let stored = app.store.counters().await.map_err(|e| unavailable("counters", e))?;
+    let queue = app.store.queue_depth().await.map_err(|e| unavailable("queue depth", e))?;
+    let pools = app.store.pools(crate::store::now_ms()).await.map_err(|e| unavailable("worker pools", e))?;
+    let text = crate::metrics::Metrics::render(&stored, &crate::metrics::Gauges { queue, pools });
+    Ok((StatusCode::OK, [(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response())
 }

@@ -90,7 +90,7 @@ pub async fn submit(
     match app.store.submit(job).await? {
         Submitted::Created(id) => {
             app.metrics.jobs_submitted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            app.work.notify_waiters();
+            app.wake(true);
             Ok((StatusCode::CREATED, Json(fresh_view(id, &spec, mask, local))))
         }
         Submitted::Existing(id) => {
@@ -233,7 +233,7 @@ pub async fn cancel(
     match app.store.cancel(id, owner).await? {
         (Cancelled::Done, ms) => {
             app.metrics.job_finished(JobState::Cancelled, ms.unwrap_or(0));
-            app.events.notify_waiters();
+            app.wake(false);
         }
         (Cancelled::NotFound, _) => return Err(ApiError::not_found("job")),
         (Cancelled::AlreadyFinished(JobState::Cancelled), _) => {}

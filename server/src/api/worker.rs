@@ -20,11 +20,10 @@ use crate::SharedApp;
 use crate::auth::Caller;
 use crate::store::leases::Under;
 use crate::store::outcomes::Failure;
+use crate::store::presence::PRESENT_MS;
 use crate::store::users::Role;
 
 const WORKERS: &[Role] = &[Role::Worker, Role::Admin];
-/// A GPU worker counts as present this long after its last lease request.
-const GPU_PRESENT_MS: i64 = 30_000;
 /// The longest `worker` name a lease request may give.
 pub const MAX_WORKER_NAME: usize = 200;
 
@@ -52,12 +51,12 @@ pub async fn lease(
     if body.worker.len() > MAX_WORKER_NAME {
         return Err(ApiError::field(format!("'worker' must be at most {MAX_WORKER_NAME} characters.")));
     }
-    // Local refinement belongs on GPU workers when there are any (seen in the last 30 s).
+    // Local refinement belongs on GPU workers when there are any (seen in the last 30 s,
+    // by any replica: presence is in the store).
     let now = crate::store::now_ms();
     let mut kinds = body.capabilities.kinds.clone();
-    if body.capabilities.gpu {
-        app.gpu_seen_ms.store(now, Relaxed);
-    } else if now - app.gpu_seen_ms.load(Relaxed) < GPU_PRESENT_MS {
+    app.store.worker_seen(&body.worker, body.capabilities.gpu, now).await?;
+    if !body.capabilities.gpu && now - app.store.gpu_last_seen().await? < PRESENT_MS {
         kinds.retain(|k| *k != mst_proto::TaskKind::Local);
     }
     let wait = Duration::from_millis(body.wait_ms.min(app.cfg.max_lease_wait_ms));
@@ -72,7 +71,7 @@ pub async fn lease(
         woken.as_mut().enable();
         if let Some(t) = app.store.lease(&kinds, &body.worker, app.policy()).await? {
             app.metrics.tasks_leased.fetch_add(1, Relaxed);
-            app.events.notify_waiters();
+            app.wake(false);
             return Ok(Json(LeaseResponse {
                 task: Some(Lease {
                     task_id: t.task_id,
@@ -89,8 +88,9 @@ pub async fn lease(
         tokio::select! {
             _ = woken => {}
             _ = tokio::time::sleep_until(deadline) => return Ok(Json(LeaseResponse { task: None })),
-            // A missed wake-up (another replica queued work) is caught by this re-check.
-            _ = tokio::time::sleep(Duration::from_secs(2)) => {}
+            // A missed wake-up (a NOTIFY from another replica lost with its connection)
+            // is caught by this re-check.
+            _ = tokio::time::sleep(Duration::from_secs(5)) => {}
             _ = shutdown.changed() => return Ok(Json(LeaseResponse { task: None })),
         }
     }
@@ -182,7 +182,7 @@ pub async fn release(
     let r: Release = json_body(req, app.cfg.max_json).await?;
     let under = app.store.release(id, &r.lease_id).await?;
     if under == Under::Ok {
-        app.work.notify_waiters();
+        app.wake(true);
     }
     ack(&app, under, || app.metrics.tasks_released.fetch_add(1, Relaxed))
 }

@@ -7,7 +7,7 @@ use sqlx::Row;
 
 use super::job_views::result_view;
 use super::jobs::{finish_job, set_state};
-use super::{Store, Tx, decode, events, now_ms};
+use super::{Store, Tx, decode, dialect, events, now_ms, with_lock};
 use crate::lifecycle::{self, Job, Step, Tally, TaskState};
 use crate::ranking::rank_order;
 
@@ -17,6 +17,13 @@ pub struct Effects {
     pub finished: Vec<(JobState, i64)>,
     /// New tasks were queued (wake long-polling workers).
     pub queued: bool,
+}
+
+impl Effects {
+    pub fn merge(&mut self, other: Effects) {
+        self.finished.extend(other.finished);
+        self.queued |= other.queued;
+    }
 }
 
 impl Store {
@@ -32,20 +39,33 @@ impl Store {
         .await?;
         let mut fx = Effects::default();
         for job in jobs {
-            let mut tx = self.write.begin().await?;
-            advance(&mut tx, &job, &mut fx).await?;
-            tx.commit().await?;
+            fx.merge(self.retrying(|| self.advance_alone(&job)).await?);
         }
+        Ok(fx)
+    }
+
+    /// [`advance`] in a transaction of its own.
+    async fn advance_alone(&self, job: &str) -> sqlx::Result<Effects> {
+        let mut fx = Effects::default();
+        let mut tx = self.write.begin().await?;
+        advance(&mut tx, job, &mut fx).await?;
+        tx.commit().await?;
         Ok(fx)
     }
 }
 
 /// Moves a job along as far as its tasks allow (see [`lifecycle::next_step`]).
 pub(super) async fn advance(tx: &mut Tx<'_>, job: &str, fx: &mut Effects) -> sqlx::Result<()> {
-    let row = sqlx::query("SELECT state, user_id, top_n, local_status, created_at FROM jobs WHERE id = $1")
-        .bind(job)
-        .fetch_one(&mut **tx)
-        .await?;
+    // Locked on PostgreSQL: two replicas ending the last two tasks of a job at once take
+    // turns here, so the second's tally sees the first's task ended.
+    let row = sqlx::query(with_lock!(
+        dialect(tx),
+        "SELECT state, user_id, top_n, local_status, created_at FROM jobs WHERE id = $1",
+        " FOR UPDATE"
+    ))
+    .bind(job)
+    .fetch_one(&mut **tx)
+    .await?;
     let facts = Job {
         state: decode("job state", row.get("state"), JobState::parse)?,
         local: decode("local status", row.get("local_status"), LocalStatus::parse)?,

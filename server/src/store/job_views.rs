@@ -6,7 +6,7 @@ use mst_proto::{
     PiecesSummary, Progress, ResultView, TaskKind,
 };
 use sqlx::Row;
-use sqlx::sqlite::SqliteRow;
+use sqlx::any::AnyRow;
 
 use super::{Store, decode};
 use crate::lifecycle::TaskState;
@@ -56,7 +56,7 @@ macro_rules! task_cols {
     };
 }
 
-fn summary_of(r: &SqliteRow) -> Option<CandidateSummary> {
+fn summary_of(r: &AnyRow) -> Option<CandidateSummary> {
     let hull: Option<f64> = r.get("t_hull");
     let score: Option<f64> = r.get("t_score");
     Some(CandidateSummary {
@@ -75,7 +75,7 @@ pub(super) fn pieces_of(column: Option<&str>) -> Option<PiecesSummary> {
 }
 
 /// A task brief from a row carrying [`task_cols`] (None for a job with no tasks).
-fn brief_of(r: &SqliteRow) -> sqlx::Result<Option<TaskBrief>> {
+fn brief_of(r: &AnyRow) -> sqlx::Result<Option<TaskBrief>> {
     let Some(state) = r.get::<Option<&str>, _>("t_state") else { return Ok(None) };
     let state = decode("task state", state, TaskState::parse)?;
     Ok(Some(TaskBrief {
@@ -87,7 +87,7 @@ fn brief_of(r: &SqliteRow) -> sqlx::Result<Option<TaskBrief>> {
     }))
 }
 
-fn briefs(rows: &[SqliteRow]) -> sqlx::Result<Vec<TaskBrief>> {
+fn briefs(rows: &[AnyRow]) -> sqlx::Result<Vec<TaskBrief>> {
     rows.iter().filter_map(|r| brief_of(r).transpose()).collect()
 }
 impl Store {
@@ -111,7 +111,7 @@ impl Store {
         Ok(Some(view_from(row, briefs(&rows)?)?))
     }
 
-    async fn view_of(&self, row: &SqliteRow) -> sqlx::Result<JobView> {
+    async fn view_of(&self, row: &AnyRow) -> sqlx::Result<JobView> {
         let id: String = row.get("id");
         let rows =
             sqlx::query(concat!("SELECT ", task_cols!(), " FROM tasks t WHERE t.job_id = $1 AND t.state <> 'queued'"))
@@ -154,7 +154,7 @@ impl Store {
 }
 
 /// Assembles the client's view from the job row and its task briefs.
-fn view_from(row: &SqliteRow, tasks: Vec<TaskBrief>) -> sqlx::Result<JobView> {
+fn view_from(row: &AnyRow, tasks: Vec<TaskBrief>) -> sqlx::Result<JobView> {
     let id: String = row.get("id");
     let state = decode("job state", row.get("state"), JobState::parse)?;
     let local = decode("local status", row.get("local_status"), LocalStatus::parse)?;

@@ -4,7 +4,7 @@
 use mst_proto::{ErrorCode, JobEvent, JobSpec, JobState, LocalStatus, TaskKind};
 use sqlx::Row;
 
-use super::{Store, Tx, decode, events, now_ms};
+use super::{Store, Tx, decode, events, now_ms, with_lock};
 
 /// A validated submission, ready to insert.
 pub struct NewJob {
@@ -71,11 +71,19 @@ impl Store {
     /// Cancels a job of `owner`'s (`None`: anyone's): its queued and leased tasks are
     /// revoked (a worker holding one learns on its next heartbeat).
     pub async fn cancel(&self, id: &str, owner: Option<&str>) -> sqlx::Result<(Cancelled, Option<i64>)> {
+        self.retrying(|| self.cancel_once(id, owner)).await
+    }
+
+    async fn cancel_once(&self, id: &str, owner: Option<&str>) -> sqlx::Result<(Cancelled, Option<i64>)> {
         let mut tx = self.write.begin().await?;
-        let row = sqlx::query("SELECT state, user_id, created_at FROM jobs WHERE id = $1")
-            .bind(id)
-            .fetch_optional(&mut *tx)
-            .await?;
+        let row = sqlx::query(with_lock!(
+            self.dialect,
+            "SELECT state, user_id, created_at FROM jobs WHERE id = $1",
+            " FOR UPDATE"
+        ))
+        .bind(id)
+        .fetch_optional(&mut *tx)
+        .await?;
         let Some(row) = row else { return Ok((Cancelled::NotFound, None)) };
         let user: String = row.get("user_id");
         if owner.is_some_and(|o| o != user) {

@@ -14,7 +14,7 @@ use super::input::{InputRecord, MaskRecord};
 use sqlx::Row;
 
 use super::jobs::set_state;
-use super::{Store, decode, now_ms, random_hex};
+use super::{Dialect, Store, decode, now_ms, random_hex};
 use crate::lifecycle::{self, TaskState};
 
 /// A lease as the store hands it out (the API adds ttl/heartbeat from config).
@@ -60,33 +60,55 @@ impl Policy {
 impl Store {
     /// Leases the next task a worker with `kinds` can run, or `None`.
     pub async fn lease(&self, kinds: &[TaskKind], worker: &str, p: Policy) -> sqlx::Result<Option<Leased>> {
+        self.retrying(|| self.lease_once(kinds, worker, p)).await
+    }
+
+    /// The next queued task of `kind` in leasing order, in `tx`. On PostgreSQL one query
+    /// with `FOR UPDATE SKIP LOCKED`: replicas leasing at once each get a different task
+    /// without waiting for one another.
+    async fn next_queued(&self, tx: &mut super::Tx<'_>, kind: TaskKind) -> sqlx::Result<Option<sqlx::any::AnyRow>> {
+        if self.dialect == Dialect::Postgres {
+            return sqlx::query(
+                "SELECT t.id, t.job_id, t.seed, t.attempts, t.source_task, t.user_id FROM tasks t \
+                 JOIN users u ON u.id = t.user_id WHERE t.state = 'queued' AND t.kind = $1 \
+                 ORDER BY u.last_served, u.id, t.id LIMIT 1 FOR UPDATE OF t SKIP LOCKED",
+            )
+            .bind(kind.as_str())
+            .fetch_optional(&mut **tx)
+            .await;
+        }
+        // SQLite: the one writer holds everything; two indexed steps beat one sort.
+        let user: Option<String> = sqlx::query_scalar(
+            "SELECT u.id FROM users u WHERE EXISTS (SELECT 1 FROM tasks t WHERE t.state = 'queued' \
+             AND t.kind = $1 AND t.user_id = u.id) ORDER BY u.last_served, u.id LIMIT 1",
+        )
+        .bind(kind.as_str())
+        .fetch_optional(&mut **tx)
+        .await?;
+        let Some(user) = user else { return Ok(None) };
+        sqlx::query(
+            "SELECT id, job_id, seed, attempts, source_task, user_id FROM tasks WHERE state = 'queued' AND kind = $1 \
+             AND user_id = $2 ORDER BY id LIMIT 1",
+        )
+        .bind(kind.as_str())
+        .bind(&user)
+        .fetch_optional(&mut **tx)
+        .await
+    }
+
+    async fn lease_once(&self, kinds: &[TaskKind], worker: &str, p: Policy) -> sqlx::Result<Option<Leased>> {
         let mut order: Vec<TaskKind> = kinds.to_vec();
         order.sort_by_key(|k| if *k == TaskKind::Local { 0 } else { 1 });
         order.dedup();
         let now = now_ms();
         let mut tx = self.write.begin().await?;
         for kind in order {
-            // Users with queued work of this kind, least recently served first.
-            let user: Option<String> = sqlx::query_scalar(
-                "SELECT u.id FROM users u WHERE EXISTS (SELECT 1 FROM tasks t WHERE t.state = 'queued' \
-                 AND t.kind = $1 AND t.user_id = u.id) ORDER BY u.last_served, u.id LIMIT 1",
-            )
-            .bind(kind.as_str())
-            .fetch_optional(&mut *tx)
-            .await?;
-            let Some(user) = user else { continue };
-            let row = sqlx::query(
-                "SELECT id, job_id, seed, attempts, source_task FROM tasks WHERE state = 'queued' AND kind = $1 \
-                 AND user_id = $2 ORDER BY id LIMIT 1",
-            )
-            .bind(kind.as_str())
-            .bind(&user)
-            .fetch_one(&mut *tx)
-            .await?;
+            let Some(row) = self.next_queued(&mut tx, kind).await? else { continue };
+            let user: String = row.get("user_id");
             let task_id: String = row.get("id");
             let job_id: String = row.get("job_id");
             let lease_id = random_hex(8);
-            sqlx::query(
+            let taken = sqlx::query(
                 "UPDATE tasks SET state = 'leased', lease_id = $2, worker = $3, lease_deadline = $4, \
                  attempts = attempts + 1, progress_iter = 0, updated_at = $5 WHERE id = $1 AND state = 'queued'",
             )
@@ -96,12 +118,12 @@ impl Store {
             .bind(now + p.ttl_ms)
             .bind(now)
             .execute(&mut *tx)
-            .await?;
-            // A serve counter, not a clock: two leases in one millisecond still rotate.
-            sqlx::query("UPDATE users SET last_served = (SELECT MAX(last_served) + 1 FROM users) WHERE id = $1")
-                .bind(&user)
-                .execute(&mut *tx)
-                .await?;
+            .await?
+            .rows_affected();
+            if taken != 1 {
+                // Not queued any more (the row was locked or read before it changed).
+                continue;
+            }
             let job = sqlx::query("SELECT state, spec, input FROM jobs WHERE id = $1")
                 .bind(&job_id)
                 .fetch_one(&mut *tx)
@@ -110,6 +132,11 @@ impl Store {
             if let Some(next) = lifecycle::on_lease(state) {
                 set_state(&mut tx, &job_id, next).await?;
             }
+            // A serve counter, not a clock: two leases in one millisecond still rotate.
+            sqlx::query("UPDATE users SET last_served = (SELECT MAX(last_served) + 1 FROM users) WHERE id = $1")
+                .bind(&user)
+                .execute(&mut *tx)
+                .await?;
             let spec: JobSpec =
                 serde_json::from_str(job.get::<&str, _>("spec")).map_err(|e| sqlx::Error::Decode(Box::new(e)))?;
             // What was validated; a row from before input records: its spec.

@@ -2,8 +2,13 @@
 //!
 //! SQLite in WAL mode by default. Writes go through a pool of one connection (SQLite
 //! has one writer anyway; queueing in the pool is cheaper than SQLITE_BUSY retries),
-//! reads through a pool of several (WAL readers never block the writer). Queries are
-//! plain runtime SQL with binds, written to run unchanged on PostgreSQL.
+//! reads through a pool of several (WAL readers never block the writer). PostgreSQL
+//! (`--database postgres://…`) is the store several replicas share. Queries are plain
+//! runtime SQL with binds through sqlx's `Any` driver, written once for both; where the
+//! dialects differ (row locks: `FOR UPDATE`, `SKIP LOCKED`) the query says so with
+//! [`Dialect`].
+//!
+//! - [`database`]: the `--database` URL, the dialect;
 //!
 //! - [`users`]: users, roles, hashed API keys;
 //! - [`input`]: a job's validated input record (versioned JSON in `jobs.input`);
@@ -16,9 +21,14 @@
 //! - [`advance`]: moving a job along, as [`crate::lifecycle::next_step`] says;
 //! - [`task_queries`]: read-only task queries (results to download, the admin audit);
 //! - [`events`]: the per-job event log behind the SSE stream;
-//! - [`signin`]: the studio's one-time sign-in tokens (hashed).
+//! - [`signin`]: the studio's one-time sign-in tokens (hashed);
+//! - [`counters`]: the metrics counters every replica adds to;
+//! - [`presence`]: which workers asked for work lately, GPU or not;
+//! - [`retention`]: purging old finished jobs (`--keep-days`, the admin purge).
 
 pub mod advance;
+pub mod counters;
+pub mod database;
 pub mod events;
 pub mod input;
 pub mod job_views;
@@ -26,69 +36,199 @@ pub mod jobs;
 pub mod leases;
 pub mod masks;
 pub mod outcomes;
+pub mod presence;
+pub mod retention;
 pub mod signin;
 pub mod submit;
 pub mod task_queries;
 pub mod users;
 
 use std::path::Path;
-use std::str::FromStr;
 use std::time::Duration;
 
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous};
+use sqlx::AnyPool;
+use sqlx::any::AnyPoolOptions;
+use sqlx::migrate::MigrateError;
 
-pub type Db = sqlx::Sqlite;
+pub use database::{Database, Dialect};
 
-/// Read connections. Each is a thread: on a small machine more of them add scheduling
-/// noise rather than throughput (reads take ~0.1 ms).
-const READERS: u32 = 4;
+pub type Db = sqlx::Any;
+
+/// A query whose PostgreSQL form adds a row-lock clause (`FOR UPDATE`, `… SKIP LOCKED`):
+/// SQLite has one writer, so a transaction there already holds everything it reads.
+macro_rules! with_lock {
+    ($dialect:expr, $sql:literal, $lock:literal) => {
+        match $dialect {
+            $crate::store::Dialect::Sqlite => $sql,
+            $crate::store::Dialect::Postgres => concat!($sql, $lock),
+        }
+    };
+}
+pub(crate) use with_lock;
 pub type Tx<'a> = sqlx::Transaction<'a, Db>;
+
+/// SQLite read connections. Each is a thread: on a small machine more of them add
+/// scheduling noise rather than throughput (reads take ~0.1 ms).
+const READERS: u32 = 4;
+
+/// How long a request waits for a free connection before it is answered 503.
+const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(10);
 
 #[derive(Clone)]
 pub struct Store {
-    /// One connection: all writes.
-    pub write: SqlitePool,
-    /// Several connections: reads.
-    pub read: SqlitePool,
+    /// SQLite: one connection, all writes. PostgreSQL: the pool, shared with `read`.
+    pub write: AnyPool,
+    /// SQLite: several read-only connections. PostgreSQL: the same pool as `write`.
+    pub read: AnyPool,
+    pub dialect: Dialect,
+    /// The database, for the LISTEN connection and messages (see [`Database::redacted`]).
+    pub database: Database,
     /// Submissions, batched into shared transactions by [`submit::run`].
     submits: tokio::sync::mpsc::Sender<submit::Pending>,
 }
 
+/// Why the store could not open: each a sentence for the operator.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    #[error("cannot reach the database at {0}: {1}")]
+    Unreachable(String, sqlx::Error),
+    #[error(
+        "the database at {0} was migrated by a newer mst-server (it has schema version {1}, this build knows up to \
+         {2}): run the newer build, or restore a backup from before the upgrade"
+    )]
+    NewerSchema(String, i64, i64),
+    #[error("migrating the database at {0}: {1}")]
+    Migration(String, MigrateError),
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
 impl Store {
-    /// Opens (creating if needed) `DATA_DIR/mst.db` and applies the embedded migrations.
-    pub async fn open(data_dir: &Path) -> anyhow::Result<Store> {
-        std::fs::create_dir_all(data_dir)?;
-        let url = format!("sqlite://{}", data_dir.join("mst.db").display());
-        let opts = SqliteConnectOptions::from_str(&url)?
-            .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Wal)
-            .synchronous(SqliteSynchronous::Normal)
-            .busy_timeout(Duration::from_secs(10))
-            .foreign_keys(true)
-            .pragma("cache_size", "-16000");
-        let write = SqlitePoolOptions::new()
-            .max_connections(1)
-            .min_connections(1)
-            .acquire_timeout(Duration::from_secs(30))
-            .connect_with(opts.clone())
-            .await?;
-        sqlx::migrate!("./migrations").run(&write).await?;
-        let read = SqlitePoolOptions::new()
-            .max_connections(READERS)
-            .min_connections(2)
-            .connect_with(opts.read_only(true))
-            .await?;
+    /// Opens (creating if needed) `DATA_DIR/mst.db`: the single-machine default.
+    pub async fn open(data_dir: &Path) -> Result<Store, OpenError> {
+        Store::connect(&Database::in_data_dir(data_dir)).await
+    }
+
+    /// Connects and applies this build's migrations (on PostgreSQL under the migrator's
+    /// advisory lock, so replicas starting together migrate once). A database already
+    /// migrated past this build is refused: an older replica beside a newer one would
+    /// write rows the newer schema does not expect. Newer builds only add columns and
+    /// tables, so during a rolling upgrade the old replicas keep working on the new schema
+    /// until they are replaced.
+    pub async fn connect(db: &Database) -> Result<Store, OpenError> {
+        sqlx::any::install_default_drivers();
+        let (write, read) = match db {
+            Database::Sqlite { path } => {
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir)?;
+                }
+                let url = format!("sqlite://{}", path.display());
+                let unreachable = |e| OpenError::Unreachable(db.redacted(), e);
+                let write = sqlite_pool(1, true).connect(&format!("{url}?mode=rwc")).await.map_err(unreachable)?;
+                migrate(&write, db).await?;
+                let read = sqlite_pool(READERS, false).connect(&format!("{url}?mode=ro")).await.map_err(unreachable)?;
+                (write, read)
+            }
+            Database::Postgres { url, max_connections } => {
+                let pool = AnyPoolOptions::new()
+                    .max_connections(*max_connections)
+                    .min_connections(1)
+                    .acquire_timeout(ACQUIRE_TIMEOUT)
+                    .connect(url)
+                    .await
+                    .map_err(|e| OpenError::Unreachable(db.redacted(), e))?;
+                migrate(&pool, db).await?;
+                (pool.clone(), pool)
+            }
+        };
         let (tx, rx) = tokio::sync::mpsc::channel(4096);
-        let store = Store { write, read, submits: tx };
+        let store = Store { write, read, dialect: db.dialect(), database: db.clone(), submits: tx };
         tokio::spawn(submit::run(store.clone(), rx));
         Ok(store)
     }
 
-    /// Flushes the WAL into the main file (on graceful shutdown).
+    /// Flushes SQLite's WAL into the main file (on graceful shutdown); closes the pools.
     pub async fn close(&self) {
-        let _ = sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)").execute(&self.write).await;
+        if self.dialect == Dialect::Sqlite {
+            let _ = sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)").execute(&self.write).await;
+        }
         self.read.close().await;
         self.write.close().await;
+    }
+
+    /// Runs `op` again when PostgreSQL aborted it for a deadlock between two
+    /// replicas' transactions (a few times, then the error stands). SQLite has one
+    /// writer and never deadlocks.
+    pub async fn retrying<T, F, Fut>(&self, mut op: F) -> sqlx::Result<T>
+    where
+        F: FnMut() -> Fut,
+        Fut: std::future::Future<Output = sqlx::Result<T>>,
+    {
+        let mut tries = 0;
+        loop {
+            match op().await {
+                Err(e) if tries < 5 && is_conflict(&e) => {
+                    tries += 1;
+                    tracing::debug!("retrying after a conflict between transactions: {e}");
+                    tokio::time::sleep(Duration::from_millis(5 << tries)).await;
+                }
+                other => return other,
+            }
+        }
+    }
+}
+
+/// The dialect a transaction speaks (for [`with_lock!`] inside helpers handed a `Tx`).
+pub fn dialect(tx: &Tx<'_>) -> Dialect {
+    if tx.backend_name() == "PostgreSQL" { Dialect::Postgres } else { Dialect::Sqlite }
+}
+
+/// A deadlock (40P01) or serialization failure (40001): the transaction can be rerun.
+pub fn is_conflict(e: &sqlx::Error) -> bool {
+    matches!(e, sqlx::Error::Database(d) if matches!(d.code().as_deref(), Some("40P01" | "40001")))
+}
+
+/// The store's connections did not answer (as opposed to a query's own error): the
+/// request is answered 503, and `/readyz` says not ready.
+pub fn is_unavailable(e: &sqlx::Error) -> bool {
+    matches!(e, sqlx::Error::Io(_) | sqlx::Error::PoolTimedOut | sqlx::Error::PoolClosed | sqlx::Error::Tls(_))
+}
+
+/// A pragma set per SQLite connection: WAL (the one writer never blocks readers),
+/// `synchronous = NORMAL` (durable at checkpoints, safe in WAL), a busy timeout,
+/// foreign keys, a 16 MB page cache.
+fn sqlite_pool(connections: u32, writer: bool) -> AnyPoolOptions {
+    AnyPoolOptions::new()
+        .max_connections(connections)
+        .min_connections(connections.min(2))
+        .acquire_timeout(if writer { Duration::from_secs(30) } else { ACQUIRE_TIMEOUT })
+        .after_connect(move |conn, _| {
+            Box::pin(async move {
+                use sqlx::Executor;
+                if writer {
+                    conn.execute("PRAGMA journal_mode = WAL").await?;
+                }
+                conn.execute(
+                    "PRAGMA synchronous = NORMAL; PRAGMA busy_timeout = 10000; PRAGMA foreign_keys = ON; \
+                     PRAGMA cache_size = -16000;",
+                )
+                .await?;
+                Ok(())
+            })
+        })
+}
+
+/// This build's migrations for the dialect, with a clear refusal of a newer schema.
+async fn migrate(pool: &AnyPool, db: &Database) -> Result<(), OpenError> {
+    let migrator = match db.dialect() {
+        Dialect::Sqlite => sqlx::migrate!("./migrations/sqlite"),
+        Dialect::Postgres => sqlx::migrate!("./migrations/postgres"),
+    };
+    let known = migrator.iter().map(|m| m.version).max().unwrap_or(0);
+    match migrator.run(pool).await {
+        Ok(()) => Ok(()),
+        Err(MigrateError::VersionMissing(v)) => Err(OpenError::NewerSchema(db.redacted(), v, known)),
+        Err(e) => Err(OpenError::Migration(db.redacted(), e)),
     }
 }
 

@@ -9,7 +9,7 @@ use super::advance::{Effects, advance};
 use super::job_views::candidate_view;
 use super::jobs::finish_job;
 use super::leases::{Policy, Under};
-use super::{Store, decode, events, now_ms};
+use super::{Store, decode, events, now_ms, with_lock};
 use crate::lifecycle::{TaskState, after_failed_try};
 
 /// What a worker says when it could not run a task.
@@ -23,6 +23,16 @@ pub struct Failure<'a> {
 impl Store {
     /// Accepts a result under a current lease, then advances the job.
     pub async fn complete(
+        &self,
+        task: &str,
+        lease: &str,
+        s: &CandidateSummary,
+        candidate: &serde_json::Value,
+    ) -> sqlx::Result<(Under, Effects)> {
+        self.retrying(|| self.complete_once(task, lease, s, candidate)).await
+    }
+
+    async fn complete_once(
         &self,
         task: &str,
         lease: &str,
@@ -72,6 +82,16 @@ impl Store {
         failure: Failure<'_>,
         p: Policy,
     ) -> sqlx::Result<(Under, Effects)> {
+        self.retrying(|| self.fail_once(task, lease, &failure, p)).await
+    }
+
+    async fn fail_once(
+        &self,
+        task: &str,
+        lease: &str,
+        failure: &Failure<'_>,
+        p: Policy,
+    ) -> sqlx::Result<(Under, Effects)> {
         let mut tx = self.write.begin().await?;
         let row = sqlx::query(
             "SELECT t.job_id, t.attempts, j.user_id, j.created_at FROM tasks t JOIN jobs j ON j.id = t.job_id \
@@ -86,7 +106,7 @@ impl Store {
             return Ok((self.why_not(task, lease).await?, Effects::default()));
         };
         let job: String = row.get("job_id");
-        let Failure { message, retryable, code } = failure;
+        let &Failure { message, retryable, code } = failure;
         if let Some(code) = code.filter(|c| !retryable && (400..500).contains(&c.status())) {
             let now = now_ms();
             sqlx::query(
@@ -130,6 +150,10 @@ impl Store {
     /// Expired leases go back to the queue, or fail once out of tries. Returns the
     /// number of leases expired and the effects.
     pub async fn expire(&self, p: Policy) -> sqlx::Result<(u64, Effects)> {
+        self.retrying(|| self.expire_once(p)).await
+    }
+
+    async fn expire_once(&self, p: Policy) -> sqlx::Result<(u64, Effects)> {
         let now = now_ms();
         let mut fx = Effects::default();
         // The common case, nothing expired, costs one indexed read and no write lock.
@@ -142,17 +166,23 @@ impl Store {
             return Ok((0, fx));
         }
         let mut tx = self.write.begin().await?;
-        let rows = sqlx::query("SELECT id, job_id, attempts FROM tasks WHERE state = 'leased' AND lease_deadline < $1")
-            .bind(now)
-            .fetch_all(&mut *tx)
-            .await?;
+        // SKIP LOCKED on PostgreSQL: a task whose lease is being extended or ended right
+        // now is alive, and every replica runs this sweep: each takes different rows.
+        let rows = sqlx::query(with_lock!(
+            self.dialect,
+            "SELECT id, job_id, attempts FROM tasks WHERE state = 'leased' AND lease_deadline < $1",
+            " FOR UPDATE SKIP LOCKED"
+        ))
+        .bind(now)
+        .fetch_all(&mut *tx)
+        .await?;
         let mut jobs = Vec::new();
         for r in &rows {
             // Silence is retryable: the worker may have died, not the task.
             let next = after_failed_try(r.get("attempts"), p.max_attempts, true);
             sqlx::query(
                 "UPDATE tasks SET state = $2, lease_id = NULL, lease_deadline = NULL, error = $3, updated_at = $4 \
-                 WHERE id = $1 AND state = 'leased'",
+                 WHERE id = $1 AND state = 'leased' AND lease_deadline < $4",
             )
             .bind(r.get::<&str, _>("id"))
             .bind(next.as_str())

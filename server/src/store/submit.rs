@@ -3,14 +3,15 @@
 //! its first event; jobs arriving together share one transaction
 //! (up to [`BATCH`]), so the single writer commits once per batch instead of once per
 //! job. The per-user in-flight cap is checked inside that transaction, against counts
-//! read in it: nothing else writes while the batch holds the writer.
+//! read in it: on SQLite nothing else writes while the batch holds the writer; on
+//! PostgreSQL the batch holds its users' rows locked (`FOR UPDATE`) to the commit.
 
 use std::collections::HashMap;
 
 use tokio::sync::{mpsc, oneshot};
 
 use super::jobs::{NewJob, Submitted, insert_tasks};
-use super::{Store, Tx, now_ms};
+use super::{Store, Tx, now_ms, with_lock};
 
 /// Most jobs per transaction.
 const BATCH: usize = 128;
@@ -52,7 +53,7 @@ pub(super) async fn run(store: Store, mut rx: mpsc::Receiver<Pending>) {
             }
         }
         let jobs: Vec<&NewJob> = batch.iter().map(|(j, _)| j).collect();
-        match insert_batch(&store, &jobs).await {
+        match store.retrying(|| insert_batch(&store, &jobs)).await {
             Ok(outcomes) => {
                 for ((_, reply), o) in batch.drain(..).zip(outcomes) {
                     let _ = reply.send(Ok(o));
@@ -62,7 +63,8 @@ pub(super) async fn run(store: Store, mut rx: mpsc::Receiver<Pending>) {
                 // One bad job must not sink the others: retry them one by one.
                 tracing::warn!("batch of {} failed ({e}); retrying singly", batch.len());
                 for (job, reply) in batch.drain(..) {
-                    let r = insert_batch(&store, &[&job]).await.map(|mut o| o.remove(0));
+                    let one = [&job];
+                    let r = store.retrying(|| insert_batch(&store, &one)).await.map(|mut o| o.remove(0));
                     let _ = reply.send(r);
                 }
             }
@@ -81,15 +83,20 @@ async fn insert_batch(store: &Store, jobs: &[&NewJob]) -> sqlx::Result<Vec<Submi
     let now = now_ms();
     let mut tx = store.write.begin().await?;
     let mut inflight: HashMap<&str, (i64, i64)> = HashMap::new(); // user → (current, added)
-    for j in jobs {
-        if !inflight.contains_key(j.user_id.as_str()) {
-            let n: i64 = sqlx::query_scalar("SELECT inflight FROM users WHERE id = $1")
-                .bind(&j.user_id)
+    // Users in one order, so two replicas' batches lock their rows without deadlock.
+    let mut users: Vec<&str> = jobs.iter().map(|j| j.user_id.as_str()).collect();
+    users.sort_unstable();
+    users.dedup();
+    for user in users {
+        // On PostgreSQL the row stays locked to the commit: no other replica's batch
+        // reads this count until this one has added to it.
+        let n: i64 =
+            sqlx::query_scalar(with_lock!(store.dialect, "SELECT inflight FROM users WHERE id = $1", " FOR UPDATE"))
+                .bind(user)
                 .fetch_optional(&mut *tx)
                 .await?
                 .unwrap_or(0);
-            inflight.insert(&j.user_id, (n, 0));
-        }
+        inflight.insert(user, (n, 0));
     }
     let mut out = Vec::with_capacity(jobs.len());
     for j in jobs {

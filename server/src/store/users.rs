@@ -83,6 +83,42 @@ impl Store {
         Ok(Some((User { id, name: name.to_string(), role }, key)))
     }
 
+    /// Makes `key` a key of user `name` with `role` (creating the user if needed), as
+    /// every replica does at start with a deployment's admin secret: idempotent, and safe
+    /// when replicas start together.
+    pub async fn ensure_key(&self, name: &str, role: Role, key: &str) -> sqlx::Result<()> {
+        self.retrying(|| async {
+            let mut tx = self.write.begin().await?;
+            sqlx::query(
+                "INSERT INTO users (id, name, role, created_at) VALUES ($1, $2, $3, $4) ON CONFLICT (name) DO NOTHING",
+            )
+            .bind(new_id('u'))
+            .bind(name)
+            .bind(role.as_str())
+            .bind(now_ms())
+            .execute(&mut *tx)
+            .await?;
+            let (id, stored_role): (String, String) =
+                sqlx::query_as("SELECT id, role FROM users WHERE name = $1").bind(name).fetch_one(&mut *tx).await?;
+            if stored_role != role.as_str() {
+                return Err(sqlx::Error::Protocol(format!(
+                    "user '{name}' exists with role {stored_role}, not {}",
+                    role.as_str()
+                )));
+            }
+            sqlx::query(
+                "INSERT INTO api_keys (key_hash, user_id, created_at) VALUES ($1, $2, $3) ON CONFLICT (key_hash) DO NOTHING",
+            )
+            .bind(hash_key(key))
+            .bind(&id)
+            .bind(now_ms())
+            .execute(&mut *tx)
+            .await?;
+            tx.commit().await
+        })
+        .await
+    }
+
     /// Replaces every key of user `name` (creating the user if needed) with a new one.
     /// Used for the embedded workers' internal key at each start.
     pub async fn rotate_key(&self, name: &str, role: Role) -> sqlx::Result<String> {
@@ -128,7 +164,7 @@ impl Store {
             ("jobs", "SELECT COUNT(*) FROM jobs"),
             ("tasks", "SELECT COUNT(*) FROM tasks"),
             ("events", "SELECT COUNT(*) FROM events"),
-            ("inflight", "SELECT COALESCE(SUM(inflight), 0) FROM users"),
+            ("inflight", "SELECT CAST(COALESCE(SUM(inflight), 0) AS BIGINT) FROM users"),
         ] {
             out.push((name, sqlx::query_scalar(sql).fetch_one(&self.read).await?));
         }

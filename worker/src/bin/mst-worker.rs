@@ -10,23 +10,26 @@ use tokio::sync::watch;
 #[command(name = "mst-worker", about = "MSTypography worker: runs global and local tasks for a server")]
 struct Args {
     /// Server base URL.
-    #[arg(long, default_value = "http://127.0.0.1:8080")]
+    #[arg(long, default_value = "http://127.0.0.1:8080", env = "MST_SERVER")]
     server: String,
-    /// API key with role `worker` (or set MST_KEY, which keeps it out of `ps`).
-    #[arg(long)]
+    /// API key with role `worker` (MST_KEY keeps it out of `ps`).
+    #[arg(long, env = "MST_KEY", hide_env_values = true)]
     key: Option<String>,
     /// Tasks at once (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, env = "MST_CONCURRENCY")]
     concurrency: Option<usize>,
-    /// Name shown in the server's task audit.
-    #[arg(long)]
+    /// Name shown in the server's task audit (default: host and process id).
+    #[arg(long, env = "MST_WORKER_NAME")]
     name: Option<String>,
     /// Task kinds to take, comma-separated (global,local); default: both.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', env = "MST_KINDS")]
     kinds: Option<Vec<String>>,
     /// Declare a GPU: the server then keeps local refinement for GPU workers.
-    #[arg(long)]
+    #[arg(long, env = "MST_GPU")]
     gpu: bool,
+    /// Check the flags and environment and exit (deployments' tests run this).
+    #[arg(long)]
+    check_config: bool,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -35,7 +38,7 @@ fn main() -> anyhow::Result<()> {
         .with_writer(std::io::stderr)
         .init();
     let args = Args::parse();
-    let Some(key) = args.key.or_else(|| std::env::var("MST_KEY").ok()) else {
+    let Some(key) = args.key else {
         anyhow::bail!("give a worker key with --key KEY or MST_KEY");
     };
     let mut cfg = WorkerConfig { server: args.server, key, ..WorkerConfig::default() };
@@ -59,6 +62,15 @@ fn main() -> anyhow::Result<()> {
         cfg.kinds = want;
     }
     cfg.gpu = args.gpu;
+    if args.check_config {
+        println!(
+            "mst-worker: configuration is valid; {} slot(s) for {} on {}",
+            cfg.concurrency,
+            cfg.kinds.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(","),
+            cfg.server
+        );
+        return Ok(());
+    }
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
     rt.block_on(async move {
         let (tx, rx) = watch::channel(false);
