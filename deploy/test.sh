@@ -21,7 +21,7 @@ cargo build --workspace --bins --locked
 deploy/with-postgres.sh cargo test --workspace --locked "$@"
 # The service suites again, every server on PostgreSQL instead of SQLite.
 MST_TEST_BACKEND=postgres deploy/with-postgres.sh \
-  cargo test -p mst-tests --locked --test e2e --test faults --test bad_input --test scheduler "$@"
+  cargo test -p mst-tests --locked --test e2e --test faults --test bad_input --test scheduler --test retention "$@"
 # Lints: the workspace's [workspace.lints] and clippy, warnings as errors.
 cargo clippy --workspace --all-targets --locked -- -D warnings
 # The studio's modules under plain Node (no npm install): event stream, mask, API client.

@@ -22,6 +22,7 @@ struct Cluster {
     bin: PathBuf,
     dir: PathBuf,
     as_user: Option<&'static str>,
+    port: u16,
 }
 
 /// Whether the suites should run their servers on PostgreSQL.
@@ -44,6 +45,11 @@ impl Postgres {
         if let Ok(base) = std::env::var("MST_TEST_POSTGRES") {
             return Postgres { base: base.trim_end_matches('/').to_string(), owned: None };
         }
+        Postgres::own()
+    }
+
+    /// A cluster of this process's own (one a test may stop and start).
+    pub fn own() -> Postgres {
         let bin = server_bin();
         let root = running_as_root();
         static N: AtomicU32 = AtomicU32::new(0);
@@ -56,29 +62,25 @@ impl Postgres {
         }
         let port = std::net::TcpListener::bind("127.0.0.1:0").expect("port").local_addr().expect("addr").port();
         let data = dir.join("data");
-        let cluster = Cluster { bin: bin.clone(), dir: dir.clone(), as_user };
+        let cluster = Cluster { bin: bin.clone(), dir: dir.clone(), as_user, port };
         run(
             cluster.cmd("initdb").args(["-U", "mst", "--auth=trust", "-E", "UTF8", "--locale=C", "-D"]).arg(&data),
             "initdb",
         );
-        run(
-            cluster
-                .cmd("pg_ctl")
-                .arg("-D")
-                .arg(&data)
-                .arg("-l")
-                .arg(dir.join("log"))
-                .arg("-w")
-                .arg("-o")
-                .arg(format!(
-                    "-p {port} -k {} -c listen_addresses=127.0.0.1 -c max_connections=300 -c fsync=off \
-                 -c synchronous_commit=off -c full_page_writes=off",
-                    dir.display()
-                ))
-                .arg("start"),
-            "pg_ctl start",
-        );
+        cluster.start();
         Postgres { base: format!("postgres://mst@127.0.0.1:{port}"), owned: Some(cluster) }
+    }
+
+    /// Stops the cluster (fast shutdown: connections are cut), as a database that goes
+    /// away; [`Postgres::resume`] brings it back on the same port. Only for a cluster
+    /// this process started.
+    pub fn pause(&self) {
+        let c = self.owned.as_ref().expect("pause needs a cluster of this process's own");
+        run(c.cmd("pg_ctl").arg("-D").arg(c.data()).args(["-m", "fast", "-w", "stop"]), "pg_ctl stop");
+    }
+
+    pub fn resume(&self) {
+        self.owned.as_ref().expect("resume needs a cluster of this process's own").start();
     }
 
     /// A new empty database; its URL.
@@ -121,6 +123,20 @@ impl Cluster {
             }
             None => Command::new(exe),
         }
+    }
+
+    fn start(&self) {
+        let opts = format!(
+            "-p {} -k {} -c listen_addresses=127.0.0.1 -c max_connections=300 -c fsync=off \
+             -c synchronous_commit=off -c full_page_writes=off",
+            self.port,
+            self.dir.display()
+        );
+        let log = self.dir.join("log");
+        run(
+            self.cmd("pg_ctl").arg("-D").arg(self.data()).arg("-l").arg(log).args(["-w", "-o", &opts, "start"]),
+            "pg_ctl start",
+        );
     }
 
     fn data(&self) -> PathBuf {

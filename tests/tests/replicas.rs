@@ -167,3 +167,33 @@ fn events_and_wakeups_cross_replicas() {
         a.wait_state(&id, &key, &["succeeded", "failed"], 60.0);
     }
 }
+
+/// The database goes away mid-job and comes back: meanwhile `/readyz` says not ready and
+/// requests get 503 `unavailable` (not 500), nothing is lost, and the job then finishes
+/// with every task completed once.
+#[test]
+fn database_away_and_back() {
+    let pg = Postgres::own();
+    let db = pg.new_database();
+    let server = replica(&db);
+    let wkey = server.create_user("w", "worker");
+    let key = server.create_user("alice", "user");
+    let id = server.submit(&key, &spec("SHARK", "shark", 11))["id"].as_str().unwrap().to_string();
+    let _w = Worker::start(&server, &wkey, 1, "w");
+    wait_for(60.0, "the job to start", || (server.job(&id, &key)["state"] != "queued").then_some(()));
+    pg.pause();
+    let ready = server.get("/readyz", None).unwrap();
+    assert_eq!(ready.status, 503, "{}", ready.text());
+    let r = server.call("GET", &format!("/v1/jobs/{id}"), Some(&key), &[], b"");
+    assert_eq!((r.status, r.code()), (503, "unavailable".to_string()), "{}", r.text());
+    assert_eq!(r.header("retry-after"), Some("1"));
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    pg.resume();
+    wait_for(30.0, "/readyz to be ready again", || {
+        (server.get("/readyz", None).map(|r| r.status) == Some(200)).then_some(())
+    });
+    let v = server.wait_state(&id, &key, &["succeeded", "failed"], 120.0);
+    assert_eq!(v["state"], "succeeded", "{v}\n{}", server.log_tail());
+    let tasks = server.tasks(&id);
+    assert!(tasks.iter().all(|t| t["completions"] == 1), "{tasks:?}");
+}

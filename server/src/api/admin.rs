@@ -82,3 +82,33 @@ pub async fn stats(State(app): State<SharedApp>, caller: Caller) -> Result<Json<
     let counts = app.store.table_counts().await?;
     Ok(Json(serde_json::Value::Object(counts.into_iter().map(|(k, v)| (k.to_string(), v.into())).collect())))
 }
+
+/// The longest retention a purge accepts, in days (ten years).
+pub const MAX_PURGE_DAYS: u32 = 3650;
+
+#[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Purge {
+    /// Delete jobs that finished more than this many days ago (0: every finished job).
+    pub older_than_days: u32,
+}
+
+/// Delete finished jobs older than a cut-off with their candidates, events and masks
+/// (admin only). Jobs in flight are never touched. `--keep-days` does the same on a timer.
+#[utoipa::path(post, path = "/v1/admin/purge", tag = "admin", request_body = Purge,
+    responses((status = 200, body = crate::store::retention::Purged, description = "what was deleted")),
+    security(("bearer" = [])))]
+pub async fn purge(
+    State(app): State<SharedApp>,
+    caller: Caller,
+    req: Request,
+) -> Result<Json<crate::store::retention::Purged>, ApiError> {
+    caller.require(&[Role::Admin])?;
+    let body: Purge = json_body(req, app.cfg.max_json).await?;
+    if body.older_than_days > MAX_PURGE_DAYS {
+        return Err(ApiError::field(format!("'older_than_days' must be 0 to {MAX_PURGE_DAYS}.")));
+    }
+    let purged = app.store.purge_finished(body.older_than_days as i64 * 86_400_000).await?;
+    tracing::info!(jobs = purged.jobs, tasks = purged.tasks, "admin purge");
+    Ok(Json(purged))
+}

@@ -27,6 +27,14 @@ impl ApiError {
 
 impl From<sqlx::Error> for ApiError {
     fn from(e: sqlx::Error) -> Self {
+        // The database is away (restarting, failing over): nothing was changed, so the
+        // client may simply retry; a load balancer sees /readyz fail meanwhile.
+        if crate::store::is_unavailable(&e) {
+            tracing::warn!("store unavailable: {e}");
+            let mut err = ApiError::new(ErrorCode::Unavailable, "The store does not answer just now; please retry.");
+            err.retry_after = Some(1);
+            return err;
+        }
         tracing::error!("store error: {e}");
         ApiError::new(ErrorCode::Internal, "The store failed; please retry.")
     }

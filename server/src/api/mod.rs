@@ -2,7 +2,7 @@
 //! [`jobs`] (submit, get, list, cancel), [`submission`] (what a submitted job must be),
 //! [`downloads`] (SVG/PNG/JSON, masks),
 //! [`events`] (SSE), [`catalog`] (shapes, fonts), [`worker`] (lease protocol),
-//! [`admin`] (users, task audit), [`health`] (healthz, readyz, metrics, studio page),
+//! [`admin`] (users, task audit, purge), [`health`] (healthz, readyz, metrics, studio page),
 //! [`body`] (early 413 on a declared length, the deadline on slow bodies),
 //! [`openapi`] (the document), [`studio`] (the page) and [`signin`] (its local sign-in).
 
@@ -58,6 +58,7 @@ pub fn router(app: SharedApp) -> Router {
         .route("/v1/admin/users", post(admin::create_user))
         .route("/v1/admin/jobs/{id}/tasks", get(admin::job_tasks))
         .route("/v1/admin/stats", get(admin::stats))
+        .route("/v1/admin/purge", post(admin::purge))
         .fallback(|| async { ApiError::new(ErrorCode::NotFound, "There is nothing at this path.") })
         .method_not_allowed_fallback(|| async {
             ApiError::new(ErrorCode::MethodNotAllowed, "This path does not accept that method.")

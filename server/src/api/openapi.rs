@@ -25,7 +25,7 @@ use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
         super::catalog::shapes, super::catalog::thumbnail, super::catalog::fonts,
         super::worker::lease, super::worker::heartbeat, super::worker::complete, super::worker::fail,
         super::worker::release, super::worker::mask,
-        super::admin::create_user, super::admin::job_tasks, super::admin::stats,
+        super::admin::create_user, super::admin::job_tasks, super::admin::stats, super::admin::purge,
         super::health::healthz, super::health::readyz, super::health::metrics,
     ),
     components(schemas(

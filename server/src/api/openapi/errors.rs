@@ -33,6 +33,7 @@ const UNDER_A_LEASE: &[ErrorCode] = &[
     UnsupportedMediaType,
     InvalidField,
     Internal,
+    Unavailable,
 ];
 
 /// Each operation's failures. `const` slices, so a code here is a code of the enum.
@@ -64,6 +65,7 @@ pub(super) const TABLE: &[Failures] = &[
             MaskNotImage,
             TooManyRequests,
             Internal,
+            Unavailable,
         ],
         refusals: &[
             (WordEmpty, "the word is only white space, which is trimmed"),
@@ -84,43 +86,43 @@ pub(super) const TABLE: &[Failures] = &[
     Failures {
         method: "get",
         path: "/v1/jobs",
-        codes: &[InvalidQuery, InvalidCursor, Unauthorized, Forbidden, Internal],
+        codes: &[InvalidQuery, InvalidCursor, Unauthorized, Forbidden, Internal, Unavailable],
         refusals: &[],
     },
     Failures {
         method: "get",
         path: "/v1/jobs/{id}",
-        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, Internal],
+        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, Internal, Unavailable],
         refusals: &[],
     },
     Failures {
         method: "post",
         path: "/v1/jobs/{id}/cancel",
-        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, JobFinished, Internal],
+        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, JobFinished, Internal, Unavailable],
         refusals: &[],
     },
     Failures {
         method: "get",
         path: "/v1/jobs/{id}/events",
-        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, Internal],
+        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, Internal, Unavailable],
         refusals: &[],
     },
     Failures {
         method: "get",
         path: "/v1/jobs/{id}/results/{file}",
-        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, NotReady, Internal],
+        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, NotReady, Internal, Unavailable],
         refusals: &[],
     },
     Failures {
         method: "get",
         path: "/v1/jobs/{id}/candidates/{file}",
-        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, NotReady, Internal],
+        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, NotReady, Internal, Unavailable],
         refusals: &[],
     },
     Failures {
         method: "get",
         path: "/v1/jobs/{id}/mask.png",
-        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, Internal],
+        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, Internal, Unavailable],
         refusals: &[],
     },
     Failures { method: "get", path: "/v1/shapes", codes: &[InvalidQuery, InvalidCursor], refusals: &[] },
@@ -138,6 +140,7 @@ pub(super) const TABLE: &[Failures] = &[
             UnsupportedMediaType,
             InvalidField,
             Internal,
+            Unavailable,
         ],
         refusals: &[],
     },
@@ -154,6 +157,7 @@ pub(super) const TABLE: &[Failures] = &[
             UnsupportedMediaType,
             InvalidField,
             Internal,
+            Unavailable,
         ],
         refusals: &[],
     },
@@ -171,7 +175,7 @@ pub(super) const TABLE: &[Failures] = &[
     Failures {
         method: "get",
         path: "/v1/worker/jobs/{id}/mask",
-        codes: &[InvalidId, InvalidQuery, Unauthorized, Forbidden, NotFound, Internal],
+        codes: &[InvalidId, InvalidQuery, Unauthorized, Forbidden, NotFound, Internal, Unavailable],
         refusals: &[],
     },
     Failures {
@@ -187,19 +191,41 @@ pub(super) const TABLE: &[Failures] = &[
             UnsupportedMediaType,
             InvalidField,
             Internal,
+            Unavailable,
         ],
         refusals: &[],
     },
     Failures {
         method: "get",
         path: "/v1/admin/jobs/{id}/tasks",
-        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, Internal],
+        codes: &[InvalidId, Unauthorized, Forbidden, NotFound, Internal, Unavailable],
         refusals: &[],
     },
-    Failures { method: "get", path: "/v1/admin/stats", codes: &[Unauthorized, Forbidden, Internal], refusals: &[] },
+    Failures {
+        method: "get",
+        path: "/v1/admin/stats",
+        codes: &[Unauthorized, Forbidden, Internal, Unavailable],
+        refusals: &[],
+    },
     Failures { method: "get", path: "/healthz", codes: &[], refusals: &[] },
     Failures { method: "get", path: "/readyz", codes: &[Unavailable], refusals: &[] },
-    Failures { method: "get", path: "/metrics", codes: &[], refusals: &[] },
+    Failures { method: "get", path: "/metrics", codes: &[Unavailable], refusals: &[] },
+    Failures {
+        method: "post",
+        path: "/v1/admin/purge",
+        codes: &[
+            InvalidJson,
+            Unauthorized,
+            Forbidden,
+            PayloadTooLarge,
+            RequestTimeout,
+            UnsupportedMediaType,
+            InvalidField,
+            Internal,
+            Unavailable,
+        ],
+        refusals: &[],
+    },
 ];
 
 fn code_name(code: ErrorCode) -> String {

@@ -126,6 +126,11 @@ pub(super) fn apply(doc: &mut Value, cat: &Catalog) {
         json!({ "pattern": format!("^[A-Za-z0-9._@-]{{1,{}}}$", admin::MAX_USER_NAME) }),
     );
     restrict(doc, &format!("{user}/role"), json!({ "enum": ["user", "admin", "worker"] }));
+    restrict(
+        doc,
+        "/components/schemas/Purge/properties/older_than_days",
+        json!({ "minimum": 0, "maximum": admin::MAX_PURGE_DAYS }),
+    );
 
     for (method, path) in [
         ("get", "/v1/jobs/{id}"),
