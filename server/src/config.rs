@@ -5,7 +5,13 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 
 #[derive(Debug, Clone, clap::Parser)]
-#[command(name = "mst-server", about = "MSTypography server: REST API, store, scheduler")]
+#[command(
+    name = "mst-server",
+    about = "MSTypography server: REST API, store, scheduler",
+    after_help = "Environment besides the flags' own: MST_ADMIN_KEY (the admin's key on every replica; without it \
+                  the first start writes DATA/admin.key), MST_MODELS (the models folder), MST_FONT_DIRS (more \
+                  font folders), RUST_LOG (the log filter)."
+)]
 pub struct Config {
     /// Address to listen on (port 0 picks a free one; the address is printed).
     #[arg(long, default_value = "127.0.0.1:8080", env = "MST_BIND")]

@@ -6,6 +6,11 @@
 //! 3. mixed phase: half submit, half GET, at once.
 //!
 //! `cargo build -p mst-server -p mst-worker && cargo run -p mst-tests --bin mst-load -- [SECS] [CLIENTS]`
+//!
+//! `MST_LOAD_BACKENDS=sqlite,postgres` runs the phases once per backend in one run: one
+//! server on SQLite, then two replicas on one PostgreSQL (`MST_TEST_POSTGRES`, or a
+//! throwaway cluster) with the clients spread over both. `MST_LOAD_WORKERS` (embedded
+//! workers per server, default 2) and `MST_LOAD_K` (candidates per job, default 16).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -53,14 +58,36 @@ fn main() {
     let secs: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(5.0);
     let clients: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(64);
     let workers: u32 = std::env::var("MST_LOAD_WORKERS").ok().and_then(|s| s.parse().ok()).unwrap_or(2);
-    let server = Server::start(ServerOpts {
-        embedded_workers: workers,
-        max_inflight: 10_000_000,
-        lease_ttl_ms: 30_000,
-        ..ServerOpts::default()
-    });
+    let backends = std::env::var("MST_LOAD_BACKENDS").unwrap_or_else(|_| "sqlite".into());
+    for backend in backends.split(',') {
+        let opts = ServerOpts {
+            embedded_workers: workers,
+            max_inflight: 10_000_000,
+            lease_ttl_ms: 30_000,
+            env: vec![("MST_ADMIN_KEY".into(), "load-bench-admin-key-0123456789abcdef".into())],
+            ..ServerOpts::default()
+        };
+        let (pg, servers) = match backend {
+            "sqlite" => (None, vec![Server::start(opts)]),
+            "postgres" => {
+                let pg = mst_tests::postgres::Postgres::start();
+                let db = pg.new_database();
+                let opts = ServerOpts { database: Some(db), ..opts };
+                (Some(pg), vec![Server::start(opts.clone()), Server::start(opts)])
+            }
+            other => panic!("MST_LOAD_BACKENDS: unknown backend '{other}' (sqlite, postgres)"),
+        };
+        println!("== {backend}: {} server(s), {workers} embedded worker(s) each", servers.len());
+        bench(&servers, secs, clients, workers);
+        drop(servers);
+        drop(pg);
+    }
+}
+
+fn bench(servers: &[Server], secs: f64, clients: usize, workers: u32) {
+    let server = &servers[0];
     let users: Vec<String> = (0..8).map(|i| server.create_user(&format!("load{i}"), "user")).collect();
-    let base = server.url();
+    let bases: Vec<String> = servers.iter().map(|s| s.url()).collect();
     // A realistic job (default K = 16: 16 task rows per submit); workers stay busy on them.
     let spec: &'static [u8] = Box::leak(
         json!({ "word": "SHARK", "shape": "shark", "candidates": std::env::var("MST_LOAD_K").ok().and_then(|s| s.parse::<u32>().ok()).unwrap_or(16), "top": 1, "iterations": 500 }).to_string().into_bytes().into_boxed_slice(),
@@ -76,7 +103,8 @@ fn main() {
         let end = t0 + Duration::from_secs_f64(secs);
         let mut set = tokio::task::JoinSet::new();
         for c in 0..clients {
-            let (http, base, users, phase, ids) = (http.clone(), base.clone(), users.clone(), phase.clone(), ids.clone());
+            let base = bases[c % bases.len()].clone();
+            let (http, users, phase, ids) = (http.clone(), users.clone(), phase.clone(), ids.clone());
             set.spawn(async move {
                 let u = c % users.len();
                 while Instant::now() < end {
@@ -103,12 +131,12 @@ fn main() {
 
         // 2. Reads.
         let ids: Arc<Vec<(usize, String)>> = Arc::new(ids.lock().unwrap().clone());
-        let lat = read_phase(&http, &base, &users, &ids, clients, secs, None).await;
+        let lat = read_phase(&http, &bases, &users, &ids, clients, secs, None).await;
         println!("get:    {} GETs in {secs:.1}s = {:.0}/s, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms", lat.len(), lat.len() as f64 / secs, pct(&lat, 0.5), pct(&lat, 0.99), pct(&lat, 1.0));
 
         // 3. Mixed: half the clients submit while the other half read.
         let phase = Arc::new(Phase { submits: AtomicU64::new(0), errors: AtomicU64::new(0) });
-        let lat = read_phase(&http, &base, &users, &ids, clients, secs, Some((spec, phase.clone()))).await;
+        let lat = read_phase(&http, &bases, &users, &ids, clients, secs, Some((spec, phase.clone()))).await;
         let n = phase.submits.load(Ordering::Relaxed);
         println!(
             "mixed:  {:.0} submissions/s with {} GETs/s alongside: GET p50 {:.2} ms, p99 {:.2} ms",
@@ -117,20 +145,19 @@ fn main() {
             pct(&lat, 0.5),
             pct(&lat, 0.99)
         );
-        let m = call(&http, "GET", &format!("{base}/metrics"), &users[0], None).await.1;
+        let m = call(&http, "GET", &format!("{}/metrics", bases[0]), &users[0], None).await.1;
         let m = String::from_utf8_lossy(&m);
         for l in m.lines().filter(|l| l.starts_with("mst_queue_depth") || l.starts_with("mst_tasks_leased_total") || l.starts_with("mst_tasks_completed_total")) {
             println!("  {l}");
         }
     });
-    drop(server);
 }
 
 /// GET random jobs for `secs` from `clients` clients (or half of them, the other half
 /// submitting, when `submit` is given); returns sorted GET latencies in ms.
 async fn read_phase(
     http: &Http,
-    base: &str,
+    bases: &[String],
     users: &[String],
     ids: &Arc<Vec<(usize, String)>>,
     clients: usize,
@@ -140,8 +167,8 @@ async fn read_phase(
     let end = Instant::now() + Duration::from_secs_f64(secs);
     let mut set = tokio::task::JoinSet::new();
     for c in 0..clients {
-        let (http, base, users, ids, submit) =
-            (http.clone(), base.to_string(), users.to_vec(), ids.clone(), submit.clone());
+        let base = bases[c % bases.len()].clone();
+        let (http, users, ids, submit) = (http.clone(), users.to_vec(), ids.clone(), submit.clone());
         set.spawn(async move {
             let mut lat = Vec::new();
             let mut x: u64 = 0x9E3779B97F4A7C15 ^ c as u64;

@@ -7,7 +7,12 @@ use mst::service::{WorkerConfig, run};
 use tokio::sync::watch;
 
 #[derive(Parser)]
-#[command(name = "mst-worker", about = "MSTypography worker: runs global and local tasks for a server")]
+#[command(
+    name = "mst-worker",
+    about = "MSTypography worker: runs global and local tasks for a server",
+    after_help = "Environment besides the flags' own: MST_MODELS (the models folder), ORT_DYLIB_PATH (the ONNX \
+                  Runtime library), MST_FONT_DIRS (more font folders), RUST_LOG (the log filter)."
+)]
 struct Args {
     /// Server base URL.
     #[arg(long, default_value = "http://127.0.0.1:8080", env = "MST_SERVER")]
