@@ -8,6 +8,7 @@ use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
 use crate::SharedApp;
+use crate::store::Dialect;
 use crate::store::users::Role;
 
 pub async fn start(
@@ -16,7 +17,16 @@ pub async fn start(
     slots: u32,
     stop: watch::Receiver<bool>,
 ) -> anyhow::Result<JoinHandle<()>> {
-    let key = app.store.rotate_key("embedded-workers", Role::Worker).await?;
+    // SQLite: one server, so its key is replaced at each start. On a shared store other
+    // replicas' embedded workers use the same user: each start adds a key of its own.
+    let key = match app.store.dialect {
+        Dialect::Sqlite => app.store.rotate_key("embedded-workers", Role::Worker).await?,
+        Dialect::Postgres => {
+            let key = crate::store::users::new_key();
+            app.store.ensure_key("embedded-workers", Role::Worker, &key).await?;
+            key
+        }
+    };
     let cfg = mst::service::WorkerConfig {
         server: format!("http://{addr}"),
         key,
