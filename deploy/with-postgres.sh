@@ -20,9 +20,14 @@ stop() {
 }
 trap stop EXIT
 as_pg "$PGBIN/initdb" -U mst --auth=trust -E UTF8 --locale=C -D "$DIR/data" >"$DIR/initdb.log"
-# A throwaway cluster: durability off (fsync, synchronous commit) for test speed.
+# A throwaway cluster: for tests, durability off (fsync, full-page writes). For a bench,
+# MST_PG_DURABLE=1 keeps fsync on: commits are then as durable as SQLite's WAL with
+# synchronous=NORMAL (synchronous_commit=off: a crash may lose the last commits, never
+# corrupt the store).
+settings="-c synchronous_commit=off"
+[[ "${MST_PG_DURABLE:-0}" == 1 ]] || settings="$settings -c fsync=off -c full_page_writes=off"
 as_pg "$PGBIN/pg_ctl" -D "$DIR/data" -l "$DIR/log" -w -o "-p $PORT -k $DIR -c listen_addresses=127.0.0.1 \
-  -c max_connections=300 -c fsync=off -c synchronous_commit=off -c full_page_writes=off" start >/dev/null
+  -c max_connections=300 $settings" start >/dev/null
 export MST_TEST_POSTGRES="postgres://mst@127.0.0.1:$PORT"
 echo "with-postgres: PostgreSQL $("$PGBIN/postgres" --version | awk '{print $3}') at $MST_TEST_POSTGRES" >&2
 "$@"

@@ -107,24 +107,29 @@ impl Store {
     }
 }
 
-/// The K global task rows of a new job, in one statement.
-pub(super) async fn insert_tasks(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<()> {
-    let k = job.spec.candidates as usize;
-    let mut sql =
-        String::from("INSERT INTO tasks (id, job_id, user_id, kind, seed, state, created_at, updated_at) VALUES ");
-    for i in 0..k {
-        if i > 0 {
-            sql.push_str(", ");
+/// The K global task rows of each new job: one multi-row statement per
+/// [`ROWS_PER_INSERT`] rows (SQLite binds at most 32,766 parameters).
+pub(super) async fn insert_tasks(tx: &mut Tx<'_>, jobs: &[&NewJob], now: i64) -> sqlx::Result<()> {
+    const ROWS_PER_INSERT: usize = 2_000;
+    let rows: Vec<(&NewJob, u64)> =
+        jobs.iter().flat_map(|j| (0..j.spec.candidates as u64).map(move |i| (*j, j.spec.seed + i))).collect();
+    for chunk in rows.chunks(ROWS_PER_INSERT) {
+        let mut sql =
+            String::from("INSERT INTO tasks (id, job_id, user_id, kind, seed, state, created_at, updated_at) VALUES ");
+        for i in 0..chunk.len() {
+            if i > 0 {
+                sql.push_str(", ");
+            }
+            let b = 1 + i * 4;
+            sql.push_str(&format!("(${}, ${}, ${}, 'global', ${}, 'queued', $1, $1)", b + 1, b + 2, b + 3, b + 4));
         }
-        let b = i * 2;
-        sql.push_str(&format!("(${}, $1, $2, 'global', ${}, 'queued', $3, $3)", b + 4, b + 5));
+        // Built from numbers only; one cached statement per distinct row count.
+        let mut q = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(now);
+        for (job, seed) in chunk {
+            q = q.bind(format!("{}.g{seed}", job.id)).bind(&job.id).bind(&job.user_id).bind(*seed as i64);
+        }
+        q.execute(&mut **tx).await?;
     }
-    // Built from numbers only; one cached statement per distinct K.
-    let mut q = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(&job.id).bind(&job.user_id).bind(now);
-    for seed in (0..k as u64).map(|i| job.spec.seed + i) {
-        q = q.bind(format!("{}.g{seed}", job.id)).bind(seed as i64);
-    }
-    q.execute(&mut **tx).await?;
     Ok(())
 }
 

@@ -98,76 +98,130 @@ async fn insert_batch(store: &Store, jobs: &[&NewJob]) -> sqlx::Result<Vec<Submi
                 .unwrap_or(0);
         inflight.insert(user, (n, 0));
     }
-    let mut out = Vec::with_capacity(jobs.len());
+    // The cap, in submission order; then one INSERT for the jobs that fit.
+    let mut fits: Vec<&NewJob> = Vec::with_capacity(jobs.len());
+    let mut out: Vec<Option<Submitted>> = Vec::with_capacity(jobs.len());
     for j in jobs {
         let slot = inflight.get_mut(j.user_id.as_str()).expect("user read above");
         if slot.0 + slot.1 >= j.inflight_cap {
-            out.push(Submitted::TooMany);
-            continue;
+            out.push(Some(Submitted::TooMany));
+        } else {
+            slot.1 += 1;
+            fits.push(j);
+            out.push(None);
         }
-        if !insert_one(&mut tx, j, now).await? {
-            out.push(Submitted::Conflict);
-            continue;
-        }
-        slot.1 += 1;
-        out.push(Submitted::Created(j.id.clone()));
     }
-    for (user, (_, added)) in inflight {
-        if added > 0 {
-            sqlx::query("UPDATE users SET inflight = inflight + $2 WHERE id = $1")
-                .bind(user)
-                .bind(added)
+    let inserted = insert_jobs(&mut tx, &fits, now).await?;
+    let created: Vec<&NewJob> = fits.iter().copied().filter(|j| inserted.contains(&j.id)).collect();
+    for j in &created {
+        for (size, png) in &j.masks {
+            sqlx::query("INSERT INTO job_masks (job_id, size, png) VALUES ($1, $2, $3)")
+                .bind(&j.id)
+                .bind(*size as i64)
+                .bind(png)
                 .execute(&mut *tx)
                 .await?;
         }
     }
-    tx.commit().await?;
-    Ok(out)
-}
-
-/// The job row (its first event already counted), its tasks, its first event.
-async fn insert_one(tx: &mut Tx<'_>, job: &NewJob, now: i64) -> sqlx::Result<bool> {
-    let spec_json = serde_json::to_string(&job.spec).unwrap_or_default();
-    let inserted = sqlx::query(
-        "INSERT INTO jobs (id, user_id, state, word, mask, spec, candidates, top_n, local_status, idem_key, \
-         spec_hash, event_seq, created_at, updated_at, input) \
-         VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, $9, $10, 1, $11, $11, $12) \
-         ON CONFLICT (user_id, idem_key) DO NOTHING",
-    )
-    .bind(&job.id)
-    .bind(&job.user_id)
-    .bind(&job.spec.word)
-    .bind(&job.mask)
-    .bind(&spec_json)
-    .bind(job.spec.candidates as i64)
-    .bind(job.spec.top as i64)
-    .bind(job.local.as_str())
-    .bind(&job.idem_key)
-    .bind(&job.spec_hash)
-    .bind(now)
-    .bind(job.input.to_json())
-    .execute(&mut **tx)
-    .await?
-    .rows_affected();
-    if inserted == 0 {
-        return Ok(false);
+    insert_tasks(&mut tx, &created, now).await?;
+    insert_first_events(&mut tx, &created, now).await?;
+    let mut added: HashMap<&str, i64> = HashMap::new();
+    for j in &created {
+        *added.entry(j.user_id.as_str()).or_default() += 1;
     }
-    for (size, png) in &job.masks {
-        sqlx::query("INSERT INTO job_masks (job_id, size, png) VALUES ($1, $2, $3)")
-            .bind(&job.id)
-            .bind(*size as i64)
-            .bind(png)
-            .execute(&mut **tx)
+    for (user, n) in added {
+        sqlx::query("UPDATE users SET inflight = inflight + $2 WHERE id = $1")
+            .bind(user)
+            .bind(n)
+            .execute(&mut *tx)
             .await?;
     }
-    insert_tasks(tx, job, now).await?;
-    sqlx::query(
-        "INSERT INTO events (job_id, seq, kind, data, created_at) VALUES ($1, 1, 'state', \
-         '{\"type\":\"state\",\"state\":\"queued\",\"message\":null}', $2)",
-    )
-    .bind(&job.id)
-    .bind(now)
-    .execute(&mut **tx)
-    .await?;
-    Ok(true)
+    tx.commit().await?;
+    let mut fitting = fits.iter();
+    Ok(out
+        .into_iter()
+        .map(|o| {
+            o.unwrap_or_else(|| {
+                let j = fitting.next().expect("one per fitting job");
+                // Not inserted: its Idempotency-Key was taken meanwhile.
+                if inserted.contains(&j.id) { Submitted::Created(j.id.clone()) } else { Submitted::Conflict }
+            })
+        })
+        .collect())
+}
+
+/// Rows per multi-row INSERT: within SQLite's 32,766 bound parameters at 12 a row.
+const ROWS_PER_INSERT: usize = 1_000;
+
+/// The job rows (each with its first event already counted), one statement per
+/// [`ROWS_PER_INSERT`]; the ids actually inserted (a taken Idempotency-Key is not).
+async fn insert_jobs(tx: &mut Tx<'_>, jobs: &[&NewJob], now: i64) -> sqlx::Result<std::collections::HashSet<String>> {
+    let mut inserted = std::collections::HashSet::new();
+    for chunk in jobs.chunks(ROWS_PER_INSERT / 4) {
+        let mut sql = String::from(
+            "INSERT INTO jobs (id, user_id, state, word, mask, spec, candidates, top_n, local_status, idem_key, \
+             spec_hash, event_seq, created_at, updated_at, input) VALUES ",
+        );
+        for i in 0..chunk.len() {
+            let b = 1 + i * 11;
+            if i > 0 {
+                sql.push_str(", ");
+            }
+            sql.push_str(&format!(
+                "(${}, ${}, 'queued', ${}, ${}, ${}, ${}, ${}, ${}, ${}, ${}, 1, $1, $1, ${})",
+                b + 1,
+                b + 2,
+                b + 3,
+                b + 4,
+                b + 5,
+                b + 6,
+                b + 7,
+                b + 8,
+                b + 9,
+                b + 10,
+                b + 11
+            ));
+        }
+        sql.push_str(" ON CONFLICT (user_id, idem_key) DO NOTHING RETURNING id");
+        // Built from numbers only; one cached statement per distinct batch size.
+        let mut q = sqlx::query_scalar::<_, String>(sqlx::AssertSqlSafe(sql)).bind(now);
+        for j in chunk {
+            q = q
+                .bind(&j.id)
+                .bind(&j.user_id)
+                .bind(&j.spec.word)
+                .bind(&j.mask)
+                .bind(serde_json::to_string(&j.spec).unwrap_or_default())
+                .bind(j.spec.candidates as i64)
+                .bind(j.spec.top as i64)
+                .bind(j.local.as_str())
+                .bind(&j.idem_key)
+                .bind(&j.spec_hash)
+                .bind(j.input.to_json());
+        }
+        inserted.extend(q.fetch_all(&mut **tx).await?);
+    }
+    Ok(inserted)
+}
+
+/// Every new job's first event (`queued`), in one statement per chunk.
+async fn insert_first_events(tx: &mut Tx<'_>, jobs: &[&NewJob], now: i64) -> sqlx::Result<()> {
+    for chunk in jobs.chunks(ROWS_PER_INSERT) {
+        let mut sql = String::from("INSERT INTO events (job_id, seq, kind, data, created_at) VALUES ");
+        for i in 0..chunk.len() {
+            if i > 0 {
+                sql.push_str(", ");
+            }
+            sql.push_str(&format!(
+                "(${}, 1, 'state', '{{\"type\":\"state\",\"state\":\"queued\",\"message\":null}}', $1)",
+                i + 2
+            ));
+        }
+        let mut q = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(now);
+        for j in chunk {
+            q = q.bind(&j.id);
+        }
+        q.execute(&mut **tx).await?;
+    }
+    Ok(())
 }
