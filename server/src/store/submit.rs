@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use tokio::sync::{mpsc, oneshot};
 
 use super::jobs::{NewJob, Submitted, insert_tasks};
-use super::{Store, Tx, now_ms, with_lock};
+use super::{Dialect, Store, Tx, now_ms};
 
 /// Most jobs per transaction.
 const BATCH: usize = 128;
@@ -87,16 +87,21 @@ async fn insert_batch(store: &Store, jobs: &[&NewJob]) -> sqlx::Result<Vec<Submi
     let mut users: Vec<&str> = jobs.iter().map(|j| j.user_id.as_str()).collect();
     users.sort_unstable();
     users.dedup();
+    // One statement; on PostgreSQL the rows stay locked to the commit (taken in id
+    // order): no other replica's batch reads these counts until this one has added.
+    let mut sql = String::from("SELECT id, inflight FROM users WHERE id IN (");
+    sql.push_str(&placeholders(1, users.len()));
+    sql.push_str(") ORDER BY id");
+    if store.dialect == Dialect::Postgres {
+        sql.push_str(" FOR UPDATE");
+    }
+    let mut q = sqlx::query_as::<_, (String, i64)>(sqlx::AssertSqlSafe(sql));
+    for u in &users {
+        q = q.bind(*u);
+    }
+    let counts: HashMap<String, i64> = q.fetch_all(&mut *tx).await?.into_iter().collect();
     for user in users {
-        // On PostgreSQL the row stays locked to the commit: no other replica's batch
-        // reads this count until this one has added to it.
-        let n: i64 =
-            sqlx::query_scalar(with_lock!(store.dialect, "SELECT inflight FROM users WHERE id = $1", " FOR UPDATE"))
-                .bind(user)
-                .fetch_optional(&mut *tx)
-                .await?
-                .unwrap_or(0);
-        inflight.insert(user, (n, 0));
+        inflight.insert(user, (counts.get(user).copied().unwrap_or(0), 0));
     }
     // The cap, in submission order; then one INSERT for the jobs that fit.
     let mut fits: Vec<&NewJob> = Vec::with_capacity(jobs.len());
@@ -129,12 +134,23 @@ async fn insert_batch(store: &Store, jobs: &[&NewJob]) -> sqlx::Result<Vec<Submi
     for j in &created {
         *added.entry(j.user_id.as_str()).or_default() += 1;
     }
-    for (user, n) in added {
-        sqlx::query("UPDATE users SET inflight = inflight + $2 WHERE id = $1")
-            .bind(user)
-            .bind(n)
-            .execute(&mut *tx)
-            .await?;
+    if !added.is_empty() {
+        // One statement: inflight + CASE id WHEN user THEN n … END.
+        let mut sql = String::from("UPDATE users SET inflight = inflight + CASE id");
+        for i in 0..added.len() {
+            sql.push_str(&format!(" WHEN ${} THEN ${}", 2 * i + 1, 2 * i + 2));
+        }
+        sql.push_str(" ELSE 0 END WHERE id IN (");
+        sql.push_str(&placeholders(2 * added.len() + 1, added.len()));
+        sql.push(')');
+        let mut q = sqlx::query(sqlx::AssertSqlSafe(sql));
+        for (user, n) in &added {
+            q = q.bind(*user).bind(*n);
+        }
+        for user in added.keys() {
+            q = q.bind(*user);
+        }
+        q.execute(&mut *tx).await?;
     }
     tx.commit().await?;
     let mut fitting = fits.iter();
@@ -148,6 +164,11 @@ async fn insert_batch(store: &Store, jobs: &[&NewJob]) -> sqlx::Result<Vec<Submi
             })
         })
         .collect())
+}
+
+/// `$first, …` for `n` binds (built from numbers only).
+fn placeholders(first: usize, n: usize) -> String {
+    (first..first + n).map(|i| format!("${i}")).collect::<Vec<_>>().join(", ")
 }
 
 /// Rows per multi-row INSERT: within SQLite's 32,766 bound parameters at 12 a row.
