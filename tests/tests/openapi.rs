@@ -81,5 +81,5 @@ fn the_live_server_keeps_to_its_openapi_document() {
     let seen = std::fs::read_to_string(&hook_log).unwrap_or_default();
     assert!(seen.lines().any(|l| l.starts_with("ok POST /v1/jobs ")), "no refusal was checked:\n{seen}\n{stdout}");
     assert!(!seen.lines().any(|l| l.starts_with("refused")), "{seen}");
-    assert!(stdout.contains("23 selected / 23 total"), "every operation is in the run:\n{stdout}");
+    assert!(stdout.contains("24 selected / 24 total"), "every operation is in the run:\n{stdout}");
 }

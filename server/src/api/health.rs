@@ -21,10 +21,20 @@ pub async fn readyz(State(app): State<SharedApp>) -> Result<&'static str, ApiErr
         return Err(ApiError::new(ErrorCode::Unavailable, "The server is shutting down."));
     }
     // Not ready, rather than broken: a probe should route around it, not page someone.
-    sqlx::query("SELECT 1").execute(&app.store.read).await.map_err(|e| {
-        tracing::warn!("readiness: the store does not answer: {e}");
-        ApiError::new(ErrorCode::Unavailable, "The store does not answer.")
-    })?;
+    // Answered within 2 s either way: a probe's own timeout is short, and a pool
+    // waiting to reconnect would otherwise hold the answer for its acquire timeout.
+    let probe = sqlx::query("SELECT 1").execute(&app.store.read);
+    match tokio::time::timeout(std::time::Duration::from_secs(2), probe).await {
+        Ok(Ok(_)) => {}
+        Ok(Err(e)) => {
+            tracing::warn!("readiness: the store does not answer: {e}");
+            return Err(ApiError::new(ErrorCode::Unavailable, "The store does not answer."));
+        }
+        Err(_) => {
+            tracing::warn!("readiness: the store did not answer within 2 s");
+            return Err(ApiError::new(ErrorCode::Unavailable, "The store does not answer."));
+        }
+    }
     Ok("ready\n")
 }
 
