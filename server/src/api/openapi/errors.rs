@@ -36,6 +36,19 @@ const UNDER_A_LEASE: &[ErrorCode] = &[
     Unavailable,
 ];
 
+/// What an operation reading a JSON body as a signed-in caller may answer.
+const A_JSON_BODY: &[ErrorCode] = &[
+    InvalidJson,
+    Unauthorized,
+    Forbidden,
+    PayloadTooLarge,
+    RequestTimeout,
+    UnsupportedMediaType,
+    InvalidField,
+    Internal,
+    Unavailable,
+];
+
 /// Each operation's failures. `const` slices, so a code here is a code of the enum.
 pub(super) const TABLE: &[Failures] = &[
     Failures {
@@ -128,22 +141,7 @@ pub(super) const TABLE: &[Failures] = &[
     Failures { method: "get", path: "/v1/shapes", codes: &[InvalidQuery, InvalidCursor], refusals: &[] },
     Failures { method: "get", path: "/v1/shapes/{file}", codes: &[NotFound, Internal], refusals: &[] },
     Failures { method: "get", path: "/v1/fonts", codes: &[], refusals: &[] },
-    Failures {
-        method: "post",
-        path: "/v1/worker/lease",
-        codes: &[
-            InvalidJson,
-            Unauthorized,
-            Forbidden,
-            PayloadTooLarge,
-            RequestTimeout,
-            UnsupportedMediaType,
-            InvalidField,
-            Internal,
-            Unavailable,
-        ],
-        refusals: &[],
-    },
+    Failures { method: "post", path: "/v1/worker/lease", codes: A_JSON_BODY, refusals: &[] },
     Failures {
         method: "post",
         path: "/v1/worker/tasks/{id}/heartbeat",
@@ -210,22 +208,7 @@ pub(super) const TABLE: &[Failures] = &[
     Failures { method: "get", path: "/healthz", codes: &[], refusals: &[] },
     Failures { method: "get", path: "/readyz", codes: &[Unavailable], refusals: &[] },
     Failures { method: "get", path: "/metrics", codes: &[Unavailable], refusals: &[] },
-    Failures {
-        method: "post",
-        path: "/v1/admin/purge",
-        codes: &[
-            InvalidJson,
-            Unauthorized,
-            Forbidden,
-            PayloadTooLarge,
-            RequestTimeout,
-            UnsupportedMediaType,
-            InvalidField,
-            Internal,
-            Unavailable,
-        ],
-        refusals: &[],
-    },
+    Failures { method: "post", path: "/v1/admin/purge", codes: A_JSON_BODY, refusals: &[] },
 ];
 
 fn code_name(code: ErrorCode) -> String {
