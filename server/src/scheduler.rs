@@ -41,6 +41,11 @@ pub async fn run(app: SharedApp) {
             tracing::warn!("metrics flush: {e}");
         }
         // Every ten minutes, from a minute after start.
+        if n % 2400 == 240
+            && let Err(e) = app.store.forget_workers(crate::store::now_ms()).await
+        {
+            tracing::warn!("forgetting old workers: {e}");
+        }
         if app.cfg.keep_days > 0 && n % 2400 == 240 {
             match app.store.purge_finished(app.cfg.keep_days as i64 * DAY_MS).await {
                 Ok(p) if p.jobs > 0 => tracing::info!(jobs = p.jobs, tasks = p.tasks, "purged old jobs"),

@@ -36,6 +36,15 @@ impl Store {
         Ok(ms.unwrap_or(0))
     }
 
+    /// Forgets workers not seen for a day (pods come and go under new names).
+    pub async fn forget_workers(&self, now: i64) -> sqlx::Result<u64> {
+        Ok(sqlx::query("DELETE FROM workers WHERE seen_at < $1")
+            .bind(now - 86_400_000)
+            .execute(&self.write)
+            .await?
+            .rows_affected())
+    }
+
     /// Workers seen within [`PRESENT_MS`] of `now`, per pool.
     pub async fn pools(&self, now: i64) -> sqlx::Result<Pools> {
         let rows: Vec<(i64, i64)> = sqlx::query_as("SELECT gpu, COUNT(*) FROM workers WHERE seen_at > $1 GROUP BY gpu")
@@ -56,7 +65,7 @@ mod tests {
 
     #[tokio::test]
     async fn presence_is_per_worker_and_windowed() {
-        let dir = std::env::temp_dir().join(format!("mst-presence-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("mst-presence-{}-{}", std::process::id(), crate::store::now_ms()));
         let store = Store::open(&dir).await.unwrap();
         assert_eq!(store.gpu_last_seen().await.unwrap(), 0);
         store.worker_seen("cpu-a", false, 1_000).await.unwrap();
@@ -68,6 +77,8 @@ mod tests {
         // A worker that changes pool (restarted without a GPU) counts once, in its new one.
         store.worker_seen("gpu-a", false, 51_000).await.unwrap();
         assert_eq!(store.pools(52_000).await.unwrap(), Pools { cpu: 1, gpu: 0 });
+        assert_eq!(store.forget_workers(86_400_000 + 10_000).await.unwrap(), 1, "cpu-a, a day unseen");
+        assert_eq!(store.forget_workers(86_400_000 + 10_000).await.unwrap(), 0, "gpu-a was seen since");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
