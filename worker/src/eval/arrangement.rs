@@ -8,6 +8,8 @@ use crate::render::Raster;
 
 /// Outline sample spacing for the gap, canvas pixels.
 const GAP_SPACING: f32 = 0.5;
+/// Outline samples per glyph (about) for its aspect.
+const ASPECT_SAMPLES: f32 = 400.0;
 
 /// The smallest gap between neighbouring glyphs (in reading order), in
 /// pixels of a 256² canvas: 0 where their ink overlaps or touches; None for
@@ -43,6 +45,30 @@ fn inks_meet(r: &Raster, i: usize, j: usize) -> bool {
     let (_, bj) = r.layer(j);
     let b = bi.intersect(bj);
     (b.y0..b.y1).any(|y| (b.x0..b.x1).any(|x| r.glyph_at(i, x, y) >= 0.5 && r.glyph_at(j, x, y) >= 0.5))
+}
+
+/// How evenly the glyphs share the word, against the font's glyphs `em`
+/// (one per glyph of `c`): the smallest glyph's linear scale (the square
+/// root of its area over its area in the font) over the word's geometric
+/// mean, and the largest factor by which a glyph grew wider or narrower for
+/// its height than designed (1 when undeformed). A tiny B reads as a speck
+/// and a flattened A as a slab, however well the word fills the shape.
+pub fn balance(c: &Candidate, em: &[&Outline]) -> (f32, f32) {
+    let scales: Vec<f32> =
+        c.glyphs.iter().zip(em).map(|(g, e)| crate::loss::log_scale(g.outline.area(), e.area().abs())).collect();
+    if scales.is_empty() {
+        return (1.0, 1.0);
+    }
+    let mean = scales.iter().sum::<f32>() / scales.len() as f32;
+    let smallest = scales.iter().fold(f32::INFINITY, |m, &l| m.min(l)) - mean;
+    let aspect = |o: &Outline| {
+        let side = o.bbox().size();
+        let pts: Vec<Vec2> =
+            o.contours.iter().flat_map(|k| k.sample_spaced((side.x + side.y) / ASPECT_SAMPLES)).collect();
+        crate::loss::log_aspect(&pts)
+    };
+    let widest = c.glyphs.iter().zip(em).map(|(g, e)| (aspect(&g.outline) - aspect(e)).abs()).fold(0.0, f32::max);
+    (smallest.exp(), widest.exp())
 }
 
 /// The largest turn from upright of any glyph, degrees (after the global
@@ -101,6 +127,24 @@ mod tests {
         assert!((min_gap(&word(&[(10.0, 10.0), (55.0, 10.0), (100.0, 10.0)])).unwrap() - 5.0).abs() < 0.3);
         assert_eq!(min_gap(&word(&[(10.0, 10.0), (40.0, 10.0)])), Some(0.0), "overlapping ink has no gap");
         assert_eq!(min_gap(&word(&[(10.0, 10.0)])), None);
+    }
+
+    #[test]
+    fn balance_finds_the_starved_and_the_flattened_glyph() {
+        let em = square(0.0, 0.0, 1.0);
+        let ems = [&em, &em, &em];
+        let even = word(&[(10.0, 10.0), (55.0, 10.0), (100.0, 10.0)]);
+        let (smallest, widest) = balance(&even, &ems);
+        assert!((smallest - 1.0).abs() < 1e-4 && (widest - 1.0).abs() < 1e-3, "{smallest} {widest}");
+        // The middle glyph at a quarter of the others' side, the last twice as wide as tall.
+        let mut c = even.clone();
+        c.glyphs[1].outline = square(55.0, 10.0, 10.0);
+        c.glyphs[2].outline = c.glyphs[2].outline.map(|p| Vec2::new(100.0 + 2.0 * (p.x - 100.0), p.y));
+        let (smallest, widest) = balance(&c, &ems);
+        // Log scales ln 40, ln 10, ln(40·√2): the mean is ln 40 − ln 4 / 3 + ln 2 / 6.
+        let expected = (10f32.ln() - (3.0 * 40f32.ln() - 4f32.ln() + 0.5 * 2f32.ln()) / 3.0).exp();
+        assert!((smallest - expected).abs() < 1e-3, "{smallest} vs {expected}");
+        assert!((widest - 2.0).abs() < 0.02, "{widest}");
     }
 
     #[test]

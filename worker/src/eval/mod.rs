@@ -17,7 +17,7 @@ mod sheet;
 mod suite;
 
 pub use ablation::{AblationRow, SeedResult, VARIANTS, VariantResult, ablate, ablation_markdown};
-pub use arrangement::{max_tilt, min_gap, spread};
+pub use arrangement::{balance, max_tilt, min_gap, spread};
 pub use readers::{Read, Readers, Tesseract, char_accuracy, cosine_distance, normalise};
 pub use report::{LanguageSummary, Summary, markdown, summarise};
 pub use sheet::{finals_sheet, language_sheet};
@@ -98,6 +98,13 @@ pub struct Arrangement {
     /// its recognizer does not read the script).
     #[serde(default)]
     pub final_legibility: Option<f32>,
+    /// The final result's smallest glyph, its linear scale over the word's
+    /// geometric mean, and its largest change of a glyph's aspect, as a factor
+    /// (see [`arrangement::balance`]).
+    #[serde(default)]
+    pub final_smallest: f32,
+    #[serde(default)]
+    pub final_aspect: f32,
 }
 
 /// Wall time per stage, milliseconds.
@@ -174,7 +181,11 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
         / refined.len().max(1) as f32;
     let spread = spread(&ranked);
     let best_refined = refined.into_iter().next().expect("at least one refined");
+    let em: Vec<_> = word.glyphs.iter().map(|g| &g.outline).collect();
+    let (final_smallest, final_aspect) = balance(&best_refined, &em);
     let arrangement = Arrangement {
+        final_smallest,
+        final_aspect,
         spread,
         final_min_gap: min_gap(&best_refined),
         final_max_tilt: max_tilt(&best_refined),

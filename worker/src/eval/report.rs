@@ -169,22 +169,28 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
          near 0 when all candidates are the same picture. *local gain*: the hull IoU the local level added, mean \
          over the refined candidates. *gap*: the final result's smallest gap between neighbouring glyphs, pixels \
          at 256² (0: their ink touches). *tilt*: its largest turn of a glyph from upright, degrees. \
-         *legibility*: the per-character likelihood of the word under PP-OCR that the ranking uses.\n"
+         *legibility*: the per-character likelihood of the word under PP-OCR that the ranking uses. \
+         *smallest*: the final's smallest glyph, its linear scale over the word's geometric mean (1: all alike). \
+         *aspect*: the largest factor by which a final glyph grew wider or narrower for its height than the \
+         font's.\n"
     );
-    let _ = writeln!(md, "| language | word | spread | local gain | gap px | tilt ° | legibility |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ =
+        writeln!(md, "| language | word | spread | local gain | gap px | tilt ° | legibility | smallest | aspect |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for r in results {
         let a = &r.arrangement;
         let _ = writeln!(
             md,
-            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {} |",
+            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {} | {:.2} | {:.2} |",
             r.entry.language.name(),
             r.entry.word,
             a.spread,
             a.local_gain,
             a.final_min_gap.map_or("—".into(), |g| format!("{g:.1}")),
             a.final_max_tilt,
-            opt(a.final_legibility)
+            opt(a.final_legibility),
+            a.final_smallest,
+            a.final_aspect
         );
     }
     let n = results.len().max(1) as f32;
@@ -192,7 +198,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     let _ = writeln!(
         md,
         "\nMeans: spread {:.3}, local gain {:+.3}, gap {:.1} px ({} of {} finals with neighbours under 2 px), tilt \
-         {:.0}° ({} over 30°).",
+         {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5).",
         results.iter().map(|r| r.arrangement.spread).sum::<f32>() / n,
         results.iter().map(|r| r.arrangement.local_gain).sum::<f32>() / n,
         gaps.iter().sum::<f32>() / gaps.len().max(1) as f32,
@@ -200,6 +206,10 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         gaps.len(),
         results.iter().map(|r| r.arrangement.final_max_tilt).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_max_tilt > 30.0).count(),
+        results.iter().map(|r| r.arrangement.final_smallest).sum::<f32>() / n,
+        results.iter().filter(|r| r.arrangement.final_smallest < 0.7).count(),
+        results.iter().map(|r| r.arrangement.final_aspect).sum::<f32>() / n,
+        results.iter().filter(|r| r.arrangement.final_aspect > 1.5).count(),
     );
     pieces_section(&mut md, results);
     let _ = writeln!(md, "\n## Cost\n");

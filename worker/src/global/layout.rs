@@ -128,6 +128,13 @@ impl Placement {
     pub fn outline(&self, o: &Outline) -> Outline {
         o.map(|p| self.point(p))
     }
+
+    /// The font point that [`Placement::point`] maps to `p`.
+    pub fn inverse_point(&self, p: Vec2) -> Vec2 {
+        let normal = Vec2::new(-self.dir.y, self.dir.x);
+        let q = p - self.to;
+        self.from + self.dir * (q.dot(self.dir) / self.scale) + normal * (q.dot(normal) / (self.scale * self.stretch))
+    }
 }
 
 /// Where `glyphs` (em units) go in the canvas, one [`Placement`] each. The row spans the object's
@@ -260,4 +267,23 @@ fn longest_run(mask: &Mask, p: Vec2, normal: Vec2) -> (f32, f32) {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_point_undoes_a_placement() {
+        let m = Placement {
+            from: Vec2::new(0.3, -0.4),
+            to: Vec2::new(120.0, 80.0),
+            dir: Vec2::new(0.8, 0.6),
+            scale: 37.0,
+            stretch: 1.6,
+        };
+        for p in [Vec2::ZERO, Vec2::new(0.7, 0.2), Vec2::new(-0.5, 1.1)] {
+            assert!(m.inverse_point(m.point(p)).distance(p) < 1e-5);
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! The global level: many fast candidates, each fitting the word to the
 //! mask's silhouette by translation, scale and Coons-lattice deformation
 //! under `L_glob = L_fill + λ_ord L_ord + λ_pix L_pix + λ_Jac L_Jac + L_bounds`
+//! `+ λ_up L_up + λ_size L_size + λ_asp L_asp`
 //! (the paper's 2, 0.002 and 0.02 are [`crate::loss::GlobalWeights::paper`]; the defaults
 //! differ, see `docs/method.md`).
 

@@ -2,6 +2,7 @@
 //! analytic gradient. [`GlobalWeights::paper`] has the paper's weights; the
 //! defaults differ (see [`GlobalWeights`] and `docs/method.md`).
 
+mod balance;
 mod fill;
 mod jacobian;
 mod order;
@@ -9,6 +10,7 @@ mod overlap;
 mod uniformity;
 mod upright;
 
+pub use balance::{aspect, log_aspect, log_scale, size_balance};
 pub use fill::fill;
 pub use jacobian::{FaceRest, jacobian};
 pub use order::order;
@@ -35,6 +37,14 @@ pub struct GlobalWeights {
     /// glyph may take before it costs.
     pub upright: f32,
     pub upright_free_deg: f32,
+    /// Weight of [`size_balance`] (not in the paper) and the factor by which a
+    /// glyph's linear scale may differ from the word's mean before it costs.
+    pub size: f32,
+    pub size_free: f32,
+    /// Weight of [`aspect`] (not in the paper) and the factor by which a glyph
+    /// may grow wider or narrower than designed before it costs.
+    pub aspect: f32,
+    pub aspect_free: f32,
 }
 
 impl GlobalWeights {
@@ -52,6 +62,10 @@ impl GlobalWeights {
             area_max: 3.0,
             upright: 0.0,
             upright_free_deg: 15.0,
+            size: 0.0,
+            size_free: 1.15,
+            aspect: 0.0,
+            aspect_free: 1.5,
         }
     }
 }
@@ -61,6 +75,10 @@ impl GlobalWeights {
 /// inflated into touching blobs (area ratios up to 8, counters closed; see
 /// the engine issue's note), so area uniformity (×100), overlap (×10) and
 /// the Jacobian (×25) weigh more, and area ratios are held in bounds.
+/// The size balance (weight 20, free within 1.15×) keeps a glyph the fill
+/// would starve near the word's size; the aspect term is off by default: at
+/// weight 3 within 1.5× it cost 0.015 hull IoU on the default suite (see
+/// `docs/method.md`).
 impl Default for GlobalWeights {
     fn default() -> Self {
         GlobalWeights {
@@ -71,6 +89,8 @@ impl Default for GlobalWeights {
             area_min: 0.45,
             area_max: 2.6,
             upright: 2.0,
+            size: 20.0,
+            size_free: 1.15,
             ..Self::paper()
         }
     }

@@ -41,6 +41,10 @@ struct GlyphState {
     mesh_points: Vec<Bound>,
     faces: Vec<FaceRest>,
     rest_area: f32,
+    /// The font's glyph: its area (em²) and its log aspect, against which
+    /// the glyph's balance is measured (see [`loss::size_balance`]).
+    em_area: f32,
+    em_aspect: f32,
 }
 
 pub struct Problem<'a> {
@@ -167,7 +171,11 @@ impl<'a> Problem<'a> {
                 let mesh_points = mesh.vertices.iter().map(|&p| bind(p)).collect();
                 let faces = mesh.faces.iter().filter_map(|&f| FaceRest::new(f, &mesh.vertices)).collect();
                 let rest_area = rest.area().max(1e-3);
-                GlyphState { text: g.text.clone(), rest, points, mesh_points, faces, rest_area }
+                let em_area = g.outline.area().abs().max(1e-9);
+                // The same points the loss measures, back in the font's frame.
+                let em_points: Vec<Vec2> = rest.points().map(|p| maps[i].inverse_point(p)).collect();
+                let em_aspect = loss::log_aspect(&em_points);
+                GlyphState { text: g.text.clone(), rest, points, mesh_points, faces, rest_area, em_area, em_aspect }
             })
             .collect();
 
@@ -259,6 +267,15 @@ impl<'a> Problem<'a> {
         for (d, b) in d_ratio.iter_mut().zip(&d_bounds) {
             *d += w.bounds * b;
         }
+        // Size balance through ∂ℓᵢ/∂Sᵢ = 1 / (2 Sᵢ).
+        let scales: Vec<f32> = areas.iter().zip(&self.glyphs).map(|(a, g)| loss::log_scale(*a, g.em_area)).collect();
+        let mut d_scale = vec![0.0; scales.len()];
+        let size_balance = loss::size_balance(&scales, w.size_free.max(1.0).ln(), &mut d_scale);
+        for ((d, s), r) in d_ratio.iter_mut().zip(&d_scale).zip(&ratios) {
+            if *r > 1e-6 {
+                *d += w.size * s * 0.5 / r;
+            }
+        }
         let centroids: Vec<Vec2> = self.outlines.iter().map(centroid).collect();
         let mut d_centroid = vec![Vec2::ZERO; centroids.len()];
         let order = match self.order_runs.as_slice() {
@@ -282,6 +299,9 @@ impl<'a> Problem<'a> {
         self.param_grad.fill(0.0);
         let mut jac_total = 0.0;
         let mut upright_total = 0.0;
+        let mut aspect_total = 0.0;
+        let aspect_free = w.aspect_free.max(1.0).ln();
+        let k_aspect = w.aspect / self.glyphs.len().max(1) as f32;
         let mut faces_total = 0usize;
         let k_over = w.pix * w.overlap;
         // Off the canvas is a wall: ten times the push of ink over background.
@@ -319,6 +339,15 @@ impl<'a> Problem<'a> {
                     point_grad.push(s[k] + ag[k] * ka + kc);
                 }
             }
+            // Aspect on the same control points, averaged over the glyphs.
+            if w.aspect > 0.0 {
+                let pts: Vec<Vec2> = outline.points().collect();
+                let mut ag = vec![Vec2::ZERO; pts.len()];
+                aspect_total += loss::aspect(&pts, g.em_aspect, aspect_free, &mut ag);
+                for (p, a) in point_grad.iter_mut().zip(&ag) {
+                    *p += *a * k_aspect;
+                }
+            }
             self.deform.backprop(&g.points, &point_grad, &mut self.param_grad);
 
             // Jacobian on the mesh (mean over all faces of the word).
@@ -353,7 +382,9 @@ impl<'a> Problem<'a> {
             + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
             + w.jacobian * jacobian
             + w.upright * upright_total / self.glyphs.len().max(1) as f32
-            + bounds;
+            + bounds
+            + w.size * size_balance
+            + w.aspect * aspect_total / self.glyphs.len().max(1) as f32;
         self.timings.render_ms += (t1 - t0).as_secs_f64() * 1e3;
         self.timings.losses_ms += (t2 - t1).as_secs_f64() * 1e3;
         self.timings.backward_ms += (t3 - t2).as_secs_f64() * 1e3;

@@ -15,6 +15,18 @@ fn global_gradient_matches_finite_differences() {
     gradient_check("SHARK", "shark", 3, 1.0, 1e-2);
 }
 
+/// The same with the balance terms pulling hard: no free band for size or
+/// aspect, so every glyph's scale and shape is in the gradient.
+#[test]
+fn global_gradient_matches_finite_differences_with_balance() {
+    let mut settings = GlobalSettings::default();
+    settings.weights.size = 5.0;
+    settings.weights.size_free = 1.0;
+    settings.weights.aspect = 5.0;
+    settings.weights.aspect_free = 1.0;
+    check_with("SHARK", "shark", 3, settings, 1e-2);
+}
+
 /// The same with a joined run: one glyph, a unit per letter, the outline
 /// blended between the letters' lattices at the joins. Without lattice
 /// noise (seed 0) and the word well inside the canvas (off it is a wall
@@ -36,10 +48,14 @@ fn global_gradient_matches_finite_differences_for_joined_runs() {
 }
 
 fn gradient_check(text: &str, shape: &str, seed: u64, span: f32, tol: f64) {
-    let word = shape_word(text, None, &FontRequest::Default).unwrap();
-    let mask = Mask::builtin(shape, 256).unwrap();
     let mut settings = GlobalSettings::default();
     settings.layout.span = span;
+    check_with(text, shape, seed, settings, tol);
+}
+
+fn check_with(text: &str, shape: &str, seed: u64, settings: GlobalSettings, tol: f64) {
+    let word = shape_word(text, None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin(shape, 256).unwrap();
     let mut p = Problem::new(&word, &mask, &settings, seed);
     p.evaluate(0);
     let analytic = p.param_grad.clone();
@@ -70,4 +86,34 @@ fn gradient_check(text: &str, shape: &str, seed: u64, span: f32, tol: f64) {
     assert!(rel < tol, "{text}: relative error of the sampled gradient {rel:.3e}");
     let floor = 0.02 * a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     crate::loss::fd::assert_close(&a, &n, 5e-2, floor);
+}
+
+/// The smallest glyph's linear scale over the word's geometric mean, as the
+/// report measures it.
+fn smallest(word: &crate::text::ShapedWord, settings: &GlobalSettings, shape: &str, seed: u64) -> f32 {
+    let mask = Mask::builtin(shape, 256).unwrap();
+    let c = crate::global::run(word, &mask, settings, seed, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
+    let em: Vec<_> = word.glyphs.iter().map(|g| &g.outline).collect();
+    crate::eval::balance(&c, &em).0
+}
+
+/// BUNNY on the rabbit starts as a column with its B in an ear: without the
+/// size term the fill pulls the body's letters wide and leaves the B at about
+/// 0.6 of the word's size. The term is a soft floor at 1 / `size_free` (0.87):
+/// against the fill and the overlap it lifts the B most of the way there.
+#[test]
+fn a_starved_glyph_gets_its_floor() {
+    let word = shape_word("BUNNY", None, &FontRequest::Default).unwrap();
+    let mut without = GlobalSettings::default();
+    without.weights.size = 0.0;
+    let starved = smallest(&word, &without, "rabbit", 1);
+    assert!(starved < 0.7, "the B is starved without the term: {starved:.2}");
+    let with = GlobalSettings::default();
+    assert!(with.weights.size > 0.0, "the term is on by default");
+    let floor = 1.0 / with.weights.size_free;
+    let fed = smallest(&word, &with, "rabbit", 1);
+    assert!(
+        fed > 0.75 && fed - starved > 0.6 * (floor - starved),
+        "the B is fed towards {floor:.2}: {starved:.2} -> {fed:.2}"
+    );
 }
