@@ -81,11 +81,15 @@ fn quick_eval_keeps_its_floors() {
         // جمل, typeset as one joined run on a horizontal row, measured 0.609.
         assert!(num(e, &["refined", "hull_iou"]) >= 0.55, "{word}: {}", e["refined"]);
         assert!(num(e, &["times", "total_ms"]) > 0.0);
-        // Letters stay upright (measured at most 13°) and apart (at least 1.9 px at 256²).
+        // Letters stay upright (measured at most 6°) and apart (at least 1.4 px at 256²).
         assert!(num(e, &["arrangement", "final_max_tilt"]) <= 30.0, "{word}: {}", e["arrangement"]);
         if let Some(gap) = e["arrangement"]["final_min_gap"].as_f64() {
             assert!(gap >= 1.0, "{word}: neighbours {gap} px apart");
         }
+        // No glyph starved: the smallest at 0.77 of the word's scale or more (0.73 without
+        // the size term).
+        let smallest = num(e, &["arrangement", "final_smallest"]);
+        assert!(smallest >= 0.65, "{word}: smallest glyph at {smallest:.2} of the word's scale");
     }
     // The candidates are not one picture: the glyphs' centres move between them
     // (measured 0.068 of the canvas on average; 0 would be 8 copies).
