@@ -21,18 +21,33 @@ pub async fn readyz(State(app): State<SharedApp>) -> Result<&'static str, ApiErr
         return Err(ApiError::new(ErrorCode::Unavailable, "The server is shutting down."));
     }
     // Not ready, rather than broken: a probe should route around it, not page someone.
-    sqlx::query("SELECT 1").execute(&app.store.read).await.map_err(|e| {
-        tracing::warn!("readiness: the store does not answer: {e}");
-        ApiError::new(ErrorCode::Unavailable, "The store does not answer.")
-    })?;
+    // Answered within 2 s either way: a probe's own timeout is short, and a pool
+    // waiting to reconnect would otherwise hold the answer for its acquire timeout.
+    let probe = sqlx::query("SELECT 1").execute(&app.store.read);
+    match tokio::time::timeout(std::time::Duration::from_secs(2), probe).await {
+        Ok(Ok(_)) => {}
+        Ok(Err(e)) => {
+            tracing::warn!("readiness: the store does not answer: {e}");
+            return Err(ApiError::new(ErrorCode::Unavailable, "The store does not answer."));
+        }
+        Err(_) => {
+            tracing::warn!("readiness: the store did not answer within 2 s");
+            return Err(ApiError::new(ErrorCode::Unavailable, "The store does not answer."));
+        }
+    }
     Ok("ready\n")
 }
 
-#[utoipa::path(get, path = "/metrics", tag = "operations", responses((status = 200, description = "Prometheus text format")))]
-pub async fn metrics(State(app): State<SharedApp>) -> Response {
-    let queue = app.store.queue_depth().await.unwrap_or_else(|e| {
-        tracing::warn!("queue depth for /metrics: {e}");
-        Vec::new()
-    });
-    (StatusCode::OK, [(header::CONTENT_TYPE, "text/plain; version=0.0.4")], app.metrics.render(&queue)).into_response()
+#[utoipa::path(get, path = "/metrics", tag = "operations", responses((status = 200, description = "Prometheus text format: the cluster's counts, from the store"), (status = 503, body = mst_proto::ErrorBody)))]
+pub async fn metrics(State(app): State<SharedApp>) -> Result<Response, ApiError> {
+    let unavailable = |what: &str, e: sqlx::Error| {
+        tracing::warn!("{what} for /metrics: {e}");
+        ApiError::new(ErrorCode::Unavailable, "The store does not answer.")
+    };
+    app.metrics.flush(&app.store).await.map_err(|e| unavailable("counters", e))?;
+    let stored = app.store.counters().await.map_err(|e| unavailable("counters", e))?;
+    let queue = app.store.queue_depth().await.map_err(|e| unavailable("queue depth", e))?;
+    let pools = app.store.pools(crate::store::now_ms()).await.map_err(|e| unavailable("worker pools", e))?;
+    let text = crate::metrics::Metrics::render(&stored, &crate::metrics::Gauges { queue, pools });
+    Ok((StatusCode::OK, [(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response())
 }
