@@ -269,8 +269,18 @@ impl<'a> Problem<'a> {
         }
         // Size balance through ∂ℓᵢ/∂Sᵢ = 1 / (2 Sᵢ).
         let scales: Vec<f32> = areas.iter().zip(&self.glyphs).map(|(a, g)| loss::log_scale(*a, g.em_area)).collect();
+        // Per run, like the order term: each of a mask's pieces scales its own run.
         let mut d_scale = vec![0.0; scales.len()];
-        let size_balance = loss::size_balance(&scales, w.size_free.max(1.0).ln(), &mut d_scale);
+        let size_free = w.size_free.max(1.0).ln();
+        let k_runs = 1.0 / self.order_runs.len().max(1) as f32;
+        let mut size_balance = 0.0;
+        for (r, _) in &self.order_runs {
+            let mut g = vec![0.0; r.len()];
+            size_balance += k_runs * loss::size_balance(&scales[r.clone()], size_free, &mut g);
+            for (d, g) in d_scale[r.clone()].iter_mut().zip(g) {
+                *d += k_runs * g;
+            }
+        }
         for ((d, s), r) in d_ratio.iter_mut().zip(&d_scale).zip(&ratios) {
             if *r > 1e-6 {
                 *d += w.size * s * 0.5 / r;
