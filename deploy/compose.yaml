@@ -13,7 +13,7 @@ x-server: &server
     dockerfile: deploy/docker/Dockerfile
   command: ["mst-server", "--keep-days", "30"]
   environment:
-    MST_DATABASE_URL: postgres://mst:${MST_DB_PASSWORD:?set MST_DB_PASSWORD}@postgres:5432/mst?max_connections=16
+    MST_DATABASE_URL: postgres://mst:${MST_DB_PASSWORD:?set MST_DB_PASSWORD}@postgres:5432/mst
     MST_ADMIN_KEY: ${MST_ADMIN_KEY:?set MST_ADMIN_KEY}
     MST_BIND: 0.0.0.0:8080
     RUST_LOG: info

@@ -10,7 +10,8 @@
 //! `MST_LOAD_BACKENDS=sqlite,postgres` runs the phases once per backend in one run: one
 //! server on SQLite, then two replicas on one PostgreSQL (`MST_TEST_POSTGRES`, or a
 //! throwaway cluster) with the clients spread over both. `MST_LOAD_WORKERS` (embedded
-//! workers per server, default 2) and `MST_LOAD_K` (candidates per job, default 16).
+//! workers per server, default 2), `MST_LOAD_K` (candidates per job, default 16) and
+//! `MST_LOAD_PG_POOL` (connections per replica, the URL's `max_connections`; default 16).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -71,7 +72,10 @@ fn main() {
             "sqlite" => (None, vec![Server::start(opts)]),
             "postgres" => {
                 let pg = mst_tests::postgres::Postgres::start();
-                let db = pg.new_database();
+                let mut db = pg.new_database();
+                if let Ok(n) = std::env::var("MST_LOAD_PG_POOL") {
+                    db.push_str(&format!("?max_connections={n}"));
+                }
                 let opts = ServerOpts { database: Some(db), ..opts };
                 (Some(pg), vec![Server::start(opts.clone()), Server::start(opts)])
             }
