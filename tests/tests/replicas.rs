@@ -197,3 +197,59 @@ fn database_away_and_back() {
     let tasks = server.tasks(&id);
     assert!(tasks.iter().all(|t| t["completions"] == 1), "{tasks:?}");
 }
+
+/// The in-flight cap and idempotency hold across replicas: submissions racing on two
+/// replicas for one user never exceed the cap, and one Idempotency-Key sent to both at
+/// once makes one job.
+#[test]
+fn cap_and_idempotency_hold_across_replicas() {
+    let pg = Postgres::start();
+    let db = pg.new_database();
+    let start = || {
+        Server::start(ServerOpts {
+            max_inflight: 5,
+            database: Some(db.clone()),
+            env: vec![("MST_ADMIN_KEY".into(), ADMIN_KEY.into())],
+            ..ServerOpts::default()
+        })
+    };
+    let (a, b) = (start(), start());
+    let key = a.create_user("alice", "user");
+    let body = spec("CAT", "cat", 1).to_string();
+    let statuses: Vec<u16> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..16)
+            .map(|i| {
+                let (server, body, key) = (if i % 2 == 0 { &a } else { &b }, &body, &key);
+                s.spawn(move || {
+                    server
+                        .call("POST", "/v1/jobs", Some(key), &[("Content-Type", "application/json")], body.as_bytes())
+                        .status
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(statuses.iter().filter(|s| **s == 201).count(), 5, "exactly the cap accepted: {statuses:?}");
+    assert!(statuses.iter().all(|s| *s == 201 || *s == 429), "{statuses:?}");
+    assert_eq!(pg.psql(&db, "SELECT inflight FROM users WHERE name = 'alice'"), "5");
+    assert_eq!(pg.psql(&db, "SELECT COUNT(*) FROM jobs"), "5");
+
+    let bob = b.create_user("bob", "user");
+    let ids: Vec<String> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..8)
+            .map(|i| {
+                let (server, body, bob) = (if i % 2 == 0 { &a } else { &b }, &body, &bob);
+                s.spawn(move || {
+                    let h = [("Content-Type", "application/json"), ("Idempotency-Key", "order-7")];
+                    let r = server.call("POST", "/v1/jobs", Some(bob), &h, body.as_bytes());
+                    assert!(r.status == 201 || r.status == 200, "{} {}", r.status, r.text());
+                    r.json()["id"].as_str().unwrap().to_string()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!(ids.windows(2).all(|w| w[0] == w[1]), "one job for one key: {ids:?}");
+    assert_eq!(pg.psql(&db, "SELECT COUNT(*) FROM jobs WHERE idem_key = 'order-7'"), "1");
+    assert_eq!(pg.psql(&db, "SELECT inflight FROM users WHERE name = 'bob'"), "1");
+}
