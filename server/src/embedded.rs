@@ -19,7 +19,7 @@ pub async fn start(
 ) -> anyhow::Result<JoinHandle<()>> {
     // SQLite: one server, so its key is replaced at each start. On a shared store other
     // replicas' embedded workers use the same user: each start adds a key of its own.
-    let key = match app.store.dialect {
+    let key = match app.store.dialect() {
         Dialect::Sqlite => app.store.rotate_key("embedded-workers", Role::Worker).await?,
         Dialect::Postgres => {
             let key = crate::store::users::new_key();

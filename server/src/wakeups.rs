@@ -21,7 +21,7 @@ const EVENTS: &str = "mst_events";
 /// Tells the other replicas (PostgreSQL only; SQLite has one server). Fire and forget:
 /// a failed NOTIFY costs a waiter at most its re-check interval.
 pub fn announce(app: &App, work: bool) {
-    if app.store.dialect != Dialect::Postgres {
+    if app.store.dialect() != Dialect::Postgres {
         return;
     }
     let pool = app.store.write.clone();

@@ -152,12 +152,6 @@ impl Drop for Cluster {
     }
 }
 
-impl Drop for Postgres {
-    fn drop(&mut self) {
-        self.owned.take();
-    }
-}
-
 fn run(cmd: &mut Command, what: &str) {
     let out = cmd.output().unwrap_or_else(|e| panic!("{what}: {e}"));
     assert!(

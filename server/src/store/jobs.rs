@@ -77,7 +77,7 @@ impl Store {
     async fn cancel_once(&self, id: &str, owner: Option<&str>) -> sqlx::Result<(Cancelled, Option<i64>)> {
         let mut tx = self.write.begin().await?;
         let row = sqlx::query(with_lock!(
-            self.dialect,
+            self.dialect(),
             "SELECT state, user_id, created_at FROM jobs WHERE id = $1",
             " FOR UPDATE"
         ))

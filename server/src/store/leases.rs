@@ -67,7 +67,7 @@ impl Store {
     /// with `FOR UPDATE SKIP LOCKED`: replicas leasing at once each get a different task
     /// without waiting for one another.
     async fn next_queued(&self, tx: &mut super::Tx<'_>, kind: TaskKind) -> sqlx::Result<Option<sqlx::any::AnyRow>> {
-        if self.dialect == Dialect::Postgres {
+        if self.dialect() == Dialect::Postgres {
             return sqlx::query(
                 "SELECT t.id, t.job_id, t.seed, t.attempts, t.source_task, t.user_id FROM tasks t \
                  JOIN users u ON u.id = t.user_id WHERE t.state = 'queued' AND t.kind = $1 \

@@ -80,7 +80,6 @@ pub struct Store {
     pub write: AnyPool,
     /// SQLite: several read-only connections. PostgreSQL: the same pool as `write`.
     pub read: AnyPool,
-    pub dialect: Dialect,
     /// The database, for the LISTEN connection and messages (see [`Database::redacted`]).
     pub database: Database,
     /// Submissions, batched into shared transactions by [`submit::run`].
@@ -142,14 +141,19 @@ impl Store {
             }
         };
         let (tx, rx) = tokio::sync::mpsc::channel(4096);
-        let store = Store { write, read, dialect: db.dialect(), database: db.clone(), submits: tx };
+        let store = Store { write, read, database: db.clone(), submits: tx };
         tokio::spawn(submit::run(store.clone(), rx));
         Ok(store)
     }
 
+    /// The SQL dialect of [`Store::database`].
+    pub fn dialect(&self) -> Dialect {
+        self.database.dialect()
+    }
+
     /// Flushes SQLite's WAL into the main file (on graceful shutdown); closes the pools.
     pub async fn close(&self) {
-        if self.dialect == Dialect::Sqlite {
+        if self.dialect() == Dialect::Sqlite {
             let _ = sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)").execute(&self.write).await;
         }
         self.read.close().await;

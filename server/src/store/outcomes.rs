@@ -169,7 +169,7 @@ impl Store {
         // SKIP LOCKED on PostgreSQL: a task whose lease is being extended or ended right
         // now is alive, and every replica runs this sweep: each takes different rows.
         let rows = sqlx::query(with_lock!(
-            self.dialect,
+            self.dialect(),
             "SELECT id, job_id, attempts FROM tasks WHERE state = 'leased' AND lease_deadline < $1",
             " FOR UPDATE SKIP LOCKED"
         ))

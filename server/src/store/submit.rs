@@ -92,7 +92,7 @@ async fn insert_batch(store: &Store, jobs: &[&NewJob]) -> sqlx::Result<Vec<Submi
     let mut sql = String::from("SELECT id, inflight FROM users WHERE id IN (");
     sql.push_str(&placeholders(1, users.len()));
     sql.push_str(") ORDER BY id");
-    if store.dialect == Dialect::Postgres {
+    if store.dialect() == Dialect::Postgres {
         sql.push_str(" FOR UPDATE");
     }
     let mut q = sqlx::query_as::<_, (String, i64)>(sqlx::AssertSqlSafe(sql));
