@@ -64,6 +64,16 @@ pub fn system_font(path: &str) -> Option<PathBuf> {
     needs(if p.exists() { Ok(p) } else { Err(format!("the font {path} is not installed (run deploy/setup.sh)")) })
 }
 
+/// The process's wgpu device on any adapter, a software one included
+/// (`deploy/setup.sh` installs lavapipe); see [`needs`] when there is none.
+pub fn wgpu_device() -> Option<std::sync::Arc<crate::render::gpu::Gpu>> {
+    needs(
+        crate::render::gpu::Gpu::shared(crate::render::Backend::Wgpu).map_err(|e| {
+            format!("{e} (run deploy/setup.sh for lavapipe, Debian's mesa-vulkan-drivers and libvulkan1)")
+        }),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -92,6 +92,9 @@ impl std::fmt::Display for OcrStatus {
 pub struct LocalReport {
     /// "fill" or "sds".
     pub guidance: String,
+    /// The renderer the guidance ran on (see `CandidateReport::backend`).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub backend: String,
     /// Whether the OCR term ran.
     pub ocr: OcrStatus,
     /// Why the OCR term is unavailable (empty when it ran).

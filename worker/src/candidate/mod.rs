@@ -115,6 +115,10 @@ pub struct CandidateReport {
     /// no speck was dropped (the word in one piece, as always).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pieces: Option<PiecesReport>,
+    /// The renderer the global level ran on: `cpu`, `wgpu: <adapter>`, or
+    /// `cpu (…)` saying why a GPU asked for was not used.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub backend: String,
 }
 
 /// How a word was laid across a mask in several pieces (see `mask::PIECE_SHARE`).

@@ -19,6 +19,7 @@ pub use problem::Problem;
 use crate::candidate::{Candidate, Progress};
 use crate::loss::GlobalWeights;
 use crate::mask::Mask;
+use crate::render::Backend;
 use crate::text::ShapedWord;
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
@@ -44,6 +45,10 @@ pub struct GlobalSettings {
     pub lattice_noise: f32,
     /// Measure the Jacobian over counters and gaps too, not only the ink.
     pub mesh_gaps: bool,
+    /// The renderer this process runs on: the worker's choice, never a
+    /// job's, so it does not travel with the settings.
+    #[serde(skip)]
+    pub backend: Backend,
 }
 
 impl Default for GlobalSettings {
@@ -58,6 +63,7 @@ impl Default for GlobalSettings {
             record_every: 5,
             mesh_gaps: true,
             lattice_noise: 4.0,
+            backend: Backend::Cpu,
         }
     }
 }

@@ -9,7 +9,7 @@
 use super::RefineError;
 use crate::geom::Outline;
 use crate::loss;
-use crate::render::{Raster, SegmentGrad, edge_gradient};
+use crate::render::{Backend, Renderer, SegmentGrad, UnionField};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -34,24 +34,29 @@ pub trait Guidance: Send {
     fn coverage(&self) -> Option<&[f32]> {
         None
     }
+
+    /// The renderer it ran on, when it renders (see [`Renderer::label`]).
+    fn backend(&self) -> Option<&str> {
+        None
+    }
 }
 
 /// Edge-sampling spacing in pixels.
 const EDGE_SPACING: f32 = 1.0;
 
 /// `L_fill = MSE(X, M) + ρ/(1 − ρ)` on a `size`×`size` canvas, through
-/// [`Raster`] and [`edge_gradient`] (a stretch of boundary inside another
+/// a [`Renderer`] and edge sampling (a stretch of boundary inside another
 /// glyph changes nothing, so it gets nothing).
 pub struct FillGuidance {
-    raster: Raster,
+    renderer: Renderer,
     mask: Vec<u8>,
     pixel_grad: Vec<f32>,
 }
 
 impl FillGuidance {
-    pub fn new(mask: Vec<u8>, size: u32, glyphs: usize) -> FillGuidance {
+    pub fn new(mask: Vec<u8>, size: u32, glyphs: usize, backend: Backend) -> FillGuidance {
         assert_eq!(mask.len(), (size * size) as usize);
-        FillGuidance { raster: Raster::new(size, glyphs), pixel_grad: vec![0.0; mask.len()], mask }
+        FillGuidance { renderer: Renderer::new(backend, size, glyphs), pixel_grad: vec![0.0; mask.len()], mask }
     }
 }
 
@@ -61,22 +66,27 @@ impl Guidance for FillGuidance {
     }
 
     fn evaluate(&mut self, outlines: &[Outline], grads: &mut [Vec<SegmentGrad>]) -> f32 {
-        self.raster.draw(outlines);
-        let value = loss::fill(self.raster.coverage(), &self.mask, &mut self.pixel_grad);
-        let size = self.raster.size();
-        // Off the canvas is a wall, as at the global level.
-        let outside = 10.0 / (size * size) as f32;
-        for (i, (o, g)) in outlines.iter().zip(grads.iter_mut()).enumerate() {
-            let (raster, pg) = (&self.raster, &self.pixel_grad);
-            edge_gradient(o, EDGE_SPACING, g, |x, y| {
-                if x >= size || y >= size { outside } else { pg[(y * size + x) as usize] * raster.exposure(i, x, y) }
-            });
-        }
+        self.renderer.draw(outlines);
+        let value = loss::fill(self.renderer.raster().coverage(), &self.mask, &mut self.pixel_grad);
+        let size = self.renderer.size();
+        let field = UnionField {
+            pixel_grad: &self.pixel_grad,
+            // Off the canvas is a wall, as at the global level.
+            outside: 10.0 / (size * size) as f32,
+            pairs: &[],
+            pair_weight: 0.0,
+            spacing: EDGE_SPACING,
+        };
+        self.renderer.backward(outlines, &field, grads);
         value
     }
 
     fn coverage(&self) -> Option<&[f32]> {
-        Some(self.raster.coverage())
+        Some(self.renderer.raster().coverage())
+    }
+
+    fn backend(&self) -> Option<&str> {
+        Some(self.renderer.label())
     }
 }
 
@@ -110,9 +120,10 @@ pub(crate) fn build(
     mask: &[u8],
     size: u32,
     glyphs: usize,
+    backend: Backend,
 ) -> Result<Box<dyn Guidance>, RefineError> {
     match kind {
-        GuidanceKind::Fill => Ok(Box::new(FillGuidance::new(mask.to_vec(), size, glyphs))),
+        GuidanceKind::Fill => Ok(Box::new(FillGuidance::new(mask.to_vec(), size, glyphs, backend))),
         GuidanceKind::Sds => Ok(Box::new(Sds::load(&crate::models::models_dir())?)),
     }
 }

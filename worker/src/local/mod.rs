@@ -41,6 +41,7 @@ pub use reach::{Reach, ReachValue};
 use crate::candidate::Candidate;
 use crate::candidate::Progress;
 use crate::mask::Mask;
+use crate::render::Backend;
 use crate::text::{Script, ShapedWord};
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
@@ -132,6 +133,9 @@ pub struct LocalSettings {
     /// is the crossing-free checkpoint with the best hull IoU (0: the last
     /// iterate, unchecked).
     pub check_every: u32,
+    /// The renderer this process runs on (see `GlobalSettings::backend`).
+    #[serde(skip)]
+    pub backend: Backend,
 }
 
 impl Default for LocalSettings {
@@ -156,6 +160,7 @@ impl Default for LocalSettings {
             exclude: 2,
             record_every: 5,
             check_every: 100,
+            backend: Backend::Cpu,
         }
     }
 }

@@ -86,7 +86,7 @@ impl Problem {
             dropped_specks: mask.dropped_specks,
         };
         let n = c.glyphs.len();
-        let guidance = guidance::build(s.guidance, &mask.data, size, n)?;
+        let guidance = guidance::build(s.guidance, &mask.data, size, n, s.backend)?;
         let k = size as f32 / c.canvas.max(1) as f32;
         // Folds are cut in the candidate's frame: the one the crossings are
         // counted in at the end. The font's glyphs say which contours collapsed.
@@ -338,6 +338,7 @@ impl Problem {
         c.report.hull_iou = hull_after;
         c.report.local = Some(LocalReport {
             guidance: self.guidance.name().into(),
+            backend: self.guidance.backend().unwrap_or_default().into(),
             ocr: ocr_status,
             ocr_note,
             weights: self.weights,

@@ -1,5 +1,6 @@
 //! Rendering: anti-aliased coverage forward ([`Raster`]), edge-sampled
-//! gradients backward ([`edge_gradient`]).
+//! gradients backward ([`edge_gradient`]), on the CPU (tiny-skia) or on a
+//! GPU ([`gpu`], wgpu) behind one [`Renderer`], chosen by [`Backend`].
 //!
 //! Each glyph is rasterised on its own layer so that losses can see glyphs
 //! apart (overlap) and together (the union `X = 1 − Π(1 − xᵢ)`). The union's
@@ -7,11 +8,18 @@
 //! already covers a pixel, which is exactly the "real edges of the union"
 //! rule of edge sampling.
 
+mod backend;
 mod edge;
+mod field;
+pub mod gpu;
 mod raster;
+mod renderer;
 
+pub use backend::Backend;
 pub use edge::{SegmentGrad, edge_gradient};
+pub use field::{PairTerm, UnionField, backward_cpu};
 pub use raster::{PixelBox, Raster};
+pub use renderer::Renderer;
 
 #[cfg(test)]
 mod tests {

@@ -160,6 +160,28 @@ impl Raster {
         e
     }
 
+    /// Takes glyph `i`'s layer from another renderer: `data` is the whole
+    /// canvas (row-major u8), zero outside `bbox`.
+    pub(crate) fn load_layer(&mut self, i: usize, bbox: PixelBox, data: &[u8]) {
+        let size = self.size;
+        let layer = &mut self.layers[i];
+        clear(layer.mask.data_mut(), size, layer.bbox);
+        layer.bbox = bbox;
+        let dst = layer.mask.data_mut();
+        for y in bbox.y0..bbox.y1 {
+            let row = (y * size) as usize;
+            let r = row + bbox.x0 as usize..row + bbox.x1 as usize;
+            dst[r.clone()].copy_from_slice(&data[r]);
+        }
+    }
+
+    /// Takes the union from another renderer (the whole canvas), after the
+    /// layers are loaded.
+    pub(crate) fn load_union(&mut self, union: &[f32]) {
+        self.union.copy_from_slice(union);
+        self.union_box = self.layers.iter().fold(PixelBox::default(), |b, l| b.union(l.bbox));
+    }
+
     /// `Σ xᵢ` over the canvas: glyph `i`'s rendered area in pixels.
     pub fn glyph_area(&self, i: usize) -> f32 {
         let (data, b) = self.layer(i);

@@ -12,7 +12,7 @@ use crate::loss::{self, FaceRest};
 use crate::mask::Mask;
 use crate::metric;
 use crate::optim::Adam;
-use crate::render::{Raster, SegmentGrad, edge_gradient};
+use crate::render::{PairTerm, Renderer, SegmentGrad, UnionField};
 use crate::text::ShapedWord;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -58,11 +58,12 @@ pub struct Problem<'a> {
     glyphs: Vec<GlyphState>,
     deform: Deformation,
     adam: Adam,
-    raster: Raster,
+    renderer: Renderer,
     // Scratch buffers reused every iteration.
     outlines: Vec<Outline>,
     pixel_grad: Vec<f32>,
-    seg_grad: Vec<SegmentGrad>,
+    /// Per glyph, the edge-sampled gradient of each segment.
+    glyph_grads: Vec<Vec<SegmentGrad>>,
     param_grad: Vec<f32>,
     positions: Vec<Vec2>,
     face_count: usize,
@@ -191,20 +192,20 @@ impl<'a> Problem<'a> {
         let params = deform.params.len();
         let glyphs_faces = glyphs.iter().map(|g| g.faces.len()).sum();
         let outlines: Vec<Outline> = glyphs.iter().map(|g| g.rest.clone()).collect();
-        let max_segs = glyphs.iter().map(|g| g.rest.segment_count()).max().unwrap_or(0);
+        let glyph_grads = glyphs.iter().map(|g| vec![[Vec2::ZERO; 4]; g.rest.segment_count()]).collect();
         Problem {
             settings: settings.clone(),
             mask,
             seed,
             order_runs,
             pieces: pieces_report,
-            raster: Raster::new(mask.size, n),
+            renderer: Renderer::new(settings.backend, mask.size, n),
             glyphs,
             adam: Adam::new(params),
             deform,
             outlines,
             pixel_grad: vec![0.0; (mask.size * mask.size) as usize],
-            seg_grad: vec![[Vec2::ZERO; 4]; max_segs],
+            glyph_grads,
             param_grad: vec![0.0; params],
             positions: Vec::new(),
             face_count: glyphs_faces,
@@ -249,11 +250,11 @@ impl<'a> Problem<'a> {
         let size = self.mask.size;
         let t0 = Instant::now();
         self.forward();
-        self.raster.draw(&self.outlines);
+        self.renderer.draw(&self.outlines);
         let t1 = Instant::now();
 
-        let fill = loss::fill(self.raster.coverage(), &self.mask.data, &mut self.pixel_grad);
-        let (overlap, pairs) = loss::overlap(&self.raster);
+        let fill = loss::fill(self.renderer.raster().coverage(), &self.mask.data, &mut self.pixel_grad);
+        let (overlap, pairs) = loss::overlap(self.renderer.raster());
         let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
         let ratios: Vec<f32> = areas.iter().zip(&self.glyphs).map(|(a, g)| a / g.rest_area).collect();
         let mut d_ratio = vec![0.0; ratios.len()];
@@ -313,31 +314,32 @@ impl<'a> Problem<'a> {
         let aspect_free = w.aspect_free.max(1.0).ln();
         let k_aspect = w.aspect / self.glyphs.len().max(1) as f32;
         let mut faces_total = 0usize;
-        let k_over = w.pix * w.overlap;
-        // Off the canvas is a wall: ten times the push of ink over background.
-        let outside = 10.0 / (size * size) as f32;
+        // The fill's and the overlap's gradients through the union's boundary.
+        let pair_terms: Vec<Vec<PairTerm>> = (0..self.glyphs.len())
+            .map(|i| {
+                pairs
+                    .iter()
+                    .filter(|p| p.i == i || p.j == i)
+                    .map(|p| PairTerm { other: if p.i == i { p.j } else { p.i }, c1: p.c1, c0: p.c0 })
+                    .collect()
+            })
+            .collect();
+        let field = UnionField {
+            pixel_grad: &self.pixel_grad,
+            // Off the canvas is a wall: ten times the push of ink over background.
+            outside: 10.0 / (size * size) as f32,
+            pairs: &pair_terms,
+            pair_weight: w.pix * w.overlap,
+            spacing: EDGE_SPACING,
+        };
+        for g in &mut self.glyph_grads {
+            g.fill([Vec2::ZERO; 4]);
+        }
+        self.renderer.backward(&self.outlines, &field, &mut self.glyph_grads);
         for (i, g) in self.glyphs.iter().enumerate() {
             let outline = &self.outlines[i];
             let nseg = outline.segment_count();
-            let sg = &mut self.seg_grad[..nseg];
-            sg.fill([Vec2::ZERO; 4]);
-            let raster = &self.raster;
-            let pg = &self.pixel_grad;
-            let mine: Vec<_> = pairs
-                .iter()
-                .filter(|p| p.i == i || p.j == i)
-                .map(|p| (if p.i == i { p.j } else { p.i }, p.c1, p.c0))
-                .collect();
-            edge_gradient(outline, EDGE_SPACING, sg, |x, y| {
-                if x >= size || y >= size {
-                    return outside;
-                }
-                let mut f = pg[(y * size + x) as usize] * raster.exposure(i, x, y);
-                for &(j, c1, c0) in &mine {
-                    f += k_over * (c1 * raster.glyph_at(j, x, y) - c0);
-                }
-                f
-            });
+            let sg = &self.glyph_grads[i];
             // Area uniformity through the exact area gradient; order through
             // the centroid (the mean of the control points).
             let ka = d_ratio[i] / g.rest_area;
@@ -403,17 +405,17 @@ impl<'a> Problem<'a> {
 
     pub fn finish(mut self) -> Candidate {
         self.forward();
-        self.raster.draw(&self.outlines);
+        self.renderer.draw(&self.outlines);
         let n = self.glyphs.len();
         let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
         let area_ratios = areas.iter().zip(&self.glyphs).map(|(a, g)| a / g.rest_area).collect();
-        let (_, pairs) = loss::overlap(&self.raster);
+        let (_, pairs) = loss::overlap(self.renderer.raster());
         let mut overlaps = vec![0.0f32; n];
         for p in &pairs {
             overlaps[p.i] = overlaps[p.i].max(p.iou);
             overlaps[p.j] = overlaps[p.j].max(p.iou);
         }
-        let pixel_iou = metric::pixel_iou(self.raster.coverage(), &self.mask.data);
+        let pixel_iou = metric::pixel_iou(self.renderer.raster().coverage(), &self.mask.data);
         let mut tilts = Vec::with_capacity(n);
         for g in &self.glyphs {
             self.deform.apply(&g.mesh_points, &mut self.positions);
@@ -444,6 +446,7 @@ impl<'a> Problem<'a> {
                 timings: self.timings,
                 local: None,
                 pieces: self.pieces,
+                backend: self.renderer.label().to_owned(),
             },
         };
         let t = Instant::now();
