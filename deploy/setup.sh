@@ -2,8 +2,9 @@
 # Installs what the engine needs from the system and is idempotent: fonts for
 # CJK and Arabic words (the repo embeds Latin, Arabic and small CJK subsets;
 # the full CJK fonts come from Debian), and tesseract with the five scripts'
-# language packs (`mst eval` reads results back with it). Nothing is fetched
-# at run time.
+# language packs (`mst eval` reads results back with it), and lavapipe (a
+# software Vulkan adapter the wgpu renderer is tested on). Nothing is
+# fetched at run time.
 set -euo pipefail
 
 need=()
@@ -12,6 +13,9 @@ need=()
 [ -d /usr/share/fonts/truetype/nanum ] || need+=(fonts-nanum)
 command -v fc-list >/dev/null || need+=(fontconfig)
 command -v tesseract >/dev/null || need+=(tesseract-ocr)
+# The wgpu renderer's tests run on lavapipe, Mesa's software Vulkan.
+[ -f /usr/share/vulkan/icd.d/lvp_icd.x86_64.json ] || need+=(mesa-vulkan-drivers)
+ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1 ' || need+=(libvulkan1)
 tessdata=/usr/share/tesseract-ocr/5/tessdata
 for lang in eng chi_sim jpn kor ara; do
   [ -f "$tessdata/$lang.traineddata" ] || need+=("tesseract-ocr-${lang//_/-}")
@@ -23,4 +27,4 @@ if [ ${#need[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
 fi
-echo "setup: system fonts and tesseract ready"
+echo "setup: system fonts, tesseract and lavapipe ready"

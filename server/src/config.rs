@@ -58,6 +58,11 @@ pub struct Config {
     /// The longest a lease request waits for work (a worker's `wait_ms` is cut to it).
     #[arg(long, default_value_t = 20_000)]
     pub max_lease_wait_ms: u64,
+    /// How long a local task waits for a GPU worker before a CPU worker may
+    /// take it, counted from when it was queued (while no GPU worker was seen
+    /// in the last 30 s, CPU workers take it at once).
+    #[arg(long, default_value_t = 60_000, env = "MST_GPU_FALLBACK_MS")]
+    pub gpu_fallback_ms: u64,
     /// Check the flags and environment, print the store it would use, and exit
     /// (deployments' tests run this; nothing is opened or written).
     #[arg(long)]

@@ -29,6 +29,10 @@ const COUNTERS: [(&str, &str); 7] = [
 
 const STATES: [&str; 3] = ["succeeded", "failed", "cancelled"];
 
+/// Worker pools, as `mst_workers` names them.
+const POOLS: [&str; 2] = ["cpu", "gpu"];
+const KINDS: [TaskKind; 2] = [TaskKind::Global, TaskKind::Local];
+
 /// This replica's counts since its last flush.
 #[derive(Default)]
 pub struct Metrics {
@@ -41,6 +45,8 @@ pub struct Metrics {
     pub stale_results: AtomicU64,
     /// Per terminal state (succeeded, failed, cancelled): bucket counts, count, sum ms.
     latency: [Hist; 3],
+    /// Leases per pool (cpu, gpu) and kind (global, local).
+    leased_by: [[AtomicU64; 2]; 2],
 }
 
 #[derive(Default)]
@@ -65,6 +71,12 @@ pub struct Gauges {
 }
 
 impl Metrics {
+    /// A lease went to a worker of the GPU pool (`gpu`) or the CPU one.
+    pub fn leased_to(&self, gpu: bool, kind: TaskKind) {
+        let k = KINDS.iter().position(|k| *k == kind).unwrap_or(0);
+        self.leased_by[gpu as usize][k].fetch_add(1, Relaxed);
+    }
+
     pub fn job_finished(&self, state: JobState, ms: i64) {
         let h = &self.latency[state_index(state)];
         let secs = ms.max(0) as f64 / 1000.0;
@@ -104,6 +116,11 @@ impl Metrics {
             taken.push((format!("duration_count:{state}"), &h.count, h.count.swap(0, Relaxed)));
             taken.push((format!("duration_sum_ms:{state}"), &h.sum_ms, h.sum_ms.swap(0, Relaxed)));
         }
+        for (pool, counts) in POOLS.iter().zip(&self.leased_by) {
+            for (kind, c) in KINDS.iter().zip(counts) {
+                taken.push((format!("leased:{pool}:{}", kind.as_str()), c, c.swap(0, Relaxed)));
+            }
+        }
         let deltas: Vec<(String, i64)> =
             taken.iter().filter(|(_, _, n)| *n > 0).map(|(name, _, n)| (name.clone(), *n as i64)).collect();
         let r = store.add_counters(&deltas).await;
@@ -133,6 +150,17 @@ impl Metrics {
             let _ = write!(s, "# HELP {name} {help}\n# TYPE {name} counter\n{name} {}\n", get(name));
         }
         s.push_str(
+            "# HELP mst_tasks_leased_by_pool_total Leases handed out, per worker pool and task kind.\n\
+             # TYPE mst_tasks_leased_by_pool_total counter\n",
+        );
+        for pool in POOLS {
+            for kind in KINDS {
+                let kind = kind.as_str();
+                let n = get(&format!("leased:{pool}:{kind}"));
+                let _ = writeln!(s, "mst_tasks_leased_by_pool_total{{pool=\"{pool}\",kind=\"{kind}\"}} {n}");
+            }
+        }
+        s.push_str(
             "# HELP mst_job_duration_seconds Submit to terminal state.\n# TYPE mst_job_duration_seconds histogram\n",
         );
         for state in STATES {
@@ -155,5 +183,29 @@ impl Metrics {
             let _ = writeln!(s, "mst_job_duration_seconds_count{{state=\"{state}\"}} {n}");
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn leases_are_counted_per_pool_and_kind() {
+        let m = Metrics::default();
+        m.leased_to(true, TaskKind::Local);
+        m.leased_to(true, TaskKind::Local);
+        m.leased_to(false, TaskKind::Global);
+        let stored: Vec<(String, i64)> = POOLS
+            .iter()
+            .zip(&m.leased_by)
+            .flat_map(|(pool, c)| {
+                KINDS.iter().zip(c).map(move |(k, n)| (format!("leased:{pool}:{}", k.as_str()), n.load(Relaxed) as i64))
+            })
+            .collect();
+        let text = Metrics::render(&stored, &Gauges { queue: vec![], pools: Pools::default() });
+        assert!(text.contains("mst_tasks_leased_by_pool_total{pool=\"gpu\",kind=\"local\"} 2\n"), "{text}");
+        assert!(text.contains("mst_tasks_leased_by_pool_total{pool=\"cpu\",kind=\"global\"} 1\n"), "{text}");
+        assert!(text.contains("mst_tasks_leased_by_pool_total{pool=\"cpu\",kind=\"local\"} 0\n"), "{text}");
     }
 }

@@ -52,13 +52,14 @@ pub async fn lease(
         return Err(ApiError::field(format!("'worker' must be at most {MAX_WORKER_NAME} characters.")));
     }
     // Local refinement belongs on GPU workers when there are any (seen in the last 30 s,
-    // by any replica: presence is in the store).
+    // by any replica: presence is in the store); a CPU worker takes a local task once it
+    // has waited `--gpu-fallback-ms` for them.
     let now = crate::store::now_ms();
-    let mut kinds = body.capabilities.kinds.clone();
-    app.store.worker_seen(&body.worker, body.capabilities.gpu, now).await?;
-    if !body.capabilities.gpu && now - app.store.gpu_last_seen().await? < PRESENT_MS {
-        kinds.retain(|k| *k != mst_proto::TaskKind::Local);
-    }
+    let kinds = body.capabilities.kinds.clone();
+    let gpu = body.capabilities.gpu;
+    app.store.worker_seen(&body.worker, gpu, now).await?;
+    let gpus_present = !gpu && now - app.store.gpu_last_seen().await? < PRESENT_MS;
+    let local_after = gpus_present.then(|| app.cfg.gpu_fallback_ms as i64);
     let wait = Duration::from_millis(body.wait_ms.min(app.cfg.max_lease_wait_ms));
     let deadline = tokio::time::Instant::now() + wait;
     let mut shutdown = app.shutdown.clone();
@@ -69,8 +70,10 @@ pub async fn lease(
         let woken = app.work.notified();
         tokio::pin!(woken);
         woken.as_mut().enable();
-        if let Some(t) = app.store.lease(&kinds, &body.worker, app.policy()).await? {
+        let local_before = local_after.map(|wait| crate::store::now_ms() - wait);
+        if let Some(t) = app.store.lease_waiting(&kinds, &body.worker, app.policy(), local_before).await? {
             app.metrics.tasks_leased.fetch_add(1, Relaxed);
+            app.metrics.leased_to(gpu, t.kind);
             app.wake(false);
             return Ok(Json(LeaseResponse {
                 task: Some(Lease {

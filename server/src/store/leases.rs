@@ -60,50 +60,82 @@ impl Policy {
 impl Store {
     /// Leases the next task a worker with `kinds` can run, or `None`.
     pub async fn lease(&self, kinds: &[TaskKind], worker: &str, p: Policy) -> sqlx::Result<Option<Leased>> {
-        self.retrying(|| self.lease_once(kinds, worker, p)).await
+        self.lease_waiting(kinds, worker, p, None).await
+    }
+
+    /// [`Store::lease`], taking a local task only when it has been queued since
+    /// `local_queued_before` (ms) or earlier: how a CPU worker leaves local
+    /// refinement to GPU workers until a task has waited for them long enough.
+    pub async fn lease_waiting(
+        &self,
+        kinds: &[TaskKind],
+        worker: &str,
+        p: Policy,
+        local_queued_before: Option<i64>,
+    ) -> sqlx::Result<Option<Leased>> {
+        self.retrying(|| self.lease_once(kinds, worker, p, local_queued_before)).await
     }
 
     /// The next queued task of `kind` in leasing order, in `tx`. On PostgreSQL one query
     /// with `FOR UPDATE SKIP LOCKED`: replicas leasing at once each get a different task
     /// without waiting for one another.
-    async fn next_queued(&self, tx: &mut super::Tx<'_>, kind: TaskKind) -> sqlx::Result<Option<sqlx::any::AnyRow>> {
+    /// Only tasks queued at `queued_before` (ms; a queued task's `updated_at`) or earlier.
+    async fn next_queued(
+        &self,
+        tx: &mut super::Tx<'_>,
+        kind: TaskKind,
+        queued_before: i64,
+    ) -> sqlx::Result<Option<sqlx::any::AnyRow>> {
         if self.dialect() == Dialect::Postgres {
             return sqlx::query(
                 "SELECT t.id, t.job_id, t.seed, t.attempts, t.source_task, t.user_id FROM tasks t \
-                 JOIN users u ON u.id = t.user_id WHERE t.state = 'queued' AND t.kind = $1 \
+                 JOIN users u ON u.id = t.user_id WHERE t.state = 'queued' AND t.kind = $1 AND t.updated_at <= $2 \
                  ORDER BY u.last_served, u.id, t.id LIMIT 1 FOR UPDATE OF t SKIP LOCKED",
             )
             .bind(kind.as_str())
+            .bind(queued_before)
             .fetch_optional(&mut **tx)
             .await;
         }
         // SQLite: the one writer holds everything; two indexed steps beat one sort.
         let user: Option<String> = sqlx::query_scalar(
             "SELECT u.id FROM users u WHERE EXISTS (SELECT 1 FROM tasks t WHERE t.state = 'queued' \
-             AND t.kind = $1 AND t.user_id = u.id) ORDER BY u.last_served, u.id LIMIT 1",
+             AND t.kind = $1 AND t.user_id = u.id AND t.updated_at <= $2) ORDER BY u.last_served, u.id LIMIT 1",
         )
         .bind(kind.as_str())
+        .bind(queued_before)
         .fetch_optional(&mut **tx)
         .await?;
         let Some(user) = user else { return Ok(None) };
         sqlx::query(
             "SELECT id, job_id, seed, attempts, source_task, user_id FROM tasks WHERE state = 'queued' AND kind = $1 \
-             AND user_id = $2 ORDER BY id LIMIT 1",
+             AND user_id = $2 AND updated_at <= $3 ORDER BY id LIMIT 1",
         )
         .bind(kind.as_str())
         .bind(&user)
+        .bind(queued_before)
         .fetch_optional(&mut **tx)
         .await
     }
 
-    async fn lease_once(&self, kinds: &[TaskKind], worker: &str, p: Policy) -> sqlx::Result<Option<Leased>> {
+    async fn lease_once(
+        &self,
+        kinds: &[TaskKind],
+        worker: &str,
+        p: Policy,
+        local_queued_before: Option<i64>,
+    ) -> sqlx::Result<Option<Leased>> {
         let mut order: Vec<TaskKind> = kinds.to_vec();
         order.sort_by_key(|k| if *k == TaskKind::Local { 0 } else { 1 });
         order.dedup();
         let now = now_ms();
         let mut tx = self.write.begin().await?;
         for kind in order {
-            let Some(row) = self.next_queued(&mut tx, kind).await? else { continue };
+            let before = match kind {
+                TaskKind::Local => local_queued_before.unwrap_or(i64::MAX),
+                TaskKind::Global => i64::MAX,
+            };
+            let Some(row) = self.next_queued(&mut tx, kind, before).await? else { continue };
             let user: String = row.get("user_id");
             let task_id: String = row.get("id");
             let job_id: String = row.get("job_id");
@@ -227,5 +259,71 @@ impl Store {
         let state = decode("task state", row.get("state"), TaskState::parse)?;
         let same_lease = row.get::<Option<&str>, _>("lease_id") == Some(lease);
         Ok(if state == TaskState::Cancelled && same_lease { Under::Cancelled } else { Under::Stale })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use mst_proto::TaskKind;
+
+    use super::Policy;
+    use crate::store::users::Role;
+    use crate::store::{Store, new_id};
+
+    const POLICY: Policy = Policy { ttl_ms: 10_000, max_attempts: 3, canvas: 256, local_canvas: 512 };
+
+    /// A job refining one global candidate: its local task queued at `queued_at`.
+    async fn local_task(store: &Store, user: &str, queued_at: i64) -> String {
+        let id = new_id('j');
+        sqlx::query(
+            "INSERT INTO jobs (id, user_id, state, word, mask, spec, candidates, top_n, local_status, created_at, \
+             updated_at) VALUES ($1, $2, 'local', 'SHARK', 'shape:shark', '{\"word\":\"SHARK\"}', 1, 1, 'running', 0, 0)",
+        )
+        .bind(&id)
+        .bind(user)
+        .execute(&store.write)
+        .await
+        .unwrap();
+        sqlx::query(
+            "INSERT INTO tasks (id, job_id, user_id, kind, seed, state, result, hull_iou, score, created_at, \
+             updated_at) VALUES ($1, $2, $3, 'global', 0, 'done', '{}', 0.5, 0.5, 0, 0)",
+        )
+        .bind(format!("{id}.g0"))
+        .bind(&id)
+        .bind(user)
+        .execute(&store.write)
+        .await
+        .unwrap();
+        sqlx::query(
+            "INSERT INTO tasks (id, job_id, user_id, kind, seed, state, source_task, created_at, updated_at) \
+             VALUES ($1, $2, $3, 'local', 0, 'queued', $4, $5, $5)",
+        )
+        .bind(format!("{id}.l0"))
+        .bind(&id)
+        .bind(user)
+        .bind(format!("{id}.g0"))
+        .bind(queued_at)
+        .execute(&store.write)
+        .await
+        .unwrap();
+        format!("{id}.l0")
+    }
+
+    /// A CPU worker's local lease waits for the task's age, counted from when it was queued.
+    #[tokio::test]
+    async fn a_local_task_goes_to_a_cpu_worker_only_once_it_has_waited() {
+        let dir = std::env::temp_dir().join(format!("mst-lease-{}", crate::store::random_hex(6)));
+        let store = Store::open(&dir).await.unwrap();
+        let (user, _) = store.create_user("alice", Role::User).await.unwrap().unwrap();
+        let task = local_task(&store, &user.id, 50_000).await;
+        let local = [TaskKind::Local];
+        assert!(store.lease_waiting(&local, "cpu", POLICY, Some(49_999)).await.unwrap().is_none(), "too young");
+        let leased = store.lease_waiting(&local, "cpu", POLICY, Some(50_000)).await.unwrap().expect("old enough");
+        assert_eq!(leased.task_id, task);
+        // Without a cutoff (a GPU worker, or none present) at once.
+        let second = local_task(&store, &user.id, i64::MAX - 1).await;
+        assert_eq!(store.lease(&local, "gpu", POLICY).await.unwrap().map(|t| t.task_id), Some(second));
+        drop(store);
+        let _ = std::fs::remove_dir_all(dir);
     }
 }

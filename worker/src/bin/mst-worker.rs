@@ -3,6 +3,7 @@
 //! SIGTERM/SIGINT it stops its tasks, hands back its leases and exits 0.
 
 use clap::Parser;
+use mst::render::Backend;
 use mst::service::{WorkerConfig, run};
 use tokio::sync::watch;
 
@@ -29,7 +30,13 @@ struct Args {
     /// Task kinds to take, comma-separated (global,local); default: both.
     #[arg(long, value_delimiter = ',', env = "MST_KINDS")]
     kinds: Option<Vec<String>>,
-    /// Declare a GPU: the server then keeps local refinement for GPU workers.
+    /// The renderer: `auto` takes a real GPU adapter when there is one (the
+    /// server then keeps local refinement for this worker), else the CPU;
+    /// `wgpu` takes any adapter, a software one included.
+    #[arg(long, value_enum, default_value_t = Backend::Auto, env = "MST_BACKEND")]
+    backend: Backend,
+    /// Expect a GPU: the same as `--backend auto`, with a warning when no
+    /// GPU adapter is found (the worker then runs as a CPU worker).
     #[arg(long, env = "MST_GPU")]
     gpu: bool,
     /// Check the flags and environment and exit (deployments' tests run this).
@@ -66,15 +73,23 @@ fn main() -> anyhow::Result<()> {
         }
         cfg.kinds = want;
     }
-    cfg.gpu = args.gpu;
+    if args.gpu && args.backend == Backend::Cpu {
+        anyhow::bail!("--gpu asks for a GPU and --backend cpu for none: give one of them");
+    }
     if args.check_config {
         println!(
-            "mst-worker: configuration is valid; {} slot(s) for {} on {}",
+            "mst-worker: configuration is valid; {} slot(s) for {} on {}, backend {}",
             cfg.concurrency,
             cfg.kinds.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(","),
-            cfg.server
+            cfg.server,
+            args.backend
         );
         return Ok(());
+    }
+    let rendering = cfg.with_backend(args.backend);
+    tracing::info!(backend = %args.backend, gpu = cfg.gpu, "rendering on {rendering}");
+    if args.gpu && !cfg.gpu {
+        tracing::warn!("--gpu: no GPU adapter renders here ({rendering}); running as a CPU worker");
     }
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
     rt.block_on(async move {

@@ -100,6 +100,10 @@ pub struct LocalReport {
     /// Why the OCR term is unavailable (empty when it ran).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub ocr_note: String,
+    /// The ONNX Runtime execution provider the OCR sessions ran on (see
+    /// `models::execution_provider`); empty when none ran.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub ocr_provider: String,
     /// The weights it ran with.
     pub weights: UsedWeights,
     /// Iterations run.

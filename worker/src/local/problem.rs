@@ -339,6 +339,11 @@ impl Problem {
         c.report.local = Some(LocalReport {
             guidance: self.guidance.name().into(),
             backend: self.guidance.backend().unwrap_or_default().into(),
+            ocr_provider: if ocr_status == OcrStatus::On {
+                crate::models::execution_provider().unwrap_or_default()
+            } else {
+                String::new()
+            },
             ocr: ocr_status,
             ocr_note,
             weights: self.weights,

@@ -56,7 +56,8 @@ fn runtime(dir: &Path) -> Result<&'static ort::environment::Environment, ModelEr
 }
 
 /// A one-thread session for the graph `name` in `dir` (the engine runs many
-/// candidates in parallel, one per core).
+/// candidates in parallel, one per core), on the execution provider
+/// `MST_ORT_EP` asks for (see [`execution_provider`]).
 fn open_session(dir: &Path, name: &str) -> Result<Session, ModelError> {
     let env = runtime(dir)?;
     let p = dir.join(name);
@@ -64,5 +65,69 @@ fn open_session(dir: &Path, name: &str) -> Result<Session, ModelError> {
         return Err(ModelError::missing(&p));
     }
     let rt = |e: ort::Error| ModelError::Runtime(format!("{}: {e}", p.display()));
-    Session::builder(env).map_err(rt)?.with_intra_threads(1).map_err(|e| rt(e.into()))?.commit_from_file(&p).map_err(rt)
+    let builder = || Session::builder(env).map_err(rt)?.with_intra_threads(1).map_err(|e| rt(e.into()));
+    let (session, used) = match ProviderChoice::from_env().map_err(ModelError::Runtime)? {
+        ProviderChoice::Cpu => (builder()?.commit_from_file(&p).map_err(rt)?, "cpu".to_owned()),
+        choice => match on_cuda(builder()?, choice) {
+            (mut b, used) if used == "cuda" => match b.commit_from_file(&p) {
+                Ok(s) => (s, used),
+                // The device refused the session: the CPU takes it.
+                Err(e) => (builder()?.commit_from_file(&p).map_err(rt)?, format!("cpu (cuda: {e})")),
+            },
+            (mut b, used) => (b.commit_from_file(&p).map_err(rt)?, used),
+        },
+    };
+    PROVIDER.get_or_init(|| used);
+    Ok(session)
+}
+
+/// `MST_ORT_EP=auto|cuda|cpu` (default `auto`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ProviderChoice {
+    Auto,
+    Cuda,
+    Cpu,
+}
+
+impl ProviderChoice {
+    fn from_env() -> Result<ProviderChoice, String> {
+        match std::env::var("MST_ORT_EP").as_deref() {
+            Err(_) | Ok("" | "auto") => Ok(ProviderChoice::Auto),
+            Ok("cuda") => Ok(ProviderChoice::Cuda),
+            Ok("cpu") => Ok(ProviderChoice::Cpu),
+            Ok(other) => Err(format!("MST_ORT_EP={other:?} is not auto, cuda or cpu")),
+        }
+    }
+}
+
+/// The provider the first session of this process ran on.
+static PROVIDER: OnceLock<String> = OnceLock::new();
+
+/// CUDA where this ONNX Runtime has it (the GPU build, `deploy/models.sh
+/// --gpu`) and a device takes it; else the CPU, saying why.
+/// Under `auto`, a CPU-only ONNX Runtime is simply the CPU.
+fn on_cuda(
+    builder: ort::session::builder::SessionBuilder,
+    choice: ProviderChoice,
+) -> (ort::session::builder::SessionBuilder, String) {
+    use ort::ep::ExecutionProvider;
+    match ort::ep::CUDA::is_available() {
+        Ok(true) => {}
+        Ok(false) if choice == ProviderChoice::Auto => return (builder, "cpu".into()),
+        Ok(false) => return (builder, "cpu (cuda: this ONNX Runtime is not the GPU build)".into()),
+        Err(e) => return (builder, format!("cpu (cuda: {e})")),
+    }
+    match builder.with_execution_providers([ort::ep::CUDA::default().build().error_on_failure()]) {
+        Ok(b) => (b, "cuda".into()),
+        Err(e) => {
+            let why = format!("cpu (cuda: {e})");
+            (e.recover(), why)
+        }
+    }
+}
+
+/// Which execution provider the OCR sessions run on: `cuda`, `cpu`, or
+/// `cpu (…)` with why CUDA was not used; None before the first session.
+pub fn execution_provider() -> Option<String> {
+    PROVIDER.get().cloned()
 }

@@ -19,6 +19,7 @@ use crate::input::{InputError, JobInput, MaskSource, ValidInput, WordInput};
 use crate::local::{LocalSettings, RefineError};
 use crate::mask::Mask;
 use crate::pipeline;
+use crate::render::Backend;
 
 /// A task's result, as reported to the server.
 pub struct Outcome {
@@ -86,6 +87,7 @@ pub fn execute(
     kind: TaskKind,
     p: &TaskPayload,
     stored: &[(u32, Vec<u8>)],
+    backend: Backend,
     on_progress: &mut dyn FnMut(TaskProgress) -> bool,
 ) -> Result<Outcome, Failure> {
     let t = Instant::now();
@@ -99,7 +101,7 @@ pub fn execute(
     };
     let candidate = match kind {
         TaskKind::Global => {
-            let mut settings = GlobalSettings { resolution: p.canvas, ..GlobalSettings::default() };
+            let mut settings = GlobalSettings { resolution: p.canvas, backend, ..GlobalSettings::default() };
             if let Some(it) = p.iterations {
                 settings.iterations = it;
             }
@@ -107,7 +109,7 @@ pub fn execute(
                 .map_err(|_| Failure::Stopped)?
         }
         TaskKind::Local => {
-            let s = LocalSettings::default();
+            let s = LocalSettings { backend, ..LocalSettings::default() };
             let value = p.candidate.clone().ok_or_else(|| malformed("a local task needs the global candidate"))?;
             let global: Candidate = serde_json::from_value(value).map_err(malformed)?;
             let fine = job.mask_at(s.resolution).map_err(|e| refused(e.into()))?;
@@ -118,6 +120,15 @@ pub fn execute(
             }
         }
     };
+    // A GPU asked for and not used says so in the task's audit.
+    let rendered = candidate.report.local.as_ref().map_or(&candidate.report.backend, |l| &l.backend);
+    let mut notes = Vec::new();
+    if backend != Backend::Cpu && rendered.starts_with("cpu (") {
+        notes.push(format!("rendered on the {rendered}"));
+    }
+    if let Some(ep) = crate::models::execution_provider().filter(|ep| ep.starts_with("cpu (")) {
+        notes.push(format!("OCR on the {ep}"));
+    }
     let summary = CandidateSummary {
         seed: p.seed,
         hull_iou: candidate.report.hull_iou,
@@ -135,5 +146,5 @@ pub fn execute(
         retryable: false,
         code: None,
     })?;
-    Ok(Outcome { summary, candidate, notes: vec![] })
+    Ok(Outcome { summary, candidate, notes })
 }

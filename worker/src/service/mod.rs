@@ -15,6 +15,8 @@ pub mod slot;
 
 use std::sync::Arc;
 
+use crate::render::Backend;
+use crate::render::gpu::Gpu;
 use mst_proto::{Capabilities, TaskKind};
 use tokio::sync::watch;
 
@@ -31,7 +33,11 @@ pub struct WorkerConfig {
     pub name: String,
     /// Task kinds to lease.
     pub kinds: Vec<TaskKind>,
-    /// Whether it has a GPU (the server keeps local refinement for GPU workers then).
+    /// The renderer its tasks run on.
+    pub backend: Backend,
+    /// Whether it renders on a real GPU adapter (the server keeps local
+    /// refinement for GPU workers then): set from `backend` at start-up
+    /// ([`WorkerConfig::with_backend`]), and dropped once the device fails.
     pub gpu: bool,
     /// Models it has installed, by name.
     pub models: Vec<String>,
@@ -50,6 +56,7 @@ impl Default for WorkerConfig {
             concurrency: std::thread::available_parallelism().map_or(1, |n| n.get()),
             name: format!("worker-{}", std::process::id()),
             kinds: vec![TaskKind::Global, TaskKind::Local],
+            backend: Backend::Cpu,
             gpu: false,
             models: vec![],
             wait_ms: 5_000,
@@ -59,9 +66,27 @@ impl Default for WorkerConfig {
 }
 
 impl WorkerConfig {
-    /// What it declares in each lease request.
+    /// Renders on `backend`, and says `gpu` only where that is a real GPU
+    /// adapter; returns what it resolved to, for the log.
+    pub fn with_backend(&mut self, backend: Backend) -> String {
+        self.backend = backend;
+        self.gpu = false;
+        match backend {
+            Backend::Cpu => "cpu".into(),
+            Backend::Auto | Backend::Wgpu => match Gpu::shared(backend) {
+                Ok(gpu) => {
+                    self.gpu = gpu.is_hardware();
+                    gpu.label()
+                }
+                Err(e) => format!("cpu ({e})"),
+            },
+        }
+    }
+
+    /// What it declares in each lease request: a GPU only while its device works.
     pub fn capabilities(&self) -> Capabilities {
-        Capabilities { kinds: self.kinds.clone(), gpu: self.gpu, models: self.models.clone() }
+        let gpu = self.gpu && Gpu::shared(self.backend).is_ok();
+        Capabilities { kinds: self.kinds.clone(), gpu, models: self.models.clone() }
     }
 }
 

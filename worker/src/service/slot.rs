@@ -18,6 +18,7 @@ use tokio::sync::watch;
 use super::WorkerConfig;
 use super::client::{Api, CallError};
 use super::engine::{self, Failure};
+use crate::render::Backend;
 
 /// How long to keep trying to deliver a result (the server may be restarting).
 const REPORT_BUDGET: Duration = Duration::from_secs(180);
@@ -70,7 +71,7 @@ pub async fn run(
                     release(&api, &lease).await;
                     return Ok(());
                 }
-                run_one(&api, lease, cfg.nice, &mut stop).await;
+                run_one(&api, lease, cfg.nice, cfg.backend, &mut stop).await;
             }
             Ok(LeaseResponse { task: None }) => backoff = Duration::from_millis(200),
             Err(CallError::Rejected { status, body }) => {
@@ -96,7 +97,7 @@ enum Why {
     Shutdown,
 }
 
-async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::Receiver<bool>) {
+async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, backend: Backend, stop: &mut watch::Receiver<bool>) {
     let task = lease.task_id.clone();
     tracing::info!(%task, kind = lease.kind.as_str(), attempt = lease.attempt, "running");
     // An upload, as the server binarised it at submit: one small PNG per canvas size.
@@ -124,7 +125,7 @@ async fn run_one(api: &Api, lease: Lease, nice: Option<i32>, stop: &mut watch::R
                 *progress.lock().unwrap() = Some(p);
                 !halt.load(Ordering::Relaxed)
             };
-            engine::execute(lease.kind, &lease.payload, &stored, &mut on_progress)
+            engine::execute(lease.kind, &lease.payload, &stored, backend, &mut on_progress)
         })
     };
     tokio::pin!(job);

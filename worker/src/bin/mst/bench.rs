@@ -6,6 +6,7 @@ use clap::Args;
 use mst::global::{self, GlobalSettings};
 use mst::local::{self, LocalSettings};
 use mst::mask::Mask;
+use mst::render::Backend;
 use mst::text::{FontRequest, shape_word};
 use rayon::prelude::*;
 use std::ops::ControlFlow;
@@ -25,6 +26,10 @@ pub(crate) struct BenchArgs {
     /// Candidates for the all-cores figure.
     #[arg(long, default_value_t = 32)]
     pub candidates: u64,
+    /// The renderer (see `mst run --backend`). On a software adapter such as
+    /// lavapipe the wgpu figures say nothing about a GPU's speed.
+    #[arg(long, value_enum, default_value_t = Backend::Auto, env = "MST_BACKEND")]
+    pub backend: Backend,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -34,7 +39,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 pub(crate) fn bench(a: BenchArgs) -> Result<()> {
     let word = shape_word(&a.word, None, &FontRequest::Default)?;
-    let settings = GlobalSettings { iterations: a.iterations, ..GlobalSettings::default() };
+    let settings = GlobalSettings { iterations: a.iterations, backend: a.backend, ..GlobalSettings::default() };
     let mask = Mask::builtin(&a.shape, settings.resolution)?;
     let mut go = |_: mst::candidate::Progress| ControlFlow::Continue(());
     let runs = a.runs.max(1);
@@ -49,9 +54,11 @@ pub(crate) fn bench(a: BenchArgs) -> Result<()> {
         runs
     );
     let (mut total, mut render, mut backward, mut losses, mut cull) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut rendered = String::new();
     for r in 0..runs {
         let t = Instant::now();
         let c = global::run(&word, &mask, &settings, r as u64, &mut go)?;
+        rendered = c.report.backend.clone();
         let wall = t.elapsed().as_secs_f64() * 1e3;
         let tm = c.report.timings;
         total.push(wall - tm.cull_ms);
@@ -60,6 +67,7 @@ pub(crate) fn bench(a: BenchArgs) -> Result<()> {
         losses.push(tm.losses_ms);
         cull.push(tm.cull_ms);
     }
+    println!("backend {} (asked: {})", rendered, a.backend);
     let t = median(total.clone());
     println!(
         "one candidate, one core: median {:.1} ms (min {:.1}, max {:.1})",
@@ -74,6 +82,9 @@ pub(crate) fn bench(a: BenchArgs) -> Result<()> {
     println!("  hull IoU (culling, once per candidate) {:.1} ms", median(cull));
 
     local_bench(&word, &a.shape, &settings, runs)?;
+    if let Some(ep) = mst::models::execution_provider() {
+        println!("OCR execution provider: {ep}");
+    }
 
     let cores = rayon::current_num_threads();
     let mut walls = vec![];
@@ -104,7 +115,7 @@ pub(crate) fn bench(a: BenchArgs) -> Result<()> {
 fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, runs: usize) -> Result<()> {
     let mask = Mask::builtin(shape, g.resolution)?;
     let c = global::run(word, &mask, g, 0, &mut |_| ControlFlow::Continue(()))?;
-    let base = LocalSettings::default();
+    let base = LocalSettings { backend: g.backend, ..LocalSettings::default() };
     let fine = Mask::builtin(shape, base.resolution)?;
     // OCR off; on every 10 iterations (the default); every 3 (the densest
     // that fits 20 s); on every iteration. Three runs each at most: slow.

@@ -9,6 +9,7 @@ use mst::global::GlobalSettings;
 use mst::input::{JobInput, MaskSource, ValidInput, WordInput};
 use mst::local::LocalSettings;
 use mst::pipeline;
+use mst::render::Backend;
 use mst::text::{FontRequest, Script};
 use serde_json::json;
 use std::path::PathBuf;
@@ -67,6 +68,10 @@ pub(crate) struct RunArgs {
     /// (e.g. '{"weights":{"arap":1.0},"tau_px":6}').
     #[arg(long)]
     pub local_settings: Option<String>,
+    /// The renderer: `auto` takes a real GPU adapter when there is one, else
+    /// the CPU; `wgpu` takes any adapter, a software one (lavapipe) included.
+    #[arg(long, value_enum, default_value_t = Backend::Auto, env = "MST_BACKEND")]
+    pub backend: Backend,
     /// Output folder (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -102,6 +107,7 @@ pub(crate) fn run(a: RunArgs) -> Result<()> {
     };
     settings.iterations = a.iterations;
     settings.resolution = a.resolution;
+    settings.backend = a.backend;
 
     let bar = ProgressBar::new(a.candidates as u64 * a.iterations as u64);
     bar.set_style(
@@ -207,6 +213,8 @@ pub(crate) fn run(a: RunArgs) -> Result<()> {
         "shape": a.shape,
         "mask": a.mask,
         "canvas": mask.size,
+        "backend": ranked.first().map(|c| c.report.backend.clone()),
+        "ocr_provider": mst::models::execution_provider(),
         "pieces": ranked.first().and_then(|c| c.report.pieces),
         "settings": settings,
         "wall_ms": wall.as_secs_f64() * 1e3,
@@ -261,6 +269,7 @@ pub(crate) fn local_settings(a: &RunArgs) -> Result<LocalSettings> {
     s.ocr &= !a.no_ocr;
     s.collision &= !a.no_collision;
     s.arap &= !a.no_arap;
+    s.backend = a.backend;
     Ok(s)
 }
 

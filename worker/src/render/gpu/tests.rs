@@ -287,3 +287,52 @@ fn auto_skips_software_adapters() {
     let r = Renderer::new(crate::render::Backend::Auto, 256, 2);
     assert_eq!(r.on_gpu(), gpu.is_hardware() || r.label().starts_with("wgpu"), "{}", r.label());
 }
+
+/// One whole global candidate and one refinement of it on each backend:
+/// the same result within 0.01 hull IoU (the backends' coverage differs by
+/// anti-aliasing, so the paths drift apart a little, no more).
+#[test]
+fn a_candidate_and_its_refinement_agree_across_backends() {
+    use crate::global::{self, GlobalSettings};
+    use crate::local::{self, LocalSettings};
+    use crate::mask::Mask;
+    use crate::render::Backend;
+    use std::ops::ControlFlow;
+    let Some(_) = crate::testing::wgpu_device() else { return };
+    let word = shape_word("CAT", None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin("cat", 256).unwrap();
+    let fine = Mask::builtin("cat", 512).unwrap();
+    let go = &mut |_| ControlFlow::Continue(());
+    let mut results = Vec::new();
+    for backend in [Backend::Cpu, Backend::Wgpu] {
+        let g = GlobalSettings { iterations: 120, backend, ..GlobalSettings::default() };
+        let c = global::run(&word, &mask, &g, 2, go).unwrap();
+        let l = LocalSettings { iterations: 30, check_every: 10, ocr: false, backend, ..LocalSettings::default() };
+        let r = local::refine(&word, &fine, &c, &l, 2, go).unwrap();
+        let label = r.report.local.as_ref().unwrap().backend.clone();
+        assert_eq!(label.starts_with("wgpu"), backend == Backend::Wgpu, "{label}");
+        assert_eq!(c.report.backend.starts_with("wgpu"), backend == Backend::Wgpu, "{}", c.report.backend);
+        results.push((c.report.hull_iou, crate::metric::hull_iou(&r, &mask)));
+    }
+    let ((g0, l0), (g1, l1)) = (results[0], results[1]);
+    eprintln!("hull IoU global cpu {g0:.4} wgpu {g1:.4}; refined cpu {l0:.4} wgpu {l1:.4}");
+    assert!((g0 - g1).abs() < 0.01, "global hull IoU: cpu {g0:.4}, wgpu {g1:.4}");
+    assert!((l0 - l1).abs() < 0.01, "refined hull IoU: cpu {l0:.4}, wgpu {l1:.4}");
+}
+
+/// A seed reproduces on the same backend: the GPU passes are deterministic
+/// (no atomics, a fixed order of sums).
+#[test]
+fn a_seed_reproduces_on_the_gpu() {
+    use crate::global::{self, GlobalSettings};
+    use crate::mask::Mask;
+    use crate::render::Backend;
+    use std::ops::ControlFlow;
+    let Some(_) = crate::testing::wgpu_device() else { return };
+    let word = shape_word("SHARK", None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin("shark", 256).unwrap();
+    let g = GlobalSettings { iterations: 40, backend: Backend::Wgpu, ..GlobalSettings::default() };
+    let a = global::run(&word, &mask, &g, 5, &mut |_| ControlFlow::Continue(())).unwrap();
+    let b = global::run(&word, &mask, &g, 5, &mut |_| ControlFlow::Continue(())).unwrap();
+    assert_eq!(a.glyphs, b.glyphs);
+}
