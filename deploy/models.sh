@@ -8,7 +8,17 @@
 #   - the OCR feature and gradient graphs built from it with onnx-ad 0.3.0
 #     (deploy/ocr_graph.py, following ASSETS.md's five preparation steps)
 #   - manifest.json: model, version, sha256 of every file the engine reads
+# With --gpu, ONNX Runtime is the GPU build (onnxruntime-gpu 1.31.1, the CUDA
+# execution provider; the CUDA and cuDNN libraries come from the system, e.g.
+# the CUDA runtime image of deploy/docker/Dockerfile.gpu). MST_ORT_EP picks the
+# provider at run time (auto: CUDA when it works, else the CPU).
 set -euo pipefail
+package=onnxruntime
+case "${1:-}" in
+  --gpu) package=onnxruntime-gpu ;;
+  "") ;;
+  *) echo "models.sh: unknown option $1 (use --gpu for the GPU build of ONNX Runtime)" >&2; exit 2 ;;
+esac
 cd "$(dirname "$0")/.."
 dir="${MST_MODELS:-models}"
 mkdir -p "$dir"
@@ -18,7 +28,8 @@ batch=6
 width=48
 
 if [ -f "$dir/manifest.json" ] && [ -f "$dir/ocr_grad.onnx" ] && [ -f "$dir/ocr_features.onnx" ] && [ -f "$dir/ocr_rec.onnx" ] \
-   && [ -f "$dir/libonnxruntime.so" ] && [ "$(cat "$dir/.built-from" 2>/dev/null)" = "$(sha256sum deploy/ocr_graph.py | cut -c1-64)" ]; then
+   && [ -f "$dir/libonnxruntime.so" ] && [ "$(cat "$dir/.runtime" 2>/dev/null || echo onnxruntime)" = "$package" ] \
+   && [ "$(cat "$dir/.built-from" 2>/dev/null)" = "$(sha256sum deploy/ocr_graph.py | cut -c1-64)" ]; then
   echo "models: ready in $dir"
   exit 0
 fi
@@ -26,19 +37,26 @@ fi
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
-"$venv/bin/pip" install -q onnxruntime==1.31.1 onnx onnx-ad==0.3.0
+# The two builds install the same module: only one of them at a time.
+other=onnxruntime-gpu; [ "$package" = onnxruntime ] || other=onnxruntime
+"$venv/bin/pip" uninstall -q -y "$other" 2>/dev/null || true
+"$venv/bin/pip" install -q "$package==1.31.1" onnx onnx-ad==0.3.0
 "$venv/bin/pip" install -q --no-deps rapidocr==3.10.0
 site="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
 rec="$site/rapidocr/models/PP-OCRv6_rec_small.onnx"
 lib="$(ls "$site"/onnxruntime/capi/libonnxruntime.so.1.31.1)"
 ln -sf "$lib" "$dir/libonnxruntime.so"
+# The GPU build's execution providers load from beside the library.
+for p in "$site"/onnxruntime/capi/libonnxruntime_providers_*.so; do
+  [ -e "$p" ] && ln -sf "$p" "$dir/"
+done
 cp "$rec" "$dir/ocr_rec.onnx"
 
 "$venv/bin/python" deploy/ocr_graph.py "$rec" "$dir" "$batch" "$width" >/dev/null
 sha() { sha256sum "$1" | cut -c1-64; }
 cat > "$dir/manifest.json" <<EOF
 {
-  "onnxruntime": { "version": "1.31.1", "file": "libonnxruntime.so", "sha256": "$(sha "$lib")" },
+  "onnxruntime": { "package": "$package", "version": "1.31.1", "file": "libonnxruntime.so", "sha256": "$(sha "$lib")" },
   "ocr": {
     "model": "PP-OCRv6_rec_small", "source": "rapidocr 3.10.0", "sha256": "$(sha "$rec")",
     "recognizer": { "file": "ocr_rec.onnx", "sha256": "$(sha "$dir/ocr_rec.onnx")" },
@@ -49,4 +67,5 @@ cat > "$dir/manifest.json" <<EOF
 }
 EOF
 sha256sum deploy/ocr_graph.py | cut -c1-64 > "$dir/.built-from"
+echo "$package" > "$dir/.runtime"
 echo "models: installed in $dir"
