@@ -9,6 +9,8 @@ use crate::cull;
 use crate::global::{self, Cancelled, GlobalSettings};
 use crate::local::{self, LocalSettings, RefineError};
 use crate::mask::Mask;
+use crate::render::Backend;
+use crate::render::gpu::Gpu;
 use crate::text::ShapedWord;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
@@ -92,10 +94,33 @@ pub fn global_ranked(
     tick: Tick,
 ) -> (Vec<Candidate>, StageTimes) {
     let t0 = Instant::now();
-    let candidates: Vec<Candidate> = (0..k as u64)
-        .into_par_iter()
-        .map(|i| global_candidate(word, mask, settings, seed + i, &mut ticking(tick)).expect("never cancelled here"))
-        .collect();
+    let seeds: Vec<u64> = (0..k as u64).map(|i| seed + i).collect();
+    // On a GPU the candidates step in lockstep, one submission for all.
+    let gpu = match settings.backend {
+        Backend::Cpu => None,
+        b => Gpu::shared(b).ok(),
+    };
+    let candidates: Vec<Candidate> = match gpu {
+        Some(gpu) => {
+            let mut last = 0;
+            let mut each = |p: Progress| {
+                if p.iteration - last >= 25 || p.iteration == p.total {
+                    tick((p.iteration - last) as u64 * k as u64);
+                    last = p.iteration;
+                }
+                ControlFlow::Continue(())
+            };
+            global::run_lockstep(word, mask, settings, &seeds, gpu, &mut each)
+                .expect("never cancelled here")
+                .into_par_iter()
+                .map(|c| scored(c, word))
+                .collect()
+        }
+        None => seeds
+            .into_par_iter()
+            .map(|s| global_candidate(word, mask, settings, s, &mut ticking(tick)).expect("never cancelled here"))
+            .collect(),
+    };
     let t1 = Instant::now();
     let ranked = ranked(candidates);
     let times = StageTimes {

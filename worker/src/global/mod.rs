@@ -73,6 +73,42 @@ impl Default for GlobalSettings {
 #[error("the run was cancelled")]
 pub struct Cancelled;
 
+/// One candidate per seed, stepped in lockstep on `gpu`: each iteration
+/// draws every candidate in one GPU submission and differentiates them in
+/// another (see [`Problem::step_lockstep`]), so a GPU takes a whole batch of
+/// candidates where one candidate would leave it idle. The same candidates
+/// as [`run`] on the wgpu backend; a failing GPU hands them to the CPU.
+/// `on_progress` sees the mean loss.
+pub fn run_lockstep(
+    word: &ShapedWord,
+    mask: &Mask,
+    settings: &GlobalSettings,
+    seeds: &[u64],
+    gpu: std::sync::Arc<crate::render::gpu::Gpu>,
+    on_progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+) -> Result<Vec<Candidate>, Cancelled> {
+    // The problems keep their rasters on the CPU; the batch draws into them.
+    let own = GlobalSettings { backend: Backend::Cpu, ..settings.clone() };
+    let mut problems: Vec<Problem> = seeds.iter().map(|&s| Problem::new(word, mask, &own, s)).collect();
+    let label = gpu.label();
+    let mut batch = mask.size.is_multiple_of(4).then(|| crate::render::gpu::GpuBatch::new(gpu));
+    for it in 0..settings.iterations {
+        let losses = Problem::step_lockstep(&mut problems, &mut batch, it);
+        let loss = losses.iter().sum::<f32>() / losses.len().max(1) as f32;
+        if on_progress(Progress { iteration: it + 1, total: settings.iterations, loss }).is_break() {
+            return Err(Cancelled);
+        }
+    }
+    let n = problems.len();
+    Ok(problems
+        .into_iter()
+        .map(|mut p| {
+            p.ran_in_lockstep(&label, n);
+            p.finish()
+        })
+        .collect())
+}
+
 /// One candidate for `word` in `mask`, varied by `seed` (layout jitter,
 /// lattice noise, grouping). `mask` must be at `settings.resolution`.
 pub fn run(

@@ -95,4 +95,19 @@ impl Renderer {
         self.gpu = None;
         self.label = format!("cpu (fell back from {}: {e})", self.label);
     }
+
+    /// The raster, for a [`GpuBatch`] that draws many renderers' glyphs at once.
+    pub(crate) fn raster_mut(&mut self) -> &mut Raster {
+        &mut self.raster
+    }
+
+    /// Such a batch on `gpu` (its label) failed: this renderer stays on the CPU.
+    pub(crate) fn fell_back(&mut self, gpu: &str, e: &GpuError) {
+        self.gpu = None;
+        self.label = format!("cpu (fell back from {gpu}: {e})");
+    }
+
+    pub(crate) fn set_label(&mut self, label: String) {
+        self.label = label;
+    }
 }

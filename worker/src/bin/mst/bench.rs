@@ -87,22 +87,35 @@ pub(crate) fn bench(a: BenchArgs) -> Result<()> {
     }
 
     let cores = rayon::current_num_threads();
+    // On a GPU the K candidates step in lockstep (as `mst run` and the
+    // service's pipeline do), otherwise one per core.
+    let gpu = match a.backend {
+        Backend::Cpu => None,
+        b => mst::render::gpu::Gpu::shared(b).ok(),
+    };
     let mut walls = vec![];
     for _ in 0..runs.min(3) {
         let t = Instant::now();
-        let _: Vec<_> = (0..a.candidates)
-            .into_par_iter()
-            .map(|s| {
-                global::run(&word, &mask, &settings, s, &mut |_| ControlFlow::Continue(())).map(|c| c.report.hull_iou)
-            })
-            .collect();
+        let seeds: Vec<u64> = (0..a.candidates).collect();
+        match &gpu {
+            Some(gpu) => {
+                global::run_lockstep(&word, &mask, &settings, &seeds, gpu.clone(), &mut |_| ControlFlow::Continue(()))?;
+            }
+            None => {
+                let _: Vec<_> = seeds
+                    .into_par_iter()
+                    .map(|s| global::run(&word, &mask, &settings, s, &mut |_| ControlFlow::Continue(())))
+                    .collect();
+            }
+        }
         walls.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let w = median(walls);
     let serial = t * a.candidates as f64;
     println!(
-        "{} candidates on {} threads: median {:.0} ms wall, {:.2}x the one-core rate",
+        "{} candidates {} on {} threads: median {:.0} ms wall, {:.2}x the one-core rate",
         a.candidates,
+        if gpu.is_some() { "in lockstep" } else { "one per core" },
         cores,
         w,
         serial / w

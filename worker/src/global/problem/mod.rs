@@ -12,10 +12,12 @@ use crate::loss::{self, FaceRest};
 use crate::mask::Mask;
 use crate::metric;
 use crate::optim::Adam;
+use crate::render::gpu::{Backward, Canvas, GpuBatch};
 use crate::render::{PairTerm, Renderer, SegmentGrad, UnionField};
 use crate::text::ShapedWord;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Longest Bézier segment (canvas pixels) before the glyphs are bound: the
@@ -231,6 +233,95 @@ impl<'a> Problem<'a> {
     /// One iteration; returns the weighted total loss before the step.
     pub fn step(&mut self, it: u32) -> f32 {
         let sample = self.evaluate(it);
+        self.advance(it, sample)
+    }
+
+    /// One iteration of every problem in `problems` at once: all of them drawn
+    /// in one submission of `batch`, and differentiated in another, the CPU
+    /// work in between spread over the cores. Without a batch, or once it
+    /// fails, each problem runs on its own renderer (the CPU). Returns each
+    /// problem's loss before the step.
+    pub fn step_lockstep(problems: &mut [Problem<'a>], batch: &mut Option<GpuBatch>, it: u32) -> Vec<f32> {
+        let t0 = Instant::now();
+        problems.par_iter_mut().for_each(|p| p.forward());
+        let drawn = match batch.as_mut() {
+            Some(b) => {
+                let mut canvases: Vec<Canvas> =
+                    problems.iter_mut().map(|p| (p.outlines.as_slice(), p.renderer.raster_mut())).collect();
+                b.draw(&mut canvases).map_err(|e| (b.gpu().label(), e))
+            }
+            None => Ok(()),
+        };
+        let on_gpu = batch.is_some() && drawn.is_ok();
+        if let Err((label, e)) = drawn {
+            *batch = None;
+            for p in problems.iter_mut() {
+                p.renderer.fell_back(&label, &e);
+            }
+        }
+        if !on_gpu {
+            problems.par_iter_mut().for_each(|p| p.renderer.draw(&p.outlines));
+        }
+        let t1 = Instant::now();
+        let terms: Vec<Terms> = problems.par_iter_mut().map(|p| p.losses()).collect();
+        let t2 = Instant::now();
+        let mut parts: Vec<Differentiate> = problems
+            .iter_mut()
+            .zip(&terms)
+            .map(|(p, t)| {
+                for g in &mut p.glyph_grads {
+                    g.fill([Vec2::ZERO; 4]);
+                }
+                let field = union_field(&p.pixel_grad, &t.pair_terms, p.mask.size, &p.settings.weights);
+                (p.outlines.as_slice(), field, p.glyph_grads.as_mut_slice(), &mut p.renderer)
+            })
+            .collect();
+        let mut done = false;
+        if let (true, Some(b)) = (on_gpu, batch.as_mut()) {
+            let mut jobs: Vec<Backward> = parts.iter_mut().map(|(o, f, g, _)| (*o, &*f, &mut **g)).collect();
+            match b.backward(&mut jobs) {
+                Ok(()) => done = true,
+                Err(e) => {
+                    let label = b.gpu().label();
+                    *batch = None;
+                    for (_, _, _, r) in parts.iter_mut() {
+                        r.fell_back(&label, &e);
+                    }
+                }
+            }
+        }
+        if !done {
+            parts.par_iter_mut().for_each(|(o, f, g, r)| r.backward(o, f, g));
+        }
+        drop(parts);
+        let losses: Vec<f32> = problems
+            .par_iter_mut()
+            .zip(terms)
+            .map(|(p, t)| {
+                let sample = p.chain(it, t);
+                p.advance(it, sample)
+            })
+            .collect();
+        // The shared stages' time, split evenly.
+        let n = problems.len().max(1) as f64;
+        let t3 = Instant::now();
+        for p in problems.iter_mut() {
+            p.timings.render_ms += (t1 - t0).as_secs_f64() * 1e3 / n;
+            p.timings.losses_ms += (t2 - t1).as_secs_f64() * 1e3 / n;
+            p.timings.backward_ms += (t3 - t2).as_secs_f64() * 1e3 / n;
+        }
+        losses
+    }
+
+    /// Labels the result as run in lockstep on `gpu` with `n` candidates.
+    pub fn ran_in_lockstep(&mut self, gpu: &str, n: usize) {
+        if !self.renderer.label().starts_with("cpu (") {
+            self.renderer.set_label(format!("{gpu} (lockstep, {n} candidates)"));
+        }
+    }
+
+    /// The optimiser's step after [`Problem::evaluate`] or [`Problem::chain`].
+    fn advance(&mut self, it: u32, sample: LossSample) -> f32 {
         let t3 = Instant::now();
         let progress = it as f32 / self.settings.iterations.max(1) as f32;
         let lr_scale = crate::optim::cosine_schedule(progress);
@@ -246,13 +337,32 @@ impl<'a> Problem<'a> {
     /// The loss terms at the current parameters, with `∂L_glob/∂params`
     /// left in `self.param_grad`.
     fn evaluate(&mut self, it: u32) -> LossSample {
-        let w = self.settings.weights;
-        let size = self.mask.size;
         let t0 = Instant::now();
         self.forward();
         self.renderer.draw(&self.outlines);
         let t1 = Instant::now();
+        let terms = self.losses();
+        let t2 = Instant::now();
+        self.clear_glyph_grads();
+        let field = union_field(&self.pixel_grad, &terms.pair_terms, self.mask.size, &self.settings.weights);
+        self.renderer.backward(&self.outlines, &field, &mut self.glyph_grads);
+        let sample = self.chain(it, terms);
+        let t3 = Instant::now();
+        self.timings.render_ms += (t1 - t0).as_secs_f64() * 1e3;
+        self.timings.losses_ms += (t2 - t1).as_secs_f64() * 1e3;
+        self.timings.backward_ms += (t3 - t2).as_secs_f64() * 1e3;
+        sample
+    }
 
+    fn clear_glyph_grads(&mut self) {
+        for g in &mut self.glyph_grads {
+            g.fill([Vec2::ZERO; 4]);
+        }
+    }
+
+    /// The loss terms on the glyphs as drawn, before the edge gradient.
+    fn losses(&mut self) -> Terms {
+        let w = self.settings.weights;
         let fill = loss::fill(self.renderer.raster().coverage(), &self.mask.data, &mut self.pixel_grad);
         let (overlap, pairs) = loss::overlap(self.renderer.raster());
         let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
@@ -305,15 +415,6 @@ impl<'a> Problem<'a> {
                 total
             }
         };
-        let t2 = Instant::now();
-
-        self.param_grad.fill(0.0);
-        let mut jac_total = 0.0;
-        let mut upright_total = 0.0;
-        let mut aspect_total = 0.0;
-        let aspect_free = w.aspect_free.max(1.0).ln();
-        let k_aspect = w.aspect / self.glyphs.len().max(1) as f32;
-        let mut faces_total = 0usize;
         // The fill's and the overlap's gradients through the union's boundary.
         let pair_terms: Vec<Vec<PairTerm>> = (0..self.glyphs.len())
             .map(|i| {
@@ -324,18 +425,21 @@ impl<'a> Problem<'a> {
                     .collect()
             })
             .collect();
-        let field = UnionField {
-            pixel_grad: &self.pixel_grad,
-            // Off the canvas is a wall: ten times the push of ink over background.
-            outside: 10.0 / (size * size) as f32,
-            pairs: &pair_terms,
-            pair_weight: w.pix * w.overlap,
-            spacing: EDGE_SPACING,
-        };
-        for g in &mut self.glyph_grads {
-            g.fill([Vec2::ZERO; 4]);
-        }
-        self.renderer.backward(&self.outlines, &field, &mut self.glyph_grads);
+        Terms { fill, overlap, uniformity, bounds, size_balance, order, d_ratio, d_centroid, pair_terms }
+    }
+
+    /// `∂L_glob/∂params` into `self.param_grad`, from the edge gradients in
+    /// `self.glyph_grads` and the terms' own, and the weighted total.
+    fn chain(&mut self, it: u32, terms: Terms) -> LossSample {
+        let w = self.settings.weights;
+        let Terms { fill, overlap, uniformity, bounds, size_balance, order, d_ratio, d_centroid, .. } = terms;
+        self.param_grad.fill(0.0);
+        let mut jac_total = 0.0;
+        let mut upright_total = 0.0;
+        let mut aspect_total = 0.0;
+        let aspect_free = w.aspect_free.max(1.0).ln();
+        let k_aspect = w.aspect / self.glyphs.len().max(1) as f32;
+        let mut faces_total = 0usize;
         for (i, g) in self.glyphs.iter().enumerate() {
             let outline = &self.outlines[i];
             let nseg = outline.segment_count();
@@ -387,8 +491,6 @@ impl<'a> Problem<'a> {
             self.deform.backprop(&g.mesh_points, &mg, &mut self.param_grad);
         }
         let jacobian = jac_total / faces_total.max(1) as f32;
-        let t3 = Instant::now();
-
         let total = fill
             + w.order * order
             + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
@@ -397,9 +499,6 @@ impl<'a> Problem<'a> {
             + bounds
             + w.size * size_balance
             + w.aspect * aspect_total / self.glyphs.len().max(1) as f32;
-        self.timings.render_ms += (t1 - t0).as_secs_f64() * 1e3;
-        self.timings.losses_ms += (t2 - t1).as_secs_f64() * 1e3;
-        self.timings.backward_ms += (t3 - t2).as_secs_f64() * 1e3;
         LossSample { iteration: it, total, fill, order, uniformity, overlap, jacobian }
     }
 
@@ -464,6 +563,43 @@ fn centroid(o: &Outline) -> Vec2 {
         n += 1;
     }
     s / n.max(1) as f32
+}
+
+/// One problem's share of a lockstep backward: its outlines, field and
+/// gradients, and its own renderer should the batch fail.
+type Differentiate<'p> = (&'p [Outline], UnionField<'p>, &'p mut [Vec<SegmentGrad>], &'p mut Renderer);
+
+/// One iteration's loss terms between the draw and the edge gradient.
+struct Terms {
+    fill: f32,
+    overlap: f32,
+    uniformity: f32,
+    bounds: f32,
+    size_balance: f32,
+    order: f32,
+    /// The weighted `∂L/∂Sᵢ` of the area terms, per glyph.
+    d_ratio: Vec<f32>,
+    /// `∂L_order/∂cᵢ`, per glyph centroid.
+    d_centroid: Vec<Vec2>,
+    /// Per glyph, the overlap loss's terms against its neighbours.
+    pair_terms: Vec<Vec<PairTerm>>,
+}
+
+/// The fill's and the overlap's gradients through the union's boundary.
+fn union_field<'a>(
+    pixel_grad: &'a [f32],
+    pairs: &'a [Vec<PairTerm>],
+    size: u32,
+    w: &loss::GlobalWeights,
+) -> UnionField<'a> {
+    UnionField {
+        pixel_grad,
+        // Off the canvas is a wall: ten times the push of ink over background.
+        outside: 10.0 / (size * size) as f32,
+        pairs,
+        pair_weight: w.pix * w.overlap,
+        spacing: EDGE_SPACING,
+    }
 }
 
 #[cfg(test)]

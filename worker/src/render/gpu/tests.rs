@@ -336,3 +336,26 @@ fn a_seed_reproduces_on_the_gpu() {
     let b = global::run(&word, &mask, &g, 5, &mut |_| ControlFlow::Continue(())).unwrap();
     assert_eq!(a.glyphs, b.glyphs);
 }
+
+/// Candidates stepped in lockstep, one submission for all of them, end as
+/// each does alone on the GPU.
+#[test]
+fn lockstep_candidates_match_single_runs() {
+    use crate::global::{self, GlobalSettings};
+    use crate::mask::Mask;
+    use crate::render::Backend;
+    use std::ops::ControlFlow;
+    let Some(gpu) = crate::testing::wgpu_device() else { return };
+    let word = shape_word("CAT", None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin("cat", 256).unwrap();
+    let g = GlobalSettings { iterations: 30, backend: Backend::Wgpu, ..GlobalSettings::default() };
+    let go = &mut |_| ControlFlow::Continue(());
+    let together = global::run_lockstep(&word, &mask, &g, &[3, 4, 5], gpu, go).unwrap();
+    assert_eq!(together.len(), 3);
+    for (c, seed) in together.iter().zip([3, 4, 5]) {
+        assert!(c.report.backend.contains("lockstep, 3 candidates"), "{}", c.report.backend);
+        let alone = global::run(&word, &mask, &g, seed, go).unwrap();
+        assert_eq!(c.seed, seed);
+        assert_eq!(c.glyphs, alone.glyphs, "seed {seed}");
+    }
+}
