@@ -92,11 +92,18 @@ impl std::fmt::Display for OcrStatus {
 pub struct LocalReport {
     /// "fill" or "sds".
     pub guidance: String,
+    /// The renderer the guidance ran on (see `CandidateReport::backend`).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub backend: String,
     /// Whether the OCR term ran.
     pub ocr: OcrStatus,
     /// Why the OCR term is unavailable (empty when it ran).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub ocr_note: String,
+    /// The ONNX Runtime execution provider the OCR sessions ran on (see
+    /// `models::execution_provider`); empty when none ran.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub ocr_provider: String,
     /// The weights it ran with.
     pub weights: UsedWeights,
     /// Iterations run.
