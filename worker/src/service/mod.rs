@@ -110,3 +110,23 @@ pub async fn run(cfg: WorkerConfig, stop: watch::Receiver<bool>) -> anyhow::Resu
     }
     first_error.map_or(Ok(()), Err)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `gpu` in a lease request means a real GPU adapter renders the tasks:
+    /// never for the CPU backend, never for a software adapter such as lavapipe.
+    #[test]
+    fn a_worker_says_gpu_only_when_a_gpu_adapter_renders() {
+        let mut cfg = WorkerConfig::default();
+        assert_eq!(cfg.with_backend(Backend::Cpu), "cpu");
+        assert!(!cfg.capabilities().gpu);
+        let Some(gpu) = crate::testing::wgpu_device() else { return };
+        let rendering = cfg.with_backend(Backend::Wgpu);
+        assert_eq!(rendering, gpu.label());
+        assert_eq!(cfg.capabilities().gpu, gpu.is_hardware(), "{rendering}");
+        cfg.with_backend(Backend::Auto);
+        assert_eq!(cfg.capabilities().gpu, gpu.is_hardware(), "auto on {}", gpu.label());
+    }
+}
