@@ -15,7 +15,12 @@ pub const LEGIBLE: f32 = 0.9;
 /// mask, less its legibility's shortfall below [`LEGIBLE`] where legibility
 /// was measured (the paper culls by IoU alone, which trades the word away).
 pub fn score(c: &Candidate) -> f32 {
-    c.report.hull_iou - c.report.legibility.map_or(0.0, |l| (LEGIBLE - l).max(0.0))
+    score_of(c.report.hull_iou, c.report.legibility)
+}
+
+/// [`score`] from its two figures: what the levels' checkpoints are kept by.
+pub fn score_of(hull_iou: f32, legibility: Option<f32>) -> f32 {
+    hull_iou - legibility.map_or(0.0, |l| (LEGIBLE - l).max(0.0))
 }
 
 /// Indices of `candidates` ranked by their score, best first (ties by the

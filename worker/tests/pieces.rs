@@ -70,12 +70,13 @@ fn two_discs_get_the_word_in_both() {
     let p = c.report.pieces.expect("the candidate says how the pieces were used");
     assert_eq!((p.used, p.left_out, p.dropped_specks), (2, 0, 0));
     assert!(c.report.hull_iou >= 0.8, "hull IoU {} against the pair", c.report.hull_iou);
-    // One hull over both discs would bridge the gap and score lower.
-    let one_hull = mst::metric::hull_mask_of(c.outlines(), mask.size);
-    let gap = (mask.size / 2, mask.size / 2);
-    assert!(!mask.get(gap.0, gap.1) && one_hull[(gap.1 * mask.size + gap.0) as usize] == 1, "the gap is bridged");
-    let hull = mst::metric::hull_mask_in(c.outlines(), &mask);
-    assert_eq!(hull[(gap.1 * mask.size + gap.0) as usize], 0, "the union of per-piece hulls is not");
+    // One hull over both discs would bridge the gap (the column between them)
+    // and score lower; the union of per-piece hulls does not.
+    let n = mask.size;
+    let gap = |m: &[u8]| (0..n).filter(|&y| m[(y * n + n / 2) as usize] == 1).count();
+    assert!((0..n).all(|y| !mask.get(n / 2, y)), "the discs are apart");
+    assert!(gap(&mst::metric::hull_mask_of(c.outlines(), n)) > 0, "one hull bridges the gap");
+    assert_eq!(gap(&mst::metric::hull_mask_in(c.outlines(), &mask)), 0, "the union of per-piece hulls does not");
 }
 
 #[test]

@@ -39,8 +39,11 @@ pub struct LocalTimings {
     pub collision_ms: f64,
     /// The ARAP term.
     pub arap_ms: f64,
-    /// Adam steps and checkpoints.
+    /// Adam steps.
     pub optimise_ms: f64,
+    /// Checkpoints: hull IoU, crossings and legibility.
+    #[serde(default)]
+    pub check_ms: f64,
     /// The whole iteration loop.
     pub total_ms: f64,
 }
@@ -148,6 +151,10 @@ pub struct Checkpoint {
     pub iteration: u32,
     /// Hull IoU at the local resolution.
     pub hull_iou: f32,
+    /// The word's legibility on these outlines (see `legibility::measure`);
+    /// None where the recognizer does not read the script.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub legibility: Option<f32>,
     /// Crossings of the outlines (a checkpoint with any is never kept).
     pub intersections: Intersections,
 }

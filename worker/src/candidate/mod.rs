@@ -106,6 +106,10 @@ pub struct CandidateReport {
     pub losses: Vec<LossSample>,
     /// Iterations the global run made.
     pub iterations: u32,
+    /// The iteration whose outlines the global run kept: its best checkpoint
+    /// by the ranking key (see `GlobalSettings::check_every`).
+    #[serde(default)]
+    pub kept_iteration: u32,
     /// Where the global run's time went.
     pub timings: Timings,
     /// What the local level did, for refined candidates only.

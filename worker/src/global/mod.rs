@@ -45,6 +45,11 @@ pub struct GlobalSettings {
     pub lattice_noise: f32,
     /// Measure the Jacobian over counters and gaps too, not only the ink.
     pub mesh_gaps: bool,
+    /// Every this many iterations (and at the end) the outlines are scored by
+    /// the ranking key (`cull::score_of`: hull IoU and the word's legibility)
+    /// and the best state is the candidate, so the fill's last pulls cannot
+    /// trade the word away where an earlier state read (0: the last iterate).
+    pub check_every: u32,
     /// The renderer this process runs on: the worker's choice, never a
     /// job's, so it does not travel with the settings.
     #[serde(skip)]
@@ -62,6 +67,7 @@ impl Default for GlobalSettings {
             group_above: 6,
             record_every: 5,
             mesh_gaps: true,
+            check_every: 100,
             lattice_noise: 4.0,
             backend: Backend::Cpu,
         }

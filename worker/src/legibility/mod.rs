@@ -6,6 +6,7 @@ mod line;
 pub use line::{GLYPH_PX, line_image};
 
 use crate::candidate::Candidate;
+use crate::geom::Outline;
 use crate::models::TextRecognizer;
 use crate::text::ShapedWord;
 use std::sync::{Mutex, OnceLock};
@@ -21,10 +22,16 @@ fn recognizer() -> &'static Mutex<Option<TextRecognizer>> {
 /// (per character, 0 to 1); None where it cannot read the script or is not
 /// installed.
 pub fn measure(c: &Candidate, word: &ShapedWord) -> Option<f32> {
+    let glyphs: Vec<&Outline> = c.outlines().collect();
+    measure_glyphs(&glyphs, &word.word, word.rtl)
+}
+
+/// [`measure`] of glyphs in reading order, for a state of an optimisation
+/// that is not a candidate yet (its checkpoints).
+pub fn measure_glyphs(glyphs: &[&Outline], word: &str, rtl: bool) -> Option<f32> {
     let mut guard = recognizer().lock().unwrap_or_else(|e| e.into_inner());
     let rec = guard.as_mut()?;
-    let text: String = word.word.chars().filter(|ch| !ch.is_whitespace()).collect();
+    let text: String = word.chars().filter(|ch| !ch.is_whitespace()).collect();
     let labels = rec.labels(&text)?;
-    let glyphs: Vec<_> = c.outlines().collect();
-    rec.likelihood(&line_image(&glyphs, word.rtl), &labels).ok()
+    rec.likelihood(&line_image(glyphs, rtl), &labels).ok()
 }

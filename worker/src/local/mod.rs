@@ -15,7 +15,7 @@
 //! OCR is the mean feature MSE over glyph crops. The control-point gradient
 //! is smoothed along each contour before Adam (edge sampling is noisy from
 //! one point to the next), and the result is the best crossing-free
-//! checkpoint by hull IoU (see [`LocalSettings::check_every`]).
+//! checkpoint by the ranking key (see [`LocalSettings::check_every`]).
 //!
 //! Before refining, the folds the global level left (a contour crossing
 //! itself in a small loop, a collapsed contour crossing its own glyph) are
@@ -128,10 +128,10 @@ pub struct LocalSettings {
     /// Samples within this many steps on one contour are neighbours.
     pub exclude: u32,
     pub record_every: u32,
-    /// Every this many iterations (and at the end) the outlines are checked
-    /// (hull IoU, exact crossing count) and kept as a checkpoint; the result
-    /// is the crossing-free checkpoint with the best hull IoU (0: the last
-    /// iterate, unchecked).
+    /// At the start, every this many iterations and at the end the outlines
+    /// are checked (hull IoU, legibility, exact crossing count) and kept as a
+    /// checkpoint; the result is the crossing-free checkpoint with the best
+    /// ranking key, `cull::score_of` (0: the last iterate, unchecked).
     pub check_every: u32,
     /// The renderer this process runs on (see `GlobalSettings::backend`).
     #[serde(skip)]

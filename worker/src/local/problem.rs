@@ -61,6 +61,9 @@ pub struct Problem {
     checkpoints: Vec<Checkpoint>,
     /// The best checkpoint so far: its index and parameters.
     best: Option<(usize, Vec<f32>)>,
+    /// The word as read, for the checkpoints' legibility.
+    text: String,
+    rtl: bool,
 }
 
 impl Problem {
@@ -170,6 +173,8 @@ impl Problem {
             timings: LocalTimings::default(),
             checkpoints: Vec::new(),
             best: None,
+            text: word.word.clone(),
+            rtl: word.rtl,
         })
     }
 
@@ -190,12 +195,12 @@ impl Problem {
     /// One iteration; returns the weighted total loss before the step.
     pub fn step(&mut self, it: u32) -> f32 {
         let w = self.weights;
-        let t0 = Instant::now();
         self.forward();
         let every = self.s.check_every;
-        if every > 0 && it > 0 && it.is_multiple_of(every) {
+        if every > 0 && it.is_multiple_of(every) {
             self.checkpoint(it);
         }
+        let t0 = Instant::now();
         for g in &mut self.seg_grads {
             g.fill([Vec2::ZERO; 4]);
         }
@@ -276,17 +281,22 @@ impl Problem {
     }
 
     /// Checks the current outlines and keeps them if they are the best
-    /// crossing-free state so far (fewest crossings while none is free).
+    /// crossing-free state so far: fewest crossings while none is free, then
+    /// the ranking key (hull IoU less the word's legibility shortfall, see
+    /// `cull::score_of`), so the refinement keeps the start where every later
+    /// state reads worse or fits no better.
     fn checkpoint(&mut self, iteration: u32) {
+        let t = Instant::now();
         let hull_iou = metric::hull_iou_of(self.outlines.iter(), &self.mask);
         let inv = 1.0 / self.k;
         let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();
         let intersections = intersections::count(&canvas);
+        let legibility = crate::legibility::measure_glyphs(&canvas.iter().collect::<Vec<_>>(), &self.text, self.rtl);
         let rank = |c: &Checkpoint| {
             let bad = c.intersections.self_intersections + c.intersections.glyph_crossings;
-            (std::cmp::Reverse(bad), c.hull_iou)
+            (std::cmp::Reverse(bad), crate::cull::score_of(c.hull_iou, c.legibility))
         };
-        let cp = Checkpoint { iteration, hull_iou, intersections };
+        let cp = Checkpoint { iteration, hull_iou, legibility, intersections };
         let better = match &self.best {
             None => true,
             Some((i, _)) => {
@@ -298,6 +308,9 @@ impl Problem {
         if better {
             self.best = Some((self.checkpoints.len() - 1, self.x.clone()));
         }
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        self.timings.check_ms += ms;
+        self.timings.total_ms += ms;
     }
 
     /// The refined candidate, in the source candidate's canvas frame.

@@ -140,3 +140,26 @@ fn ocr_term_runs_and_pulls_back_towards_the_reference() {
     assert!(rep.losses.iter().any(|l| l.ocr > 0.0), "{:?}", rep.losses);
     assert!(rep.timings.ocr_ms > 0.0);
 }
+
+/// The refinement keeps its best crossing-free checkpoint by the ranking key,
+/// the start (iteration 0) among them: hull IoU less the word's legibility
+/// shortfall, so a state that fits better but reads worse loses.
+#[test]
+fn the_kept_checkpoint_ranks_highest() {
+    let (c, mask) = overlapping_pair();
+    let s = LocalSettings { check_every: 30, ..quick() };
+    let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
+    let rep = r.report.local.as_ref().unwrap();
+    let its: Vec<u32> = rep.checkpoints.iter().map(|c| c.iteration).collect();
+    assert_eq!(its, vec![0, 30, 60, 90, 120, 150], "the start and every 30 iterations");
+    let rank = |c: &crate::candidate::Checkpoint| {
+        let bad = c.intersections.self_intersections + c.intersections.glyph_crossings;
+        (std::cmp::Reverse(bad), crate::cull::score_of(c.hull_iou, c.legibility))
+    };
+    let kept = rep.checkpoints.iter().find(|c| c.iteration == rep.kept_iteration).expect("the kept one was checked");
+    for cp in &rep.checkpoints {
+        let (a, b) = (rank(cp), rank(kept));
+        assert!(a.0 < b.0 || (a.0 == b.0 && a.1 <= b.1), "{cp:?} ranks above the kept {kept:?}");
+    }
+    assert_eq!(rep.hull_iou_after, kept.hull_iou, "the result is the kept checkpoint");
+}

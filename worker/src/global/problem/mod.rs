@@ -71,6 +71,19 @@ pub struct Problem<'a> {
     face_count: usize,
     losses: Vec<LossSample>,
     timings: Timings,
+    /// The word as read, for the checkpoints' legibility.
+    text: String,
+    rtl: bool,
+    /// The best checkpoint so far by the ranking key.
+    best: Option<Checkpoint>,
+}
+
+/// A state of the run kept for [`Problem::finish`]: its iteration, ranking
+/// key and parameters.
+struct Checkpoint {
+    iteration: u32,
+    score: f32,
+    params: Vec<f32>,
 }
 
 impl<'a> Problem<'a> {
@@ -213,6 +226,33 @@ impl<'a> Problem<'a> {
             face_count: glyphs_faces,
             losses: Vec::new(),
             timings: Timings::default(),
+            text: word.word.clone(),
+            rtl: word.rtl,
+            best: None,
+        }
+    }
+
+    /// Keeps the current outlines if they rank above every earlier checkpoint
+    /// (ties to the later one). The ranking key is the cull's, so a run whose
+    /// last steps trade the word's legibility for shape ends where it still
+    /// read (see [`GlobalSettings::check_every`]).
+    fn checkpoint(&mut self, iteration: u32) {
+        let t = Instant::now();
+        let hull_iou = metric::hull_iou_of(self.outlines.iter(), self.mask);
+        let glyphs: Vec<&Outline> = self.outlines.iter().collect();
+        let legibility = crate::legibility::measure_glyphs(&glyphs, &self.text, self.rtl);
+        let score = crate::cull::score_of(hull_iou, legibility);
+        if self.best.as_ref().is_none_or(|b| score >= b.score) {
+            self.best = Some(Checkpoint { iteration, score, params: self.deform.params.clone() });
+        }
+        self.timings.cull_ms += t.elapsed().as_secs_f64() * 1e3;
+    }
+
+    /// [`Problem::checkpoint`] when iteration `it` is due one.
+    fn checkpoint_due(&mut self, it: u32) {
+        let every = self.settings.check_every;
+        if every > 0 && it > 0 && it.is_multiple_of(every) {
+            self.checkpoint(it);
         }
     }
 
@@ -243,7 +283,10 @@ impl<'a> Problem<'a> {
     /// problem's loss before the step.
     pub fn step_lockstep(problems: &mut [Problem<'a>], batch: &mut Option<GpuBatch>, it: u32) -> Vec<f32> {
         let t0 = Instant::now();
-        problems.par_iter_mut().for_each(|p| p.forward());
+        problems.par_iter_mut().for_each(|p| {
+            p.forward();
+            p.checkpoint_due(it);
+        });
         let drawn = match batch.as_mut() {
             Some(b) => {
                 let mut canvases: Vec<Canvas> =
@@ -337,8 +380,9 @@ impl<'a> Problem<'a> {
     /// The loss terms at the current parameters, with `∂L_glob/∂params`
     /// left in `self.param_grad`.
     fn evaluate(&mut self, it: u32) -> LossSample {
-        let t0 = Instant::now();
         self.forward();
+        self.checkpoint_due(it);
+        let t0 = Instant::now();
         self.renderer.draw(&self.outlines);
         let t1 = Instant::now();
         let terms = self.losses();
@@ -504,6 +548,16 @@ impl<'a> Problem<'a> {
 
     pub fn finish(mut self) -> Candidate {
         self.forward();
+        let mut kept_iteration = self.settings.iterations;
+        if self.settings.check_every > 0 {
+            self.checkpoint(kept_iteration);
+            if let Some(best) = self.best.take() {
+                kept_iteration = best.iteration;
+                self.deform.params = best.params;
+                self.forward();
+            }
+        }
+        let checks_ms = self.timings.cull_ms;
         self.renderer.draw(&self.outlines);
         let n = self.glyphs.len();
         let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
@@ -542,6 +596,7 @@ impl<'a> Problem<'a> {
                 tilts,
                 losses: self.losses,
                 iterations: self.settings.iterations,
+                kept_iteration,
                 timings: self.timings,
                 local: None,
                 pieces: self.pieces,
@@ -550,7 +605,7 @@ impl<'a> Problem<'a> {
         };
         let t = Instant::now();
         c.report.hull_iou = metric::hull_iou(&c, self.mask);
-        c.report.timings.cull_ms = t.elapsed().as_secs_f64() * 1e3;
+        c.report.timings.cull_ms = checks_ms + t.elapsed().as_secs_f64() * 1e3;
         c
     }
 }

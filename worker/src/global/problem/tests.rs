@@ -117,3 +117,25 @@ fn a_starved_glyph_gets_its_floor() {
         "the B is fed towards {floor:.2}: {starved:.2} -> {fed:.2}"
     );
 }
+
+/// The candidate is the run's best checkpoint by the ranking key (hull IoU,
+/// less the word's legibility shortfall where it is read): one of the checked
+/// iterations, and never below the last iterate that a run without
+/// checkpoints ends on.
+#[test]
+fn the_candidate_is_the_best_checkpoint_by_the_ranking_key() {
+    let word = shape_word("CAT", None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin("cat", 256).unwrap();
+    let go = &mut |_| std::ops::ControlFlow::Continue(());
+    let mut s = GlobalSettings { iterations: 200, check_every: 50, ..GlobalSettings::default() };
+    let kept = crate::global::run(&word, &mask, &s, 2, go).unwrap();
+    s.check_every = 0;
+    let last = crate::global::run(&word, &mask, &s, 2, go).unwrap();
+    assert_eq!(last.report.kept_iteration, 200);
+    let at = kept.report.kept_iteration;
+    assert!(at > 0 && at <= 200 && at % 50 == 0, "kept iteration {at}");
+    let key = |c: &Candidate| crate::cull::score_of(metric::hull_iou(c, &mask), crate::legibility::measure(c, &word));
+    assert!(key(&kept) >= key(&last) - 1e-6, "kept {} < last {}", key(&kept), key(&last));
+    let same = kept.glyphs.iter().zip(&last.glyphs).all(|(a, b)| a.outline == b.outline);
+    assert_eq!(same, at == 200, "the last iterate's outlines exactly when it was kept");
+}
