@@ -68,7 +68,7 @@ fn quick_eval_keeps_its_floors() {
     assert!(f("refined", "hull_iou") >= f("global", "hull_iou") - 0.03, "refinement keeps the shape");
     // Ranking by legibility: PP-OCR reads the final SHARK, 鲨鱼 and うさぎ (measured 3 of 3).
     assert!(f("refined", "ppocr_exact") >= 0.66, "PP-OCR reads the final words: {}", f("refined", "ppocr_exact"));
-    assert!(f("refined", "ppocr_char_accuracy") >= 0.85);
+    assert!(f("refined", "ppocr_char_accuracy") >= 0.9, "PP-OCR char accuracy {}", f("refined", "ppocr_char_accuracy"));
     assert!(f("refined", "tesseract_char_accuracy") >= 0.2);
     assert!(f("refined", "feature_distance") <= 0.35);
     // The recognizers themselves: the undeformed words are read.

@@ -110,6 +110,9 @@ pub struct CandidateReport {
     /// by the ranking key (see `GlobalSettings::check_every`).
     #[serde(default)]
     pub kept_iteration: u32,
+    /// Whether the run started gently (see `GlobalSettings::for_candidate`).
+    #[serde(default)]
+    pub gentle_start: bool,
     /// Where the global run's time went.
     pub timings: Timings,
     /// What the local level did, for refined candidates only.

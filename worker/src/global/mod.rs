@@ -20,7 +20,7 @@ use crate::candidate::{Candidate, Progress};
 use crate::loss::GlobalWeights;
 use crate::mask::Mask;
 use crate::render::Backend;
-use crate::text::ShapedWord;
+use crate::text::{Script, ShapedWord};
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
 
@@ -45,6 +45,15 @@ pub struct GlobalSettings {
     pub lattice_noise: f32,
     /// Measure the Jacobian over counters and gaps too, not only the ink.
     pub mesh_gaps: bool,
+    /// The share of candidates (by seed, see [`GlobalSettings::for_candidate`])
+    /// that start gently; None takes the script's default, [`gentle_share`].
+    pub gentle_share: Option<f32>,
+    /// How much a gentle start stretches a glyph across the row at most (the
+    /// others: `layout.max_stretch`).
+    pub gentle_stretch: f32,
+    /// The aspect term's weight, at least, in a gentle start: the glyph is
+    /// held near the font's proportions as the fill pulls.
+    pub gentle_aspect: f32,
     /// Every this many iterations (and at the end) the outlines are scored by
     /// the ranking key (`cull::score_of`: hull IoU and the word's legibility)
     /// and the best state is the candidate, so the fill's last pulls cannot
@@ -68,9 +77,48 @@ impl Default for GlobalSettings {
             record_every: 5,
             mesh_gaps: true,
             check_every: 100,
+            gentle_share: None,
+            gentle_stretch: 1.25,
+            gentle_aspect: 3.0,
             lattice_noise: 4.0,
             backend: Backend::Cpu,
         }
+    }
+}
+
+/// The share of candidates that start gently, by script: all of them for
+/// Korean and Arabic, none elsewhere. The stretched start fills the object
+/// better and reads worse. Korean and Arabic have no reader in the ranking to
+/// catch it, and started gently they read better by tesseract (full default
+/// eval: character accuracy 0.06 -> 0.22) for 0.02 hull IoU on Korean and
+/// none on Arabic. Latin, Chinese and Japanese are read back by the ranking;
+/// half of their candidates started gently lost hull IoU (0.750 -> 0.745 with
+/// Korean and Arabic) and tesseract read them worse (see `docs/method.md`).
+pub fn gentle_share(script: Script) -> f32 {
+    match script {
+        Script::Korean | Script::Arabic => 1.0,
+        _ => 0.0,
+    }
+}
+
+impl GlobalSettings {
+    /// The settings candidate `seed` of a `script` word runs with: the gentle
+    /// start for a share of the seeds (spread by the golden ratio, so any K
+    /// consecutive seeds get about that share; seed 0 is gentle whenever the
+    /// share is above 0), else these settings as they are.
+    pub fn for_candidate(&self, script: Script, seed: u64) -> GlobalSettings {
+        let mut s = self.clone();
+        if self.starts_gently(script, seed) {
+            s.layout.max_stretch = s.layout.max_stretch.min(s.gentle_stretch.max(1.0));
+            s.weights.aspect = s.weights.aspect.max(s.gentle_aspect);
+        }
+        s
+    }
+
+    /// Whether candidate `seed` of a `script` word starts gently.
+    pub fn starts_gently(&self, script: Script, seed: u64) -> bool {
+        let share = self.gentle_share.unwrap_or_else(|| gentle_share(script));
+        share > 0.0 && ((seed as f64 * 0.618_033_988_75).fract() as f32) < share
     }
 }
 
@@ -132,4 +180,31 @@ pub fn run(
         }
     }
     Ok(problem.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_share_of_the_candidates_starts_gently() {
+        let s = GlobalSettings::default();
+        let gentle = |s: &GlobalSettings, script, seeds: std::ops::Range<u64>| {
+            seeds.filter(|&k| s.starts_gently(script, k)).count()
+        };
+        assert_eq!(gentle(&s, Script::Korean, 0..32), 32);
+        assert_eq!(gentle(&s, Script::Arabic, 0..32), 32);
+        assert_eq!(gentle(&s, Script::Latin, 0..32), 0);
+        let half = GlobalSettings { gentle_share: Some(0.5), ..GlobalSettings::default() };
+        assert_eq!(gentle(&half, Script::Latin, 0..32), 16, "half of a job's 32 candidates");
+        for first in 0..24 {
+            let n = gentle(&half, Script::Japanese, first..first + 8);
+            assert!((3..=5).contains(&n), "any 8 consecutive seeds get about half: {n} from {first}");
+        }
+        let (calm, plain) = (s.for_candidate(Script::Korean, 1), s.for_candidate(Script::Latin, 1));
+        assert_eq!((calm.layout.max_stretch, calm.weights.aspect), (1.25, 3.0));
+        assert_eq!((plain.layout.max_stretch, plain.weights.aspect), (s.layout.max_stretch, s.weights.aspect));
+        let off = GlobalSettings { gentle_share: Some(0.0), ..GlobalSettings::default() };
+        assert!((0..32).all(|k| !off.starts_gently(Script::Korean, k)), "a share of 0 turns it off");
+    }
 }

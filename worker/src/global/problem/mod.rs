@@ -76,6 +76,7 @@ pub struct Problem<'a> {
     rtl: bool,
     /// The best checkpoint so far by the ranking key.
     best: Option<Checkpoint>,
+    gentle_start: bool,
 }
 
 /// A state of the run kept for [`Problem::finish`]: its iteration, ranking
@@ -88,6 +89,8 @@ struct Checkpoint {
 
 impl<'a> Problem<'a> {
     pub fn new(word: &ShapedWord, mask: &'a Mask, settings: &GlobalSettings, seed: u64) -> Problem<'a> {
+        let gentle_start = settings.starts_gently(word.script, seed);
+        let settings = &settings.for_candidate(word.script, seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = word.glyphs.len();
         let amp = if seed == 0 { 0.0 } else { 1.0 };
@@ -229,6 +232,7 @@ impl<'a> Problem<'a> {
             text: word.word.clone(),
             rtl: word.rtl,
             best: None,
+            gentle_start,
         }
     }
 
@@ -597,6 +601,7 @@ impl<'a> Problem<'a> {
                 losses: self.losses,
                 iterations: self.settings.iterations,
                 kept_iteration,
+                gentle_start: self.gentle_start,
                 timings: self.timings,
                 local: None,
                 pieces: self.pieces,
