@@ -30,9 +30,12 @@ pub struct StageTimes {
     pub local_ms: f64,
 }
 
-/// Measures the candidate's legibility and sets its ranking key.
+/// Measures the candidate's legibility (unless its level read it already)
+/// and sets its ranking key.
 fn scored(mut c: Candidate, word: &ShapedWord) -> Candidate {
-    c.report.legibility = crate::legibility::measure(&c, word);
+    if !std::mem::take(&mut c.report.read) {
+        c.report.legibility = crate::legibility::measure(&c, word);
+    }
     c.report.score = cull::score(&c);
     c
 }

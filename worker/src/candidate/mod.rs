@@ -92,6 +92,10 @@ pub struct CandidateReport {
     /// not read the script or is not installed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<f32>,
+    /// Whether `legibility` was measured already (the global level reads its
+    /// kept checkpoint), so the pipeline need not read it again.
+    #[serde(skip)]
+    pub read: bool,
     /// Plain pixel IoU of the rendered word with the mask.
     pub pixel_iou: f32,
     /// Each glyph's area over its area in the initial layout.

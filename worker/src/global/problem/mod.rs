@@ -84,6 +84,7 @@ pub struct Problem<'a> {
 struct Checkpoint {
     iteration: u32,
     score: f32,
+    legibility: Option<f32>,
     params: Vec<f32>,
 }
 
@@ -243,11 +244,15 @@ impl<'a> Problem<'a> {
     fn checkpoint(&mut self, iteration: u32) {
         let t = Instant::now();
         let hull_iou = metric::hull_iou_of(self.outlines.iter(), self.mask);
-        let glyphs: Vec<&Outline> = self.outlines.iter().collect();
-        let legibility = crate::legibility::measure_glyphs(&glyphs, &self.text, self.rtl);
-        let score = crate::cull::score_of(hull_iou, legibility);
-        if self.best.as_ref().is_none_or(|b| score >= b.score) {
-            self.best = Some(Checkpoint { iteration, score, params: self.deform.params.clone() });
+        // The key is at most the hull IoU: below the best so far, no reading
+        // can lift it.
+        if self.best.as_ref().is_none_or(|b| hull_iou >= b.score) {
+            let glyphs: Vec<&Outline> = self.outlines.iter().collect();
+            let legibility = crate::legibility::measure_glyphs(&glyphs, &self.text, self.rtl);
+            let score = crate::cull::score_of(hull_iou, legibility);
+            if self.best.as_ref().is_none_or(|b| score >= b.score) {
+                self.best = Some(Checkpoint { iteration, score, legibility, params: self.deform.params.clone() });
+            }
         }
         self.timings.cull_ms += t.elapsed().as_secs_f64() * 1e3;
     }
@@ -553,10 +558,12 @@ impl<'a> Problem<'a> {
     pub fn finish(mut self) -> Candidate {
         self.forward();
         let mut kept_iteration = self.settings.iterations;
+        let mut read = None;
         if self.settings.check_every > 0 {
             self.checkpoint(kept_iteration);
             if let Some(best) = self.best.take() {
                 kept_iteration = best.iteration;
+                read = Some(best.legibility);
                 self.deform.params = best.params;
                 self.forward();
             }
@@ -593,7 +600,8 @@ impl<'a> Problem<'a> {
             report: CandidateReport {
                 hull_iou: 0.0,
                 score: 0.0,
-                legibility: None,
+                legibility: read.flatten(),
+                read: read.is_some(),
                 pixel_iou,
                 area_ratios,
                 overlaps,
