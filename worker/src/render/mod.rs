@@ -27,8 +27,8 @@ mod tests {
     use crate::geom::{Contour, Cubic, Outline, Vec2};
     use crate::loss::fd;
 
-    /// A blob of four cubics around `c`.
-    fn blob(c: Vec2, r: f32) -> Outline {
+    /// A blob of four cubics around `c` (the GPU tests draw it too).
+    pub(crate) fn blob(c: Vec2, r: f32) -> Outline {
         let k = 0.5523 * r;
         let p = |x: f32, y: f32| c + Vec2::new(x, y);
         let segs = vec![

@@ -4,6 +4,7 @@
 use super::*;
 use crate::geom::{Contour, Cubic, Outline, Vec2};
 use crate::loss::fd;
+use crate::render::tests::blob;
 use crate::render::{PairTerm, Raster, Renderer, SegmentGrad, UnionField, backward_cpu};
 use crate::text::{FontRequest, shape_word};
 
@@ -22,18 +23,6 @@ fn word(text: &str, size: u32) -> Vec<Outline> {
         .iter()
         .map(|g| g.outline.map(|p| Vec2::new(size as f32 * 0.08 + p.x * em, size as f32 * 0.6 + p.y * em)))
         .collect()
-}
-
-fn blob(c: Vec2, r: f32) -> Outline {
-    let k = 0.5523 * r;
-    let p = |x: f32, y: f32| c + Vec2::new(x, y);
-    let segs = vec![
-        Cubic([p(r, 0.0), p(r, k), p(k * 0.6, r), p(0.0, r * 1.1)]),
-        Cubic([p(0.0, r * 1.1), p(-k, r), p(-r, k), p(-r * 0.9, 0.0)]),
-        Cubic([p(-r * 0.9, 0.0), p(-r, -k), p(-k, -r), p(0.0, -r)]),
-        Cubic([p(0.0, -r), p(k, -r), p(r, -k * 0.8), p(r, 0.0)]),
-    ];
-    Outline { contours: vec![Contour { segments: segs }] }
 }
 
 fn gpu_raster(gpu: &Arc<Gpu>, outlines: &[Outline], size: u32) -> Raster {
