@@ -148,7 +148,7 @@ impl Default for LocalSettings {
             ocr: true,
             collision: true,
             arap: true,
-            ocr_every: 10,
+            ocr_every: 25,
             learning_rate: 0.05,
             max_segment_px: 12.0,
             samples_per_segment: 3,

@@ -130,10 +130,10 @@ fn local_bench(word: &mst::text::ShapedWord, shape: &str, g: &GlobalSettings, ru
     let c = global::run(word, &mask, g, 0, &mut |_| ControlFlow::Continue(()))?;
     let base = LocalSettings { backend: g.backend, ..LocalSettings::default() };
     let fine = Mask::builtin(shape, base.resolution)?;
-    // OCR off; on every 10 iterations (the default); every 3 (the densest
-    // that fits 20 s); on every iteration. Three runs each at most: slow.
+    // OCR off; on every 25 iterations (the default); every 10 (the default
+    // before); every 3; on every iteration. Three runs each at most: slow.
     let reps = runs.min(3);
-    for (ocr, every) in [(false, 10), (true, 10), (true, 3), (true, 1)] {
+    for (ocr, every) in [(false, 25), (true, 25), (true, 10), (true, 3), (true, 1)] {
         let s = LocalSettings { ocr, ocr_every: every, ..base.clone() };
         let (mut total, mut guide, mut coll, mut arap, mut ocr_ms) = (vec![], vec![], vec![], vec![], vec![]);
         let mut status = mst::candidate::OcrStatus::Off;
