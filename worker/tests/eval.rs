@@ -69,8 +69,10 @@ fn quick_eval_keeps_its_floors() {
     // Ranking by legibility: PP-OCR reads the final SHARK, 鲨鱼 and うさぎ (measured 3 of 3).
     assert!(f("refined", "ppocr_exact") >= 0.66, "PP-OCR reads the final words: {}", f("refined", "ppocr_exact"));
     assert!(f("refined", "ppocr_char_accuracy") >= 0.9, "PP-OCR char accuracy {}", f("refined", "ppocr_char_accuracy"));
-    assert!(f("refined", "tesseract_char_accuracy") >= 0.2);
-    assert!(f("refined", "feature_distance") <= 0.35);
+    // Tesseract, which the pipeline does not use (measured 0.38; 0.33 before the part balance).
+    assert!(f("refined", "tesseract_char_accuracy") >= 0.25);
+    // Each glyph near its undeformed self in the recognizer's features (measured 0.18).
+    assert!(f("refined", "feature_distance") <= 0.25);
     // The recognizers themselves: the undeformed words are read.
     assert!(f("baseline", "ppocr_char_accuracy") >= 0.8);
     assert!(f("baseline", "tesseract_char_accuracy") >= 0.6);
@@ -78,8 +80,10 @@ fn quick_eval_keeps_its_floors() {
     let entries = r["entries"].as_array().unwrap();
     for e in entries {
         let word = e["entry"]["word"].as_str().unwrap();
-        // جمل, typeset as one joined run on a horizontal row, measured 0.609.
-        assert!(num(e, &["refined", "hull_iou"]) >= 0.55, "{word}: {}", e["refined"]);
+        // جمل, typeset as one joined run on a horizontal row: measured 0.609, then 0.550
+        // with the part balance holding the run's letters at one zoom (tesseract reads it
+        // better: 0.33 -> 0.67).
+        assert!(num(e, &["refined", "hull_iou"]) >= 0.5, "{word}: {}", e["refined"]);
         assert!(num(e, &["times", "total_ms"]) > 0.0);
         // Letters stay upright (measured at most 6°) and apart (at least 1.4 px at 256²).
         assert!(num(e, &["arrangement", "final_max_tilt"]) <= 30.0, "{word}: {}", e["arrangement"]);

@@ -7,6 +7,7 @@ mod fill;
 mod jacobian;
 mod order;
 mod overlap;
+mod parts;
 mod uniformity;
 mod upright;
 
@@ -15,6 +16,7 @@ pub use fill::fill;
 pub use jacobian::{FaceRest, jacobian};
 pub use order::order;
 pub use overlap::{PairOverlap, overlap};
+pub use parts::part_balance;
 pub use uniformity::{area_bounds, uniformity};
 pub use upright::{mean_rotation, rotation, upright};
 
@@ -45,6 +47,11 @@ pub struct GlobalWeights {
     /// may grow wider or narrower than designed before it costs.
     pub aspect: f32,
     pub aspect_free: f32,
+    /// Weight of the part balance (not in the paper; see [`part_balance`])
+    /// and the factor by which a face of a glyph's mesh may zoom against
+    /// the glyph's mean before it costs.
+    pub parts: f32,
+    pub parts_free: f32,
 }
 
 impl GlobalWeights {
@@ -66,6 +73,8 @@ impl GlobalWeights {
             size_free: 1.15,
             aspect: 0.0,
             aspect_free: 1.5,
+            parts: 0.0,
+            parts_free: 1.3,
         }
     }
 }
@@ -78,7 +87,9 @@ impl GlobalWeights {
 /// The size balance (weight 20, free within 1.15×) keeps a glyph the fill
 /// would starve near the word's size; the aspect term is off by default: at
 /// weight 3 within 1.5× it cost 0.015 hull IoU on the default suite (see
-/// `docs/method.md`).
+/// `docs/method.md`). The part balance (weight 30, free within 1.3×) keeps
+/// each part of a glyph at the glyph's zoom: no dot blown into a disc, no
+/// bowl into a blob, no counter squeezed shut.
 impl Default for GlobalWeights {
     fn default() -> Self {
         GlobalWeights {
@@ -91,6 +102,7 @@ impl Default for GlobalWeights {
             upright: 2.0,
             size: 20.0,
             size_free: 1.15,
+            parts: 30.0,
             ..Self::paper()
         }
     }

@@ -490,6 +490,8 @@ impl<'a> Problem<'a> {
         let mut jac_total = 0.0;
         let mut upright_total = 0.0;
         let mut aspect_total = 0.0;
+        let mut parts_total = 0.0;
+        let parts_free = w.parts_free.max(1.0).ln();
         let aspect_free = w.aspect_free.max(1.0).ln();
         let k_aspect = w.aspect / self.glyphs.len().max(1) as f32;
         let mut faces_total = 0usize;
@@ -538,6 +540,15 @@ impl<'a> Problem<'a> {
                     *m += *u * k;
                 }
             }
+            if w.parts > 0.0 {
+                // Per glyph, averaged over the glyphs.
+                let mut pg = vec![Vec2::ZERO; self.positions.len()];
+                parts_total += loss::part_balance(&g.faces, &self.positions, parts_free, &mut pg);
+                let k = w.parts / self.glyphs.len() as f32;
+                for (m, p) in mg.iter_mut().zip(&pg) {
+                    *m += *p * k;
+                }
+            }
             jac_total += j * g.faces.len() as f32;
             faces_total += g.faces.len();
             self.positions.clear();
@@ -551,6 +562,7 @@ impl<'a> Problem<'a> {
             + w.upright * upright_total / self.glyphs.len().max(1) as f32
             + bounds
             + w.size * size_balance
+            + w.parts * parts_total / self.glyphs.len().max(1) as f32
             + w.aspect * aspect_total / self.glyphs.len().max(1) as f32;
         LossSample { iteration: it, total, fill, order, uniformity, overlap, jacobian }
     }

@@ -27,6 +27,16 @@ fn global_gradient_matches_finite_differences_with_balance() {
     check_with("SHARK", "shark", 3, settings, 1e-2);
 }
 
+/// The same with the part balance and no free band: every face of a glyph's
+/// mesh against the glyph's mean zoom.
+#[test]
+fn global_gradient_matches_finite_differences_with_part_balance() {
+    let mut settings = GlobalSettings::default();
+    settings.weights.parts = 5.0;
+    settings.weights.parts_free = 1.0;
+    check_with("SHARK", "shark", 3, settings, 1e-2);
+}
+
 /// The same with a joined run: one glyph, a unit per letter, the outline
 /// blended between the letters' lattices at the joins. Without lattice
 /// noise (seed 0) and the word well inside the canvas (off it is a wall
@@ -138,4 +148,34 @@ fn the_candidate_is_the_best_checkpoint_by_the_ranking_key() {
     assert!(key(&kept) >= key(&last) - 1e-6, "kept {} < last {}", key(&kept), key(&last));
     let same = kept.glyphs.iter().zip(&last.glyphs).all(|(a, b)| a.outline == b.outline);
     assert_eq!(same, at == 200, "the last iterate's outlines exactly when it was kept");
+}
+
+/// The part balance keeps each part of a glyph at the glyph's zoom. قطة on
+/// the cat: without it ق's bowl swells into a blob under the word while its
+/// loop and the dots keep their size.
+#[test]
+fn the_part_balance_keeps_a_glyphs_parts_at_its_zoom() {
+    let word = shape_word("قطة", None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin("cat", 256).unwrap();
+    // The spread of the faces' zoom around each glyph's mean (the term with
+    // no free band), averaged over the glyphs, after a run with weight `parts`.
+    let spread = |parts: f32| {
+        let mut s = GlobalSettings { iterations: 300, check_every: 0, ..GlobalSettings::default() };
+        s.weights.parts = parts;
+        let mut p = Problem::new(&word, &mask, &s, 2);
+        for it in 0..s.iterations {
+            p.step(it);
+        }
+        let mut total = 0.0;
+        for g in &p.glyphs {
+            let mut pos = Vec::new();
+            p.deform.apply(&g.mesh_points, &mut pos);
+            total += loss::part_balance(&g.faces, &pos, 0.0, &mut vec![Vec2::ZERO; pos.len()]);
+        }
+        total / p.glyphs.len() as f32
+    };
+    let default = GlobalSettings::default().weights.parts;
+    assert!(default > 0.0, "the term is on by default");
+    let (without, with) = (spread(0.0), spread(default));
+    assert!(with < 0.6 * without, "the parts' zoom spreads less with the term: {without:.4} -> {with:.4}");
 }
