@@ -75,7 +75,7 @@ mod tests {
         let mut g = vec![Vec2::ZERO; def.len()];
         let v = part_balance(&faces, &def, 0.1, &mut g);
         assert!(v > 0.0);
-        let num = fd::gradient(&x, 1e-3, |x| part_balance(&faces, &to_pts(x), 0.1, &mut vec![Vec2::ZERO; 6]) as f64);
+        let num = fd::gradient(&x, 1e-3, |x| part_balance(&faces, &to_pts(x), 0.1, &mut [Vec2::ZERO; 6]) as f64);
         let g: Vec<f64> = g.iter().flat_map(|p| [p.x as f64, p.y as f64]).collect();
         fd::assert_close(&g, &num, 1e-2, 1e-3);
     }
@@ -84,13 +84,13 @@ mod tests {
     fn a_zoom_of_the_whole_glyph_is_free_and_a_swollen_part_is_not() {
         let (rest, faces) = strip();
         let zoom: Vec<Vec2> = rest.iter().map(|&p| glam::Mat2::from_angle(0.4) * p * 3.0).collect();
-        let mut g = vec![Vec2::ZERO; 6];
+        let mut g = [Vec2::ZERO; 6];
         assert!(part_balance(&faces, &zoom, 0.1, &mut g) < 1e-10);
         // The last column moved out: the right-hand faces grow, descent pulls it back.
         let mut swollen = rest.clone();
         swollen[4].x += 3.0;
         swollen[5].x += 3.0;
-        let mut g = vec![Vec2::ZERO; 6];
+        let mut g = [Vec2::ZERO; 6];
         assert!(part_balance(&faces, &swollen, 0.1, &mut g) > 0.0);
         assert!(g[4].x > 0.0 && g[5].x > 0.0, "descent moves the swollen end back: {g:?}");
     }
