@@ -11,6 +11,7 @@
 //! - [`optim`]: Adam, with a learning rate per parameter, and its schedule;
 //! - [`candidate`]: the engine's vocabulary: candidates, their reports, progress;
 //! - [`metric`]: concave-hull and pixel IoU of outlines with the mask;
+//! - [`spacing`]: the gaps between neighbouring glyphs;
 //! - [`input`]: a job's input (word, script, font, mask source), checked once;
 //! - [`legibility`]: the word as a text line, and how well a recognizer reads it;
 //! - [`global`]: the global level (layout, lattice deformation) producing candidates;
@@ -42,6 +43,7 @@ pub mod models;
 pub mod optim;
 pub mod pipeline;
 pub mod render;
+pub mod spacing;
 #[warn(missing_docs)]
 pub mod text;
 

@@ -4,10 +4,7 @@
 
 use crate::candidate::Candidate;
 use crate::geom::{Outline, Vec2};
-use crate::render::Raster;
 
-/// Outline sample spacing for the gap, canvas pixels.
-const GAP_SPACING: f32 = 0.5;
 /// Outline samples per glyph (about) for its aspect.
 const ASPECT_SAMPLES: f32 = 400.0;
 
@@ -16,35 +13,7 @@ const ASPECT_SAMPLES: f32 = 400.0;
 /// a single glyph (a joined Arabic word).
 pub fn min_gap(c: &Candidate) -> Option<f32> {
     let outlines: Vec<Outline> = c.outlines().cloned().collect();
-    if outlines.len() < 2 {
-        return None;
-    }
-    let mut raster = Raster::new(c.canvas, outlines.len());
-    raster.draw(&outlines);
-    let to_256 = 256.0 / c.canvas as f32;
-    (0..outlines.len() - 1)
-        .map(|i| {
-            if inks_meet(&raster, i, i + 1) {
-                return 0.0;
-            }
-            let a = samples(&outlines[i]);
-            let b = samples(&outlines[i + 1]);
-            let d2 = a.iter().flat_map(|p| b.iter().map(move |q| p.distance_squared(*q))).fold(f32::INFINITY, f32::min);
-            d2.sqrt() * to_256
-        })
-        .reduce(f32::min)
-}
-
-fn samples(o: &Outline) -> Vec<Vec2> {
-    o.contours.iter().flat_map(|c| c.sample_spaced(GAP_SPACING)).collect()
-}
-
-/// Whether two glyphs' rendered ink shares a pixel (both at least half covered).
-fn inks_meet(r: &Raster, i: usize, j: usize) -> bool {
-    let (_, bi) = r.layer(i);
-    let (_, bj) = r.layer(j);
-    let b = bi.intersect(bj);
-    (b.y0..b.y1).any(|y| (b.x0..b.x1).any(|x| r.glyph_at(i, x, y) >= 0.5 && r.glyph_at(j, x, y) >= 0.5))
+    crate::spacing::min_gap(&outlines, c.canvas)
 }
 
 /// How evenly the glyphs share the word, against the font's glyphs `em`

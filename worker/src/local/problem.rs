@@ -282,7 +282,8 @@ impl Problem {
 
     /// Checks the current outlines and keeps them if they are the best
     /// crossing-free state so far: fewest crossings while none is free, then
-    /// the ranking key (hull IoU less the word's legibility shortfall, see
+    /// neighbours at least `spacing::MIN_GAP_PX` apart, then the ranking key
+    /// (hull IoU less the word's legibility shortfall, see
     /// `cull::score_of`), so the refinement keeps the start where every later
     /// state reads worse or fits no better.
     fn checkpoint(&mut self, iteration: u32) {
@@ -292,16 +293,19 @@ impl Problem {
         let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();
         let intersections = intersections::count(&canvas);
         let legibility = crate::legibility::measure_glyphs(&canvas.iter().collect::<Vec<_>>(), &self.text, self.rtl);
+        // Crossing-free first, then neighbours apart, then the ranking key.
         let rank = |c: &Checkpoint| {
             let bad = c.intersections.self_intersections + c.intersections.glyph_crossings;
-            (std::cmp::Reverse(bad), crate::cull::score_of(c.hull_iou, c.legibility))
+            let apart = c.min_gap.is_none_or(|g| g >= crate::spacing::MIN_GAP_PX);
+            (std::cmp::Reverse(bad), apart, crate::cull::score_of(c.hull_iou, c.legibility))
         };
-        let cp = Checkpoint { iteration, hull_iou, legibility, intersections };
+        let min_gap = crate::spacing::min_gap(&canvas, self.source.canvas);
+        let cp = Checkpoint { iteration, hull_iou, legibility, intersections, min_gap };
         let better = match &self.best {
             None => true,
             Some((i, _)) => {
-                let (a, b) = (rank(&cp), rank(&self.checkpoints[*i]));
-                a.0 > b.0 || (a.0 == b.0 && a.1 >= b.1)
+                // Lexicographic; a tie goes to the later state.
+                rank(&cp) >= rank(&self.checkpoints[*i])
             }
         };
         self.checkpoints.push(cp);
