@@ -158,7 +158,7 @@ pub struct Checkpoint {
     /// Crossings of the outlines (a checkpoint with any is never kept).
     pub intersections: Intersections,
     /// The smallest gap between neighbouring glyphs, pixels at 256² (see
-    /// `eval::arrangement::min_gap`); None for a single glyph.
+    /// `spacing::min_gap`); None for a single glyph.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_gap: Option<f32>,
 }

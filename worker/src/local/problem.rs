@@ -293,18 +293,12 @@ impl Problem {
         let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();
         let intersections = intersections::count(&canvas);
         let legibility = crate::legibility::measure_glyphs(&canvas.iter().collect::<Vec<_>>(), &self.text, self.rtl);
-        // Crossing-free first, then neighbours apart, then the ranking key.
-        let rank = |c: &Checkpoint| {
-            let bad = c.intersections.self_intersections + c.intersections.glyph_crossings;
-            let apart = c.min_gap.is_none_or(|g| g >= crate::spacing::MIN_GAP_PX);
-            (std::cmp::Reverse(bad), apart, crate::cull::score_of(c.hull_iou, c.legibility))
-        };
         let min_gap = crate::spacing::min_gap(&canvas, self.source.canvas);
         let cp = Checkpoint { iteration, hull_iou, legibility, intersections, min_gap };
         let better = match &self.best {
             None => true,
             Some((i, _)) => {
-                // Lexicographic; a tie goes to the later state.
+                // A tie goes to the later state.
                 rank(&cp) >= rank(&self.checkpoints[*i])
             }
         };
@@ -409,4 +403,12 @@ fn mesh_faces(outlines: &[Outline], samples: &[Vec2], points: &ControlPoints, m:
         }
     }
     faces
+}
+
+/// How checkpoints are ordered: crossing-free first, then neighbours at least
+/// `spacing::MIN_GAP_PX` apart, then the ranking key (compared as a tuple).
+pub(super) fn rank(c: &Checkpoint) -> (std::cmp::Reverse<u32>, bool, f32) {
+    let bad = c.intersections.self_intersections + c.intersections.glyph_crossings;
+    let apart = c.min_gap.is_none_or(|g| g >= crate::spacing::MIN_GAP_PX);
+    (std::cmp::Reverse(bad), apart, crate::cull::score_of(c.hull_iou, c.legibility))
 }

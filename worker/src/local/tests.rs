@@ -152,12 +152,7 @@ fn the_kept_checkpoint_ranks_highest() {
     let rep = r.report.local.as_ref().unwrap();
     let its: Vec<u32> = rep.checkpoints.iter().map(|c| c.iteration).collect();
     assert_eq!(its, vec![0, 30, 60, 90, 120, 150], "the start and every 30 iterations");
-    // Crossing-free first, then neighbours at least 2 px apart, then the key.
-    let rank = |c: &crate::candidate::Checkpoint| {
-        let bad = c.intersections.self_intersections + c.intersections.glyph_crossings;
-        let apart = c.min_gap.is_none_or(|g| g >= crate::spacing::MIN_GAP_PX);
-        (std::cmp::Reverse(bad), apart, crate::cull::score_of(c.hull_iou, c.legibility))
-    };
+    let rank = super::problem::rank;
     let kept = rep.checkpoints.iter().find(|c| c.iteration == rep.kept_iteration).expect("the kept one was checked");
     for cp in &rep.checkpoints {
         assert!(rank(cp) <= rank(kept), "{cp:?} ranks above the kept {kept:?}");
