@@ -3,6 +3,7 @@
 //! `mst eval`, and the order of a job's results through the API agree.
 
 use crate::candidate::Candidate;
+use crate::geom::intersections::Intersections;
 
 /// Below this legibility (the recognizer's per-character likelihood of the
 /// word) a candidate loses score one for one: shape is chosen among the
@@ -11,16 +12,58 @@ use crate::candidate::Candidate;
 /// lifted PP-OCR exact reads from 0.50 to 0.78 on 18 quick entries.
 pub const LEGIBLE: f32 = 0.9;
 
+/// What a flaw of the outlines costs in the ranking key. Shape and
+/// legibility ([`score_of`]) span less than 2, so neighbours that touch rank
+/// a result below every one whose neighbours are apart, and each crossing (a
+/// contour through itself or through another glyph) below every result with
+/// one fewer: a word piled on itself fills a shape but does not read.
+pub const TOUCHING: f32 = 2.0;
+pub const CROSSING: f32 = 4.0;
+
 /// The ranking key of a measured candidate: its concave-hull IoU with the
 /// mask, less its legibility's shortfall below [`LEGIBLE`] where legibility
-/// was measured (the paper culls by IoU alone, which trades the word away).
+/// was measured (the paper culls by IoU alone, which trades the word away),
+/// less its flaws where the local level checked them (see [`flawed`]; the
+/// global level's touching neighbours and small crossings are the local
+/// level's to undo, so they do not cost a global candidate its refinement).
 pub fn score(c: &Candidate) -> f32 {
-    score_of(c.report.hull_iou, c.report.legibility)
+    let base = score_of(c.report.hull_iou, c.report.legibility);
+    match &c.report.local {
+        Some(l) => {
+            let kept = l.checkpoints.iter().rev().find(|k| k.iteration == l.kept_iteration);
+            flawed(base, l.intersections_after, kept.and_then(|k| k.min_gap))
+        }
+        None => base,
+    }
 }
 
-/// [`score`] from its two figures: what the levels' checkpoints are kept by.
+/// [`score`] from its two figures: what the global level's checkpoints are
+/// kept by.
 pub fn score_of(hull_iou: f32, legibility: Option<f32>) -> f32 {
     hull_iou - legibility.map_or(0.0, |l| (LEGIBLE - l).max(0.0))
+}
+
+/// `base` less the flaws' cost: [`CROSSING`] per crossing and [`TOUCHING`]
+/// where neighbouring glyphs come closer than `spacing::MIN_GAP_PX`
+/// (`min_gap` None: a single glyph). What the local level's checkpoints and
+/// its results are ranked by.
+///
+/// ```
+/// use mst::cull::{flawed, score_of};
+/// use mst::geom::intersections::Intersections;
+/// let clean = Intersections::default();
+/// let crossed = Intersections { self_intersections: 0, glyph_crossings: 2 };
+/// let fits = score_of(0.80, Some(0.95));
+/// let reads_less = score_of(0.70, Some(0.50));
+/// // Apart beats touching, whatever the shape; no crossing beats any.
+/// assert!(flawed(reads_less, clean, Some(3.0)) > flawed(fits, clean, Some(0.5)));
+/// assert!(flawed(reads_less, clean, Some(0.0)) > flawed(fits, crossed, Some(4.0)));
+/// assert_eq!(flawed(fits, clean, None), fits);
+/// ```
+pub fn flawed(base: f32, crossings: Intersections, min_gap: Option<f32>) -> f32 {
+    let n = crossings.self_intersections + crossings.glyph_crossings;
+    let touching = min_gap.is_some_and(|g| g < crate::spacing::MIN_GAP_PX);
+    base - CROSSING * n as f32 - if touching { TOUCHING } else { 0.0 }
 }
 
 /// Indices of `candidates` ranked by their score, best first (ties by the
@@ -60,5 +103,36 @@ mod tests {
         // Unmeasured (a script the recognizer does not read): shape alone, ties by seed.
         let plain = [scored(5, 0.7, None), scored(4, 0.7, None), scored(6, 0.9, None)];
         assert_eq!(rank(&plain), vec![2, 1, 0]);
+    }
+
+    fn refined(seed: u64, hull_iou: f32, crossings: u32, min_gap: Option<f32>) -> Candidate {
+        use crate::candidate::{Checkpoint, LocalReport};
+        let mut c = scored(seed, hull_iou, Some(0.95));
+        let intersections = Intersections { self_intersections: 0, glyph_crossings: crossings };
+        let kept = Checkpoint { iteration: 100, hull_iou, legibility: Some(0.95), intersections, min_gap };
+        let start = Checkpoint { iteration: 0, ..Default::default() };
+        c.report.local = Some(LocalReport {
+            intersections_after: intersections,
+            kept_iteration: 100,
+            checkpoints: vec![start, kept],
+            ..Default::default()
+        });
+        c.report.score = score(&c);
+        c
+    }
+
+    #[test]
+    fn a_refined_result_whose_glyphs_cross_or_touch_ranks_below_a_clean_one() {
+        let cs = [
+            refined(0, 0.63, 4, Some(0.0)),
+            refined(1, 0.57, 0, Some(4.4)),
+            refined(2, 0.60, 0, Some(1.0)),
+            refined(3, 0.56, 0, Some(4.2)),
+            refined(4, 0.70, 1, Some(3.0)),
+        ];
+        assert_eq!(rank(&cs), vec![1, 3, 2, 4, 0]);
+        // The key is the one the checkpoints are kept by, read off the kept one.
+        assert!((cs[2].report.score - (score_of(0.60, Some(0.95)) - TOUCHING)).abs() < 1e-6);
+        assert!((cs[4].report.score - (score_of(0.70, Some(0.95)) - CROSSING)).abs() < 1e-6);
     }
 }

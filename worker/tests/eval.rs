@@ -90,6 +90,9 @@ fn quick_eval_keeps_its_floors() {
         if let Some(gap) = e["arrangement"]["final_min_gap"].as_f64() {
             assert!(gap >= 1.0, "{word}: neighbours {gap} px apart");
         }
+        // No final piles its glyphs on each other: a result with crossings ranks below
+        // every one without.
+        assert_eq!(num(e, &["arrangement", "final_crossings"]), 0.0, "{word}: {}", e["arrangement"]);
         // No glyph starved: the smallest at 0.77 of the word's scale or more (0.73 without
         // the size term).
         let smallest = num(e, &["arrangement", "final_smallest"]);

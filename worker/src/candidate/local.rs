@@ -155,7 +155,8 @@ pub struct Checkpoint {
     /// None where the recognizer does not read the script.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<f32>,
-    /// Crossings of the outlines (a checkpoint with any is never kept).
+    /// Crossings of the outlines (one with any is kept only where every
+    /// checkpoint has some: see `cull::flawed`).
     pub intersections: Intersections,
     /// The smallest gap between neighbouring glyphs, pixels at 256² (see
     /// `spacing::min_gap`); None for a single glyph.

@@ -105,6 +105,10 @@ pub struct Arrangement {
     pub final_smallest: f32,
     #[serde(default)]
     pub final_aspect: f32,
+    /// The final result's crossings: edges of one glyph through each other
+    /// and of two glyphs through each other (a word piled on itself).
+    #[serde(default)]
+    pub final_crossings: u32,
 }
 
 /// Wall time per stage, milliseconds.
@@ -191,6 +195,10 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
         final_max_tilt: max_tilt(&best_refined),
         local_gain,
         final_legibility: best_refined.report.legibility,
+        final_crossings: {
+            let x = crate::geom::intersections::count(&best_refined.outlines().cloned().collect::<Vec<_>>());
+            x.self_intersections + x.glyph_crossings
+        },
     };
     let best_global = ranked[0].clone();
 

@@ -172,16 +172,18 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
          *legibility*: the per-character likelihood of the word under PP-OCR that the ranking uses. \
          *smallest*: the final's smallest glyph, its linear scale over the word's geometric mean (1: all alike). \
          *aspect*: the largest factor by which a final glyph grew wider or narrower for its height than the \
-         font's.\n"
+         font's. *crossings*: the final's edges that cross, in one glyph or between two.\n"
     );
-    let _ =
-        writeln!(md, "| language | word | spread | local gain | gap px | tilt ° | legibility | smallest | aspect |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| language | word | spread | local gain | gap px | tilt ° | legibility | smallest | aspect | crossings |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         let a = &r.arrangement;
         let _ = writeln!(
             md,
-            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {} | {:.2} | {:.2} |",
+            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {} | {:.2} | {:.2} | {} |",
             r.entry.language.name(),
             r.entry.word,
             a.spread,
@@ -190,7 +192,8 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
             a.final_max_tilt,
             opt(a.final_legibility),
             a.final_smallest,
-            a.final_aspect
+            a.final_aspect,
+            a.final_crossings
         );
     }
     let n = results.len().max(1) as f32;
@@ -198,7 +201,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     let _ = writeln!(
         md,
         "\nMeans: spread {:.3}, local gain {:+.3}, gap {:.1} px ({} of {} finals with neighbours under 2 px), tilt \
-         {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5).",
+         {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5), {} finals with crossings.",
         results.iter().map(|r| r.arrangement.spread).sum::<f32>() / n,
         results.iter().map(|r| r.arrangement.local_gain).sum::<f32>() / n,
         gaps.iter().sum::<f32>() / gaps.len().max(1) as f32,
@@ -210,6 +213,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         results.iter().filter(|r| r.arrangement.final_smallest < 0.7).count(),
         results.iter().map(|r| r.arrangement.final_aspect).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_aspect > 1.5).count(),
+        results.iter().filter(|r| r.arrangement.final_crossings > 0).count(),
     );
     pieces_section(&mut md, results);
     let _ = writeln!(md, "\n## Cost\n");

@@ -130,9 +130,9 @@ pub struct LocalSettings {
     pub record_every: u32,
     /// At the start, every this many iterations and at the end the outlines
     /// are checked (hull IoU, legibility, exact crossing count, gaps) and kept
-    /// as a checkpoint; the result is the crossing-free checkpoint, neighbours
-    /// apart, with the best ranking key, `cull::score_of` (0: the last
-    /// iterate, unchecked).
+    /// as a checkpoint; the result is the checkpoint with the best ranking key
+    /// less its flaws, `cull::flawed`: crossing-free first, then neighbours
+    /// apart (0: the last iterate, unchecked).
     pub check_every: u32,
     /// The renderer this process runs on (see `GlobalSettings::backend`).
     #[serde(skip)]

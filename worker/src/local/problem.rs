@@ -280,12 +280,11 @@ impl Problem {
         total
     }
 
-    /// Checks the current outlines and keeps them if they are the best
-    /// crossing-free state so far: fewest crossings while none is free, then
-    /// neighbours at least `spacing::MIN_GAP_PX` apart, then the ranking key
-    /// (hull IoU less the word's legibility shortfall, see
-    /// `cull::score_of`), so the refinement keeps the start where every later
-    /// state reads worse or fits no better.
+    /// Checks the current outlines and keeps them if they rank best so far
+    /// ([`rank`]: fewest crossings, then neighbours at least
+    /// `spacing::MIN_GAP_PX` apart, then hull IoU less the word's legibility
+    /// shortfall), so the refinement keeps the start where every later state
+    /// reads worse or fits no better.
     fn checkpoint(&mut self, iteration: u32) {
         let t = Instant::now();
         let hull_iou = metric::hull_iou_of(self.outlines.iter(), &self.mask);
@@ -405,10 +404,9 @@ fn mesh_faces(outlines: &[Outline], samples: &[Vec2], points: &ControlPoints, m:
     faces
 }
 
-/// How checkpoints are ordered: crossing-free first, then neighbours at least
-/// `spacing::MIN_GAP_PX` apart, then the ranking key (compared as a tuple).
-pub(super) fn rank(c: &Checkpoint) -> (std::cmp::Reverse<u32>, bool, f32) {
-    let bad = c.intersections.self_intersections + c.intersections.glyph_crossings;
-    let apart = c.min_gap.is_none_or(|g| g >= crate::spacing::MIN_GAP_PX);
-    (std::cmp::Reverse(bad), apart, crate::cull::score_of(c.hull_iou, c.legibility))
+/// The key checkpoints are ordered by: the ranking key with the outlines'
+/// flaws (`cull::flawed`), so a crossing-free state wins over any with a
+/// crossing, and one whose neighbours are apart over any where they touch.
+pub(super) fn rank(c: &Checkpoint) -> f32 {
+    crate::cull::flawed(crate::cull::score_of(c.hull_iou, c.legibility), c.intersections, c.min_gap)
 }
