@@ -4,6 +4,7 @@
 
 mod balance;
 mod fill;
+mod gap;
 mod jacobian;
 mod order;
 mod overlap;
@@ -13,6 +14,7 @@ mod upright;
 
 pub use balance::{aspect, log_aspect, log_scale, size_balance};
 pub use fill::fill;
+pub use gap::gap;
 pub use jacobian::{FaceRest, jacobian};
 pub use order::order;
 pub use overlap::{PairOverlap, overlap};
@@ -52,6 +54,12 @@ pub struct GlobalWeights {
     /// the glyph's mean before it costs.
     pub parts: f32,
     pub parts_free: f32,
+    /// Weight of [`gap`] (not in the paper; off by default: on the tuning
+    /// subset it kept く and だ apart but cost tesseract reads, see
+    /// `docs/method.md`) and the gap, pixels at 256², under which
+    /// neighbouring glyphs' outlines cost.
+    pub gap: f32,
+    pub gap_px: f32,
 }
 
 impl GlobalWeights {
@@ -75,6 +83,8 @@ impl GlobalWeights {
             aspect_free: 1.5,
             parts: 0.0,
             parts_free: 1.3,
+            gap: 0.0,
+            gap_px: 4.0,
         }
     }
 }

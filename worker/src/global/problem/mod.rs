@@ -30,6 +30,9 @@ const JOIN_BLEND_EM: f32 = 0.12;
 const MESH_SAMPLES: usize = 2;
 /// Edge-sampling spacing in pixels.
 const EDGE_SPACING: f32 = 1.0;
+/// Outline samples per segment of the gap term (segments are at most
+/// `MAX_SEGMENT_PX` long at binding: about 2 px apart).
+const GAP_SAMPLES: usize = 8;
 /// How much better (initial hull IoU) a top-to-bottom column must fit than
 /// a row for a word in a script that is not written in columns: a stacked
 /// Latin word reads letter by letter, not as a word.
@@ -478,14 +481,25 @@ impl<'a> Problem<'a> {
                     .collect()
             })
             .collect();
-        Terms { fill, overlap, uniformity, bounds, size_balance, order, d_ratio, d_centroid, pair_terms }
+        let mut d_gap: Vec<Vec<Vec2>> = Vec::new();
+        let mut gap = 0.0;
+        if w.gap > 0.0 {
+            d_gap = self.outlines.iter().map(|o| vec![Vec2::ZERO; 4 * o.segment_count()]).collect();
+            let px = self.mask.size as f32 / 256.0;
+            gap = loss::gap(&self.outlines, w.gap_px * px, GAP_SAMPLES, &mut d_gap);
+            for g in d_gap.iter_mut().flatten() {
+                *g *= w.gap;
+            }
+        }
+        Terms { fill, overlap, uniformity, bounds, size_balance, order, d_ratio, d_centroid, pair_terms, gap, d_gap }
     }
 
     /// `∂L_glob/∂params` into `self.param_grad`, from the edge gradients in
     /// `self.glyph_grads` and the terms' own, and the weighted total.
     fn chain(&mut self, it: u32, terms: Terms) -> LossSample {
         let w = self.settings.weights;
-        let Terms { fill, overlap, uniformity, bounds, size_balance, order, d_ratio, d_centroid, .. } = terms;
+        let Terms { fill, overlap, uniformity, bounds, size_balance, order, d_ratio, d_centroid, gap, d_gap, .. } =
+            terms;
         self.param_grad.fill(0.0);
         let mut jac_total = 0.0;
         let mut upright_total = 0.0;
@@ -508,6 +522,11 @@ impl<'a> Problem<'a> {
                 let ag = c.area_term_grad();
                 for k in 0..4 {
                     point_grad.push(s[k] + ag[k] * ka + kc);
+                }
+            }
+            if let Some(dg) = d_gap.get(i) {
+                for (p, d) in point_grad.iter_mut().zip(dg) {
+                    *p += *d;
                 }
             }
             // Aspect on the same control points, averaged over the glyphs.
@@ -557,6 +576,7 @@ impl<'a> Problem<'a> {
         let jacobian = jac_total / faces_total.max(1) as f32;
         let total = fill
             + w.order * order
+            + w.gap * gap
             + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
             + w.jacobian * jacobian
             + w.upright * upright_total / self.glyphs.len().max(1) as f32
@@ -663,6 +683,9 @@ struct Terms {
     d_centroid: Vec<Vec2>,
     /// Per glyph, the overlap loss's terms against its neighbours.
     pair_terms: Vec<Vec<PairTerm>>,
+    /// `L_gap` and its weighted `∂/∂P`, per glyph and control point.
+    gap: f32,
+    d_gap: Vec<Vec<Vec2>>,
 }
 
 /// The fill's and the overlap's gradients through the union's boundary.

@@ -37,6 +37,16 @@ fn global_gradient_matches_finite_differences_with_part_balance() {
     check_with("SHARK", "shark", 3, settings, 1e-2);
 }
 
+/// The whole chain with the gap term on, wide enough that every neighbouring
+/// pair is inside it at the start, and weighted to rival the fill.
+#[test]
+fn global_gradient_matches_finite_differences_with_the_gap_term() {
+    let mut settings = GlobalSettings::default();
+    settings.weights.gap = 0.05;
+    settings.weights.gap_px = 12.0;
+    check_with("SHARK", "shark", 3, settings, 1e-2);
+}
+
 /// The same with a joined run: one glyph, a unit per letter, the outline
 /// blended between the letters' lattices at the joins. Without lattice
 /// noise (seed 0) and the word well inside the canvas (off it is a wall
