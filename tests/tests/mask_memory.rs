@@ -55,19 +55,22 @@ fn peak_rss_kb(pid: u32) -> u64 {
 
 #[test]
 fn eight_big_masks_at_once_keep_the_server_small_and_answering() {
+    let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     eight_at_once(&big_png(SIDE), "big.png", "image/png", HEALTHZ_MS);
 }
 
 #[test]
 fn eight_big_jpegs_at_once_keep_the_server_small_and_answering() {
+    let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     eight_at_once(&big_jpeg(SIDE), "big.jpg", "image/jpeg", HEALTHZ_JPEG_MS);
 }
 
-/// One load at a time: two at once would share the two cores and each other's latency.
+/// One load at a time, the test image's making included: drawing and encoding an 8192²
+/// image while the other case measures shared the two cores with its server (the PNG
+/// case's slowest /healthz 80–160 ms while the JPEG was being encoded beside it).
 static SERIAL: Mutex<()> = Mutex::new(());
 
 fn eight_at_once(image: &[u8], file: &str, content_type: &str, healthz_ms: u128) {
-    let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let server = Server::start(ServerOpts {
         embedded_workers: 2,
         lease_ttl_ms: 30_000,

@@ -148,12 +148,16 @@ pub(super) async fn validate(
     {
         return verdict.map(|_| (spec, PreparedUpload::default()));
     }
-    // Shaping and decoding are CPU work: off the async threads.
+    // Shaping and decoding are CPU work: off the async threads, and below them, so that
+    // eight 8192² uploads decoding at once on two cores do not hold up the threads that
+    // answer every other request. The blocking thread keeps the lower priority for
+    // whatever it runs next, which is CPU or file work too.
     let engine = app.engine.clone();
     let (word, script, font) = (spec.word.clone(), spec.script.clone(), spec.font.clone());
     let upload = upload.map(|b| b.to_vec());
     let sizes = app.policy().mask_sizes();
     let masks = tokio::task::spawn_blocking(move || {
+        mst::service::slot::set_thread_nice(BLOCKING_NICE);
         engine.check_word(&word, script.as_deref(), font.as_deref())?;
         match upload {
             Some(bytes) => engine.prepare_upload(&bytes, &sizes),
@@ -164,6 +168,10 @@ pub(super) async fn validate(
     .map_err(|_| ApiError::new(ErrorCode::Internal, "Validation failed unexpectedly."))??;
     Ok((spec, masks))
 }
+
+/// The nice value of the threads that shape words and decode uploads at submit
+/// (embedded workers run at 10).
+const BLOCKING_NICE: i32 = 5;
 
 /// The longest concept, in characters.
 pub const MAX_CONCEPT: usize = 100;

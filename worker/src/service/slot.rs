@@ -215,9 +215,11 @@ async fn fail(api: &Api, lease: &Lease, message: String, retryable: bool, code: 
     }
 }
 
-/// Sets the calling thread's nice value (Linux applies it per thread).
+/// Sets the calling thread's nice value (Linux applies it per thread; threads
+/// it starts afterwards inherit it). Raising it needs no privilege; lowering
+/// it again does, so a thread given CPU-heavy work keeps the value.
 #[allow(unsafe_code)]
-fn set_thread_nice(n: i32) {
+pub fn set_thread_nice(n: i32) {
     #[cfg(target_os = "linux")]
     // SAFETY: plain syscalls on the calling thread, no memory passed.
     unsafe {
