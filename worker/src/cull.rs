@@ -61,9 +61,8 @@ pub fn score_of(hull_iou: f32, legibility: Option<f32>) -> f32 {
 /// assert_eq!(flawed(fits, clean, None), fits);
 /// ```
 pub fn flawed(base: f32, crossings: Intersections, min_gap: Option<f32>) -> f32 {
-    let n = crossings.self_intersections + crossings.glyph_crossings;
     let touching = min_gap.is_some_and(|g| g < crate::spacing::MIN_GAP_PX);
-    base - CROSSING * n as f32 - if touching { TOUCHING } else { 0.0 }
+    base - CROSSING * crossings.total() as f32 - if touching { TOUCHING } else { 0.0 }
 }
 
 /// Indices of `candidates` ranked by their score, best first (ties by the

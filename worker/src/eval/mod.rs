@@ -195,10 +195,11 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
         final_max_tilt: max_tilt(&best_refined),
         local_gain,
         final_legibility: best_refined.report.legibility,
-        final_crossings: {
-            let x = crate::geom::intersections::count(&best_refined.outlines().cloned().collect::<Vec<_>>());
-            x.self_intersections + x.glyph_crossings
-        },
+        // Counted by the local level on the kept outlines, as the ranking saw them.
+        final_crossings: best_refined.report.local.as_ref().map_or_else(
+            || crate::geom::intersections::count(&best_refined.outlines().cloned().collect::<Vec<_>>()).total(),
+            |l| l.intersections_after.total(),
+        ),
     };
     let best_global = ranked[0].clone();
 

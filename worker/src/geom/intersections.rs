@@ -18,6 +18,13 @@ pub struct Intersections {
     pub glyph_crossings: u32,
 }
 
+impl Intersections {
+    /// Every crossing, inside a glyph or between two.
+    pub fn total(&self) -> u32 {
+        self.self_intersections + self.glyph_crossings
+    }
+}
+
 const GRID: f64 = 4096.0;
 
 type P = (i64, i64);
