@@ -109,6 +109,8 @@ pub struct LocalSettings {
     pub ocr_every: u32,
     /// Adam step for control points, in local-resolution pixels.
     pub learning_rate: f32,
+    /// Which control points share Adam's second moment (see [`StepNorm`]).
+    pub step_norm: StepNorm,
     /// Segments longer than this (local pixels) are split before refining.
     pub max_segment_px: f32,
     /// Outline samples per segment: collision segments and mesh vertices.
@@ -151,6 +153,7 @@ impl Default for LocalSettings {
             arap: true,
             ocr_every: 25,
             learning_rate: 0.05,
+            step_norm: StepNorm::Point,
             max_segment_px: 12.0,
             samples_per_segment: 3,
             smooth_passes: 4,
@@ -164,6 +167,21 @@ impl Default for LocalSettings {
             backend: Backend::Cpu,
         }
     }
+}
+
+/// How Adam normalises the control points' steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepNorm {
+    /// Each coordinate by its own second moment: every point moves about
+    /// `learning_rate` whatever its gradient's size.
+    #[default]
+    Point,
+    /// By the glyph's mean second moment: a glyph's points move in
+    /// proportion to their gradients.
+    Glyph,
+    /// By the word's.
+    Word,
 }
 
 /// Why a refinement did not produce a result.

@@ -77,6 +77,13 @@ impl ControlPoints {
         ControlPoints { params, seg_points, glyph_segs, samples, rings, contours }
     }
 
+    /// Glyph `g`'s parameters, as a range of `params` (a glyph's segments
+    /// are consecutive and each owns three points).
+    pub fn glyph_params(&self, g: usize) -> std::ops::Range<usize> {
+        let (first, n) = self.glyph_segs[g];
+        3 * first as usize..3 * (first + n) as usize
+    }
+
     pub fn glyph_count(&self) -> usize {
         self.glyph_segs.len()
     }

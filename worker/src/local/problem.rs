@@ -9,7 +9,7 @@ use super::ocr::OcrLoss;
 use super::points::ControlPoints;
 use super::reach::Reach;
 use super::untangle::{drop_collapsed, untangle};
-use super::{LocalSettings, RefineError, ocr_weight, reach_weight, resample};
+use super::{LocalSettings, RefineError, StepNorm, ocr_weight, reach_weight, resample};
 use crate::candidate::{Candidate, PlacedGlyph};
 use crate::candidate::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, OcrStatus, UsedWeights};
 use crate::geom::intersections::{self, Intersections};
@@ -42,6 +42,8 @@ pub struct Problem {
     adam: Adam,
     x: Vec<f32>,
     lr: Vec<f32>,
+    /// Per glyph: its coordinates in `x` (Adam's groups for `StepNorm::Glyph`).
+    groups: Vec<std::ops::Range<usize>>,
     // Scratch buffers reused every iteration.
     seg_grads: Vec<Vec<SegmentGrad>>,
     ocr_grads: Vec<Vec<SegmentGrad>>,
@@ -148,6 +150,7 @@ impl Problem {
             mask,
             adam: Adam::new(x.len()),
             lr: vec![s.learning_rate; x.len()],
+            groups: (0..n).map(|g| points.glyph_params(g)).map(|r| 2 * r.start..2 * r.end).collect(),
             flat_grad: vec![0.0; x.len()],
             smooth_scratch: Vec::new(),
             x,
@@ -254,7 +257,14 @@ impl Problem {
         }
         let progress = it as f32 / self.s.iterations.max(1) as f32;
         let lr_scale = crate::optim::cosine_schedule(progress);
-        self.adam.step(&mut self.x, &self.flat_grad, &self.lr, lr_scale);
+        match self.s.step_norm {
+            StepNorm::Point => self.adam.step(&mut self.x, &self.flat_grad, &self.lr, lr_scale),
+            StepNorm::Glyph => self.adam.step_grouped(&mut self.x, &self.flat_grad, &self.lr, lr_scale, &self.groups),
+            StepNorm::Word => {
+                let all = 0..self.x.len();
+                self.adam.step_grouped(&mut self.x, &self.flat_grad, &self.lr, lr_scale, std::slice::from_ref(&all))
+            }
+        }
         let t5 = Instant::now();
 
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
