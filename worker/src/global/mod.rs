@@ -108,6 +108,7 @@ impl GlobalSettings {
     /// share is above 0), else these settings as they are.
     pub fn for_candidate(&self, script: Script, seed: u64) -> GlobalSettings {
         let mut s = self.clone();
+        s.weights.cells = Some(s.weights.cells.unwrap_or_else(|| crate::loss::cell_weight(script)));
         if self.starts_gently(script, seed) {
             s.layout.max_stretch = s.layout.max_stretch.min(s.gentle_stretch.max(1.0));
             s.weights.aspect = s.weights.aspect.max(s.gentle_aspect);

@@ -5,6 +5,7 @@
 mod balance;
 mod fill;
 mod gap;
+mod interleave;
 mod jacobian;
 mod order;
 mod overlap;
@@ -15,6 +16,7 @@ mod upright;
 pub use balance::{aspect, log_aspect, log_scale, size_balance};
 pub use fill::fill;
 pub use gap::gap;
+pub use interleave::{CELL_MARGIN, CELL_TEMPERATURE, CellPair, cells, penetration};
 pub use jacobian::{FaceRest, jacobian};
 pub use order::order;
 pub use overlap::{PairOverlap, overlap};
@@ -60,6 +62,10 @@ pub struct GlobalWeights {
     /// neighbouring glyphs' outlines cost.
     pub gap: f32,
     pub gap_px: f32,
+    /// Weight of [`cells`] (not in the paper): neighbours do not slide into
+    /// each other along the row beyond what the typeset word does. `None`
+    /// takes the per-script default ([`cell_weight`]).
+    pub cells: Option<f32>,
 }
 
 impl GlobalWeights {
@@ -85,6 +91,7 @@ impl GlobalWeights {
             parts_free: 1.3,
             gap: 0.0,
             gap_px: 4.0,
+            cells: Some(0.0),
         }
     }
 }
@@ -113,8 +120,21 @@ impl Default for GlobalWeights {
             size: 20.0,
             size_free: 1.15,
             parts: 30.0,
+            cells: None,
             ..Self::paper()
         }
+    }
+}
+
+/// λ_cell by script: 30 where the ranking reads the word back (Latin,
+/// Chinese, Japanese); 0 for Korean and Arabic, whose runs the term moved
+/// for less hull and fewer tesseract reads on the tuning subset and the
+/// held-out words (see `docs/method.md`).
+pub fn cell_weight(script: crate::text::Script) -> f32 {
+    use crate::text::Script;
+    match script {
+        Script::Latin | Script::Chinese | Script::Japanese => 30.0,
+        _ => 0.0,
     }
 }
 

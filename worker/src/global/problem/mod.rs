@@ -59,6 +59,8 @@ pub struct Problem<'a> {
     /// The reading direction of each run of glyphs (one run, the whole word,
     /// unless the mask is in several pieces: then one per piece).
     order_runs: Vec<(std::ops::Range<usize>, Vec2)>,
+    /// Neighbouring pairs within a run, for the cell term.
+    cell_pairs: Vec<loss::CellPair>,
     pieces: Option<PiecesReport>,
     glyphs: Vec<GlyphState>,
     deform: Deformation,
@@ -211,6 +213,7 @@ impl<'a> Problem<'a> {
                 }
             }
         }
+        let cell_pairs = cell_pairs(word, &glyphs, &order_runs);
         let params = deform.params.len();
         let glyphs_faces = glyphs.iter().map(|g| g.faces.len()).sum();
         let outlines: Vec<Outline> = glyphs.iter().map(|g| g.rest.clone()).collect();
@@ -220,6 +223,7 @@ impl<'a> Problem<'a> {
             mask,
             seed,
             order_runs,
+            cell_pairs,
             pieces: pieces_report,
             renderer: Renderer::new(settings.backend, mask.size, n),
             glyphs,
@@ -491,15 +495,54 @@ impl<'a> Problem<'a> {
                 *g *= w.gap;
             }
         }
-        Terms { fill, overlap, uniformity, bounds, size_balance, order, d_ratio, d_centroid, pair_terms, gap, d_gap }
+        let mut cells = 0.0;
+        let w_cells = w.cells.unwrap_or(0.0);
+        if w_cells > 0.0 {
+            if d_gap.is_empty() {
+                d_gap = self.outlines.iter().map(|o| vec![Vec2::ZERO; 4 * o.segment_count()]).collect();
+            }
+            let points: Vec<Vec<Vec2>> = self.outlines.iter().map(|o| o.points().collect()).collect();
+            let mut d_cells: Vec<Vec<Vec2>> = points.iter().map(|p| vec![Vec2::ZERO; p.len()]).collect();
+            cells = loss::cells(&points, &self.cell_pairs, &mut d_cells);
+            // d_gap carries both outline terms' weighted gradients.
+            for (d, c) in d_gap.iter_mut().flatten().zip(d_cells.iter().flatten()) {
+                *d += *c * w_cells;
+            }
+        }
+        Terms {
+            fill,
+            overlap,
+            uniformity,
+            bounds,
+            size_balance,
+            order,
+            d_ratio,
+            d_centroid,
+            pair_terms,
+            gap,
+            cells,
+            d_gap,
+        }
     }
 
     /// `∂L_glob/∂params` into `self.param_grad`, from the edge gradients in
     /// `self.glyph_grads` and the terms' own, and the weighted total.
     fn chain(&mut self, it: u32, terms: Terms) -> LossSample {
         let w = self.settings.weights;
-        let Terms { fill, overlap, uniformity, bounds, size_balance, order, d_ratio, d_centroid, gap, d_gap, .. } =
-            terms;
+        let Terms {
+            fill,
+            overlap,
+            uniformity,
+            bounds,
+            size_balance,
+            order,
+            d_ratio,
+            d_centroid,
+            gap,
+            cells,
+            d_gap,
+            ..
+        } = terms;
         self.param_grad.fill(0.0);
         let mut jac_total = 0.0;
         let mut upright_total = 0.0;
@@ -577,6 +620,7 @@ impl<'a> Problem<'a> {
         let total = fill
             + w.order * order
             + w.gap * gap
+            + w.cells.unwrap_or(0.0) * cells
             + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
             + w.jacobian * jacobian
             + w.upright * upright_total / self.glyphs.len().max(1) as f32
@@ -655,6 +699,27 @@ impl<'a> Problem<'a> {
     }
 }
 
+/// The cell term's pairs: consecutive glyphs of one run, sized at binding,
+/// allowed what the typeset word does between them.
+fn cell_pairs(
+    word: &ShapedWord,
+    glyphs: &[GlyphState],
+    runs: &[(std::ops::Range<usize>, Vec2)],
+) -> Vec<loss::CellPair> {
+    let size = |a: f32, b: f32| (0.5 * (a.abs() + b.abs())).sqrt().max(1e-6);
+    runs.iter()
+        .flat_map(|(r, _)| r.start..r.end.saturating_sub(1))
+        .map(|i| {
+            let (a, b) = (&word.glyphs[i].outline, &word.glyphs[i + 1].outline);
+            let pa: Vec<Vec2> = a.points().collect();
+            let pb: Vec<Vec2> = b.points().collect();
+            let typeset = loss::penetration(&pa, &pb, size(a.area(), b.area()));
+            let h = size(glyphs[i].rest_area, glyphs[i + 1].rest_area);
+            loss::CellPair { first: i, h, allow: typeset.max(0.0) + loss::CELL_MARGIN, t: loss::CELL_TEMPERATURE * h }
+        })
+        .collect()
+}
+
 fn centroid(o: &Outline) -> Vec2 {
     let mut s = Vec2::ZERO;
     let mut n = 0;
@@ -685,6 +750,8 @@ struct Terms {
     pair_terms: Vec<Vec<PairTerm>>,
     /// `L_gap` and its weighted `∂/∂P`, per glyph and control point.
     gap: f32,
+    /// `L_cell`; its weighted `∂/∂P` is added into `d_gap`.
+    cells: f32,
     d_gap: Vec<Vec<Vec2>>,
 }
 

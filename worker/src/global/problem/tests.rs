@@ -67,6 +67,24 @@ fn global_gradient_matches_finite_differences_for_joined_runs() {
     gradient_check("سمكة", "fish", 0, 0.8, 3e-2);
 }
 
+/// The whole chain with the cell term on every pair: their allowance set
+/// below any penetration, so the term is active from the start, and their
+/// soft extremes at 3 px instead of 0.3 (sharper ones than the 0.5 px
+/// step of the differences are not differentiated by them), weighted over
+/// the fill (at weight 2 the fill's raster noise reads 1.4 %).
+#[test]
+fn global_gradient_matches_finite_differences_with_the_cell_term() {
+    let mut settings = GlobalSettings::default();
+    settings.weights.cells = Some(20.0);
+    check_problem("SHARK", "shark", 3, settings, 1e-2, |p| {
+        for c in &mut p.cell_pairs {
+            c.allow = -1.0;
+            c.t = 0.1 * c.h;
+        }
+        assert_eq!(p.cell_pairs.len(), 4);
+    });
+}
+
 fn gradient_check(text: &str, shape: &str, seed: u64, span: f32, tol: f64) {
     let mut settings = GlobalSettings::default();
     settings.layout.span = span;
@@ -74,9 +92,14 @@ fn gradient_check(text: &str, shape: &str, seed: u64, span: f32, tol: f64) {
 }
 
 fn check_with(text: &str, shape: &str, seed: u64, settings: GlobalSettings, tol: f64) {
+    check_problem(text, shape, seed, settings, tol, |_| {});
+}
+
+fn check_problem(text: &str, shape: &str, seed: u64, settings: GlobalSettings, tol: f64, edit: impl Fn(&mut Problem)) {
     let word = shape_word(text, None, &FontRequest::Default).unwrap();
     let mask = Mask::builtin(shape, 256).unwrap();
     let mut p = Problem::new(&word, &mask, &settings, seed);
+    edit(&mut p);
     p.evaluate(0);
     let analytic = p.param_grad.clone();
     let base = p.deform.params.clone();
@@ -188,4 +211,38 @@ fn the_part_balance_keeps_a_glyphs_parts_at_its_zoom() {
     assert!(default > 0.0, "the term is on by default");
     let (without, with) = (spread(0.0), spread(default));
     assert!(with < 0.6 * without, "the parts' zoom spreads less with the term: {without:.4} -> {with:.4}");
+}
+
+/// The deepest penetration between neighbours past what the font does, as
+/// the cell term measures it (hard extremes).
+fn deepest_slide(word: &crate::text::ShapedWord, settings: &GlobalSettings, shape: &str, seed: u64) -> f32 {
+    let mask = Mask::builtin(shape, 256).unwrap();
+    let c = crate::global::run(word, &mask, settings, seed, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
+    let pts: Vec<Vec<Vec2>> = c.glyphs.iter().map(|g| g.outline.points().collect()).collect();
+    let size = |a: &Outline, b: &Outline| (0.5 * (a.area().abs() + b.area().abs())).sqrt();
+    (0..pts.len() - 1)
+        .map(|i| {
+            let (a, b) = (&word.glyphs[i].outline, &word.glyphs[i + 1].outline);
+            let (pa, pb): (Vec<Vec2>, Vec<Vec2>) = (a.points().collect(), b.points().collect());
+            let typeset = loss::penetration(&pa, &pb, size(a, b)).max(0.0);
+            let h = size(&c.glyphs[i].outline, &c.glyphs[i + 1].outline);
+            loss::penetration(&pts[i], &pts[i + 1], h) - typeset
+        })
+        .fold(f32::MIN, f32::max)
+}
+
+/// らくだ on the camel: without the cell term the fill slides く into だ
+/// and the pair reads as one kana; with it (the default for Japanese) each
+/// glyph keeps to its cell.
+#[test]
+fn neighbours_keep_to_their_cells() {
+    let word = shape_word("らくだ", None, &FontRequest::Default).unwrap();
+    let mut without = GlobalSettings::default();
+    without.weights.cells = Some(0.0);
+    let with = GlobalSettings::default();
+    for seed in [0, 1] {
+        let (slid, kept) = (deepest_slide(&word, &without, "camel", seed), deepest_slide(&word, &with, "camel", seed));
+        // Measured 0.76 -> 0.03 (seed 0) and 0.65 -> 0.03 (seed 1).
+        assert!(slid > 0.3 && kept < 0.1, "seed {seed}: deepest slide past the font's {slid:.2} -> {kept:.2}");
+    }
 }
