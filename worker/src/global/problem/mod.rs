@@ -706,18 +706,28 @@ fn cell_pairs(
     glyphs: &[GlyphState],
     runs: &[(std::ops::Range<usize>, Vec2)],
 ) -> Vec<loss::CellPair> {
-    let size = |a: f32, b: f32| (0.5 * (a.abs() + b.abs())).sqrt().max(1e-6);
     runs.iter()
         .flat_map(|(r, _)| r.start..r.end.saturating_sub(1))
         .map(|i| {
-            let (a, b) = (&word.glyphs[i].outline, &word.glyphs[i + 1].outline);
-            let pa: Vec<Vec2> = a.points().collect();
-            let pb: Vec<Vec2> = b.points().collect();
-            let typeset = loss::penetration(&pa, &pb, size(a.area(), b.area()));
-            let h = size(glyphs[i].rest_area, glyphs[i + 1].rest_area);
-            loss::CellPair { first: i, h, allow: typeset.max(0.0) + loss::CELL_MARGIN, t: loss::CELL_TEMPERATURE * h }
+            let h = pair_size(glyphs[i].rest_area, glyphs[i + 1].rest_area);
+            let allow = typeset_penetration(word, i).max(0.0) + loss::CELL_MARGIN;
+            loss::CellPair { first: i, h, allow, t: loss::CELL_TEMPERATURE * h }
         })
         .collect()
+}
+
+/// The cell term's size of a pair of glyphs with areas `a` and `b`.
+fn pair_size(a: f32, b: f32) -> f32 {
+    (0.5 * (a.abs() + b.abs())).sqrt().max(1e-6)
+}
+
+/// How far glyph `i` of the typeset word reaches past where `i + 1` begins,
+/// as a share of the pair's size (negative: a gap): what the cell term allows.
+fn typeset_penetration(word: &ShapedWord, i: usize) -> f32 {
+    let (a, b) = (&word.glyphs[i].outline, &word.glyphs[i + 1].outline);
+    let pa: Vec<Vec2> = a.points().collect();
+    let pb: Vec<Vec2> = b.points().collect();
+    loss::penetration(&pa, &pb, pair_size(a.area(), b.area()))
 }
 
 fn centroid(o: &Outline) -> Vec2 {

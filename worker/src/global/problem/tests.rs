@@ -219,14 +219,10 @@ fn deepest_slide(word: &crate::text::ShapedWord, settings: &GlobalSettings, shap
     let mask = Mask::builtin(shape, 256).unwrap();
     let c = crate::global::run(word, &mask, settings, seed, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
     let pts: Vec<Vec<Vec2>> = c.glyphs.iter().map(|g| g.outline.points().collect()).collect();
-    let size = |a: &Outline, b: &Outline| (0.5 * (a.area().abs() + b.area().abs())).sqrt();
     (0..pts.len() - 1)
         .map(|i| {
-            let (a, b) = (&word.glyphs[i].outline, &word.glyphs[i + 1].outline);
-            let (pa, pb): (Vec<Vec2>, Vec<Vec2>) = (a.points().collect(), b.points().collect());
-            let typeset = loss::penetration(&pa, &pb, size(a, b)).max(0.0);
-            let h = size(&c.glyphs[i].outline, &c.glyphs[i + 1].outline);
-            loss::penetration(&pts[i], &pts[i + 1], h) - typeset
+            let h = pair_size(c.glyphs[i].outline.area(), c.glyphs[i + 1].outline.area());
+            loss::penetration(&pts[i], &pts[i + 1], h) - typeset_penetration(word, i).max(0.0)
         })
         .fold(f32::MIN, f32::max)
 }
