@@ -109,6 +109,9 @@ impl GlobalSettings {
     pub fn for_candidate(&self, script: Script, seed: u64) -> GlobalSettings {
         let mut s = self.clone();
         s.weights.cells = Some(s.weights.cells.unwrap_or_else(|| crate::loss::cell_weight(script)));
+        let (upright, upright_free_deg) = crate::loss::upright_weight(script);
+        s.weights.upright = Some(s.weights.upright.unwrap_or(upright));
+        s.weights.upright_free_deg = Some(s.weights.upright_free_deg.unwrap_or(upright_free_deg));
         if self.starts_gently(script, seed) {
             s.layout.max_stretch = s.layout.max_stretch.min(s.gentle_stretch.max(1.0));
             s.weights.aspect = s.weights.aspect.max(s.gentle_aspect);
@@ -207,5 +210,40 @@ mod tests {
         assert_eq!((plain.layout.max_stretch, plain.weights.aspect), (s.layout.max_stretch, s.weights.aspect));
         let off = GlobalSettings { gentle_share: Some(0.0), ..GlobalSettings::default() };
         assert!((0..32).all(|k| !off.starts_gently(Script::Korean, k)), "a share of 0 turns it off");
+    }
+
+    #[test]
+    fn per_script_weights_apply_unless_set() {
+        let s = GlobalSettings::default();
+        let up = |s: &GlobalSettings, script| {
+            let w = s.for_candidate(script, 3).weights;
+            (w.upright, w.upright_free_deg, w.cells)
+        };
+        assert_eq!(up(&s, Script::Korean), (Some(20.0), Some(5.0), Some(0.0)));
+        assert_eq!(up(&s, Script::Latin), (Some(2.0), Some(15.0), Some(30.0)));
+        let mut set = GlobalSettings::default();
+        set.weights.upright = Some(7.0);
+        set.weights.cells = Some(1.0);
+        assert_eq!(up(&set, Script::Korean), (Some(7.0), Some(5.0), Some(1.0)), "what a caller sets is kept");
+    }
+
+    /// 낙타 on the camel: at the other scripts' upright weight the syllables
+    /// lean into the humps; at Korean's they stay near the page's vertical.
+    #[test]
+    fn korean_syllables_stay_upright() {
+        let word = crate::text::shape_word("낙타", None, &crate::text::FontRequest::Default).unwrap();
+        let mask = Mask::builtin("camel", 256).unwrap();
+        let tilt = |s: &GlobalSettings, seed| {
+            let c = run(&word, &mask, s, seed, &mut |_| ControlFlow::Continue(())).unwrap();
+            c.report.tilts.iter().fold(0.0f32, |m, t| m.max(t.abs()))
+        };
+        let mut loose = GlobalSettings::default();
+        (loose.weights.upright, loose.weights.upright_free_deg) = (Some(2.0), Some(15.0));
+        let held = GlobalSettings::default();
+        for seed in [1, 3] {
+            let (a, b) = (tilt(&loose, seed), tilt(&held, seed));
+            // Measured 13.5° -> 6.0° (seed 1) and 17.3° -> 6.2° (seed 3).
+            assert!(a > 10.0 && b < 8.0, "seed {seed}: largest tilt {a:.1}° -> {b:.1}°");
+        }
     }
 }

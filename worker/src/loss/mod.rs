@@ -40,9 +40,10 @@ pub struct GlobalWeights {
     pub area_min: f32,
     pub area_max: f32,
     /// Weight of [`upright`] (not in the paper) and the turn, in degrees, a
-    /// glyph may take before it costs.
-    pub upright: f32,
-    pub upright_free_deg: f32,
+    /// glyph may take before it costs. `None` takes the per-script default
+    /// ([`upright_weight`]).
+    pub upright: Option<f32>,
+    pub upright_free_deg: Option<f32>,
     /// Weight of [`size_balance`] (not in the paper) and the factor by which a
     /// glyph's linear scale may differ from the word's mean before it costs.
     pub size: f32,
@@ -81,8 +82,8 @@ impl GlobalWeights {
             bounds: 0.0,
             area_min: 0.3,
             area_max: 3.0,
-            upright: 0.0,
-            upright_free_deg: 15.0,
+            upright: Some(0.0),
+            upright_free_deg: Some(15.0),
             size: 0.0,
             size_free: 1.15,
             aspect: 0.0,
@@ -116,13 +117,28 @@ impl Default for GlobalWeights {
             bounds: 1.0,
             area_min: 0.45,
             area_max: 2.6,
-            upright: 2.0,
+            upright: None,
+            upright_free_deg: None,
             size: 20.0,
             size_free: 1.15,
             parts: 30.0,
             cells: None,
             ..Self::paper()
         }
+    }
+}
+
+/// The upright term's weight and free turn (degrees) by script: 20 beyond
+/// 5° for Korean, 2 beyond 15° elsewhere. Korean has no reader in the
+/// ranking, and its tilted syllables (낙 of 낙타 at 16°) read worse by
+/// tesseract and by eye; held upright, tesseract's character accuracy rose
+/// on the suite's and on held-out Korean words at the same hull IoU, while
+/// on the other scripts it read less (see `docs/method.md`).
+pub fn upright_weight(script: crate::text::Script) -> (f32, f32) {
+    use crate::text::Script;
+    match script {
+        Script::Korean => (20.0, 5.0),
+        _ => (2.0, 15.0),
     }
 }
 

@@ -529,6 +529,8 @@ impl<'a> Problem<'a> {
     /// `self.glyph_grads` and the terms' own, and the weighted total.
     fn chain(&mut self, it: u32, terms: Terms) -> LossSample {
         let w = self.settings.weights;
+        // Set by script in `GlobalSettings::for_candidate`.
+        let (upright, upright_free) = (w.upright.unwrap_or(0.0), w.upright_free_deg.unwrap_or(15.0));
         let Terms {
             fill,
             overlap,
@@ -592,12 +594,12 @@ impl<'a> Problem<'a> {
             for v in &mut mg {
                 *v *= w.jacobian * share;
             }
-            if w.upright > 0.0 {
+            if upright > 0.0 {
                 // Per glyph, averaged over the glyphs.
                 let mut ug = vec![Vec2::ZERO; self.positions.len()];
-                let free = w.upright_free_deg.to_radians();
+                let free = upright_free.to_radians();
                 upright_total += loss::upright(&g.faces, &self.positions, free, &mut ug);
-                let k = w.upright / self.glyphs.len() as f32;
+                let k = upright / self.glyphs.len() as f32;
                 for (m, u) in mg.iter_mut().zip(&ug) {
                     *m += *u * k;
                 }
@@ -623,7 +625,7 @@ impl<'a> Problem<'a> {
             + w.cells.unwrap_or(0.0) * cells
             + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
             + w.jacobian * jacobian
-            + w.upright * upright_total / self.glyphs.len().max(1) as f32
+            + upright * upright_total / self.glyphs.len().max(1) as f32
             + bounds
             + w.size * size_balance
             + w.parts * parts_total / self.glyphs.len().max(1) as f32
