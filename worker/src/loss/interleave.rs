@@ -70,7 +70,7 @@ pub fn cells(glyphs: &[Vec<Vec2>], pairs: &[CellPair], grads: &mut [Vec<Vec2>]) 
         return 0.0;
     }
     let k = 1.0 / pairs.len() as f32;
-    let (mut wa, mut wb) = (Vec::new(), Vec::new());
+    let (mut wa, mut wb, mut sa, mut sb) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut value = 0.0;
     for pair in pairs {
         let (i, j) = (pair.first, pair.first + 1);
@@ -85,8 +85,10 @@ pub fn cells(glyphs: &[Vec<Vec2>], pairs: &[CellPair], grads: &mut [Vec<Vec2>]) 
         }
         let u = v / len;
         let t = pair.t.max(1e-6);
-        let sa: Vec<f32> = a.iter().map(|p| p.dot(u)).collect();
-        let sb: Vec<f32> = b.iter().map(|q| -q.dot(u)).collect();
+        sa.clear();
+        sa.extend(a.iter().map(|p| p.dot(u)));
+        sb.clear();
+        sb.extend(b.iter().map(|q| -q.dot(u)));
         let amax = soft_max(&sa, t, &mut wa);
         let bmin = -soft_max(&sb, t, &mut wb);
         let pen = (amax - bmin) / pair.h;

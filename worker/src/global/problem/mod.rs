@@ -61,6 +61,10 @@ pub struct Problem<'a> {
     order_runs: Vec<(std::ops::Range<usize>, Vec2)>,
     /// Neighbouring pairs within a run, for the cell term.
     cell_pairs: Vec<loss::CellPair>,
+    /// The cell term's scratch, reused every iteration: each glyph's control
+    /// points and their gradient.
+    cell_points: Vec<Vec<Vec2>>,
+    cell_grads: Vec<Vec<Vec2>>,
     pieces: Option<PiecesReport>,
     glyphs: Vec<GlyphState>,
     deform: Deformation,
@@ -224,6 +228,8 @@ impl<'a> Problem<'a> {
             seed,
             order_runs,
             cell_pairs,
+            cell_points: Vec::new(),
+            cell_grads: Vec::new(),
             pieces: pieces_report,
             renderer: Renderer::new(settings.backend, mask.size, n),
             glyphs,
@@ -501,11 +507,18 @@ impl<'a> Problem<'a> {
             if d_gap.is_empty() {
                 d_gap = self.outlines.iter().map(|o| vec![Vec2::ZERO; 4 * o.segment_count()]).collect();
             }
-            let points: Vec<Vec<Vec2>> = self.outlines.iter().map(|o| o.points().collect()).collect();
-            let mut d_cells: Vec<Vec<Vec2>> = points.iter().map(|p| vec![Vec2::ZERO; p.len()]).collect();
-            cells = loss::cells(&points, &self.cell_pairs, &mut d_cells);
+            let n = self.outlines.len();
+            self.cell_points.resize_with(n, Vec::new);
+            self.cell_grads.resize_with(n, Vec::new);
+            for ((o, p), g) in self.outlines.iter().zip(&mut self.cell_points).zip(&mut self.cell_grads) {
+                p.clear();
+                p.extend(o.points());
+                g.clear();
+                g.resize(p.len(), Vec2::ZERO);
+            }
+            cells = loss::cells(&self.cell_points, &self.cell_pairs, &mut self.cell_grads);
             // d_gap carries both outline terms' weighted gradients.
-            for (d, c) in d_gap.iter_mut().flatten().zip(d_cells.iter().flatten()) {
+            for (d, c) in d_gap.iter_mut().flatten().zip(self.cell_grads.iter().flatten()) {
                 *d += *c * w_cells;
             }
         }
