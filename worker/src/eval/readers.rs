@@ -114,7 +114,7 @@ impl Readers {
     /// Everything `mst eval` reads with, or what is missing and how to install it.
     pub fn load() -> Result<Readers, String> {
         let ppocr = TextRecognizer::load_default().map_err(|e| e.to_string())?;
-        let features = OcrCrops::new(OcrModel::load_default().map_err(|e| e.to_string())?);
+        let features = OcrCrops::new(OcrModel::pooled_default().map_err(|e| e.to_string())?);
         Ok(Readers { ppocr, tesseract: Tesseract::find()?, features })
     }
 

@@ -224,7 +224,7 @@ pub fn refine(
 
 /// The OCR term when its models are installed, else None and why.
 pub fn load_ocr() -> (Option<Box<dyn OcrLoss>>, String) {
-    match crate::models::OcrModel::load_default() {
+    match crate::models::OcrModel::pooled_default() {
         Ok(m) => (Some(Box::new(OcrCrops::new(m))), String::new()),
         Err(e) => (None, e.to_string()),
     }

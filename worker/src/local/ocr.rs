@@ -20,7 +20,7 @@ pub trait OcrLoss: Send {
 }
 
 use crate::geom::{Rect, Vec2};
-use crate::models::{ModelError, OCR_HEIGHT, OcrModel};
+use crate::models::{ModelError, OCR_HEIGHT, PooledOcr};
 use crate::render::{Raster, edge_gradient};
 
 /// Margin around a glyph in its crop, pixels.
@@ -32,7 +32,7 @@ const CROP_PAD: f32 = 4.0;
 /// features are the glyphs' own at the first evaluation, which is the
 /// refinement's starting point: the glyphs after the global level.
 pub struct OcrCrops {
-    model: OcrModel,
+    model: PooledOcr,
     /// Per glyph: crop = (p − centre) · scale + crop centre.
     frames: Vec<(Vec2, f32)>,
     f_ref: Vec<Vec<f32>>,
@@ -44,7 +44,7 @@ pub struct OcrCrops {
 }
 
 impl OcrCrops {
-    pub fn new(model: OcrModel) -> OcrCrops {
+    pub fn new(model: PooledOcr) -> OcrCrops {
         let side = model.width.max(OCR_HEIGHT) as u32;
         OcrCrops {
             model,

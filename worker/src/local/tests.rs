@@ -124,7 +124,7 @@ fn settings_round_trip_and_per_script_weights() {
 #[test]
 fn ocr_term_runs_and_pulls_back_towards_the_reference() {
     let Some(dir) = crate::testing::models() else { return };
-    let model = crate::models::OcrModel::load(&dir).expect("installed models load");
+    let model = crate::models::OcrModel::pooled(&dir).expect("installed models load");
     let (c, mask) = overlapping_pair();
     let s = LocalSettings { iterations: 30, ocr_every: 5, ..quick() };
     let mut p = Problem::new(&word(), &mask, &c, &s, Some(Box::new(OcrCrops::new(model)))).unwrap();

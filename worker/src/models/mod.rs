@@ -7,7 +7,7 @@
 mod ocr;
 mod recognizer;
 
-pub use ocr::{HEIGHT as OCR_HEIGHT, OcrModel};
+pub use ocr::{HEIGHT as OCR_HEIGHT, OcrModel, PooledOcr};
 pub use recognizer::{Reading, TextRecognizer};
 
 use ort::session::Session;

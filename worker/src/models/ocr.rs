@@ -8,7 +8,11 @@
 use super::{ModelError, models_dir, open_session};
 use ort::session::Session;
 use ort::value::Tensor;
-use std::path::Path;
+use std::ops::{Deref, DerefMut};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+#[cfg(test)]
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Crop height the recognizer reads.
 pub const HEIGHT: usize = 48;
@@ -21,14 +25,12 @@ pub struct OcrModel {
     pub width: usize,
     /// Elements of one crop's feature tensor.
     pub feature_len: usize,
+    /// Which load of this process this is.
+    #[cfg(test)]
+    id: usize,
 }
 
 impl OcrModel {
-    /// Loads the graphs from `$MST_MODELS`.
-    pub fn load_default() -> Result<OcrModel, ModelError> {
-        OcrModel::load(&models_dir())
-    }
-
     pub fn load(dir: &Path) -> Result<OcrModel, ModelError> {
         let manifest = dir.join("manifest.json");
         let text = std::fs::read_to_string(&manifest).map_err(|_| ModelError::missing(&manifest))?;
@@ -44,10 +46,32 @@ impl OcrModel {
             batch,
             width,
             feature_len: 0,
+            #[cfg(test)]
+            id: LOADS.fetch_add(1, Ordering::Relaxed),
         };
         let probe = vec![1.0f32; batch * 3 * HEIGHT * width];
         model.feature_len = model.features_of(&probe)?.len() / batch;
         Ok(model)
+    }
+
+    /// A model from this process's pool (loaded when the pool has none for
+    /// `dir`), back in the pool when the borrow is dropped: loading the two
+    /// graphs takes seconds, a refinement's OCR term about as long.
+    pub fn pooled(dir: &Path) -> Result<PooledOcr, ModelError> {
+        let kept = {
+            let mut pool = POOL.lock().unwrap_or_else(|e| e.into_inner());
+            pool.iter().position(|(d, _)| d == dir).map(|i| pool.swap_remove(i).1)
+        };
+        let model = match kept {
+            Some(m) => m,
+            None => OcrModel::load(dir)?,
+        };
+        Ok(PooledOcr { dir: dir.to_path_buf(), model: Some(model) })
+    }
+
+    /// [`OcrModel::pooled`] from `$MST_MODELS`.
+    pub fn pooled_default() -> Result<PooledOcr, ModelError> {
+        OcrModel::pooled(&models_dir())
     }
 
     fn shape(&self) -> Vec<i64> {
@@ -74,6 +98,40 @@ impl OcrModel {
         let (_, loss) = out["loss"].try_extract_tensor::<f32>().map_err(rt)?;
         let (_, adj) = out["adj_x"].try_extract_tensor::<f32>().map_err(rt)?;
         Ok((loss[0], adj.to_vec()))
+    }
+}
+
+/// Models loaded so far.
+#[cfg(test)]
+static LOADS: AtomicUsize = AtomicUsize::new(0);
+
+/// Loaded models not in use, by the folder they were loaded from.
+static POOL: Mutex<Vec<(PathBuf, OcrModel)>> = Mutex::new(Vec::new());
+
+/// An [`OcrModel`] borrowed from the process's pool.
+pub struct PooledOcr {
+    dir: PathBuf,
+    model: Option<OcrModel>,
+}
+
+impl Deref for PooledOcr {
+    type Target = OcrModel;
+    fn deref(&self) -> &OcrModel {
+        self.model.as_ref().expect("held until dropped")
+    }
+}
+
+impl DerefMut for PooledOcr {
+    fn deref_mut(&mut self) -> &mut OcrModel {
+        self.model.as_mut().expect("held until dropped")
+    }
+}
+
+impl Drop for PooledOcr {
+    fn drop(&mut self) {
+        if let Some(m) = self.model.take() {
+            POOL.lock().unwrap_or_else(|e| e.into_inner()).push((std::mem::take(&mut self.dir), m));
+        }
     }
 }
 
@@ -126,6 +184,19 @@ mod tests {
         let an: f64 = adj.iter().zip(&v).map(|(a, d)| *a as f64 * *d as f64).sum();
         println!("OCR graph: finite differences {fd:.6e} (h=0.02: {d1:.6e}, h=0.01: {d2:.6e}), graph {an:.6e}");
         assert!((fd - an).abs() < 0.02 * fd.abs().max(an.abs()), "finite differences {fd} vs graph {an}");
+    }
+
+    #[test]
+    fn pooled_models_are_reused() {
+        let Some(dir) = crate::testing::models() else { return };
+        // The pool is keyed by the path: this spelling of it is this test's own.
+        let dir = dir.canonicalize().unwrap();
+        let first = OcrModel::pooled(&dir).expect("the installed models load");
+        let id = first.id;
+        let second = OcrModel::pooled(&dir).unwrap();
+        assert_ne!(second.id, id, "a model is lent to one borrower at a time");
+        drop(first);
+        assert_eq!(OcrModel::pooled(&dir).unwrap().id, id, "the model given back is lent again");
     }
 
     #[test]
