@@ -6,7 +6,10 @@
 #     heavy dependencies: only the .onnx file is used)
 #   - the recognizer itself (ocr_rec.onnx), which `mst eval` reads results back with
 #   - the OCR feature and gradient graphs built from it with onnx-ad 0.3.0
-#     (deploy/ocr_graph.py, following ASSETS.md's five preparation steps)
+#     (deploy/ocr_graph.py, following ASSETS.md's five preparation steps),
+#     one pair per batch size: onnx-ad needs fixed shapes, and a word of two
+#     glyphs should not pay for six crops (at one crop shape inference
+#     loses the batch dimension, so a single glyph runs in a batch of two)
 #   - manifest.json: model, version, sha256 of every file the engine reads
 # With --gpu, ONNX Runtime is the GPU build (onnxruntime-gpu 1.31.1, the CUDA
 # execution provider; the CUDA and cuDNN libraries come from the system, e.g.
@@ -24,10 +27,16 @@ dir="${MST_MODELS:-models}"
 mkdir -p "$dir"
 dir="$(cd "$dir" && pwd)"
 venv="$dir/venv"
-batch=6
+batches="2 3 4 6"
 width=48
+graphs_present() {
+  grep -q "\"batches\": \[$(echo $batches | tr ' ' ',')\]" "$dir/manifest.json" || return 1
+  for b in $batches; do
+    [ -f "$dir/ocr_features_b$b.onnx" ] && [ -f "$dir/ocr_grad_b$b.onnx" ] || return 1
+  done
+}
 
-if [ -f "$dir/manifest.json" ] && [ -f "$dir/ocr_grad.onnx" ] && [ -f "$dir/ocr_features.onnx" ] && [ -f "$dir/ocr_rec.onnx" ] \
+if [ -f "$dir/manifest.json" ] && graphs_present && [ -f "$dir/ocr_rec.onnx" ] \
    && [ -f "$dir/libonnxruntime.so" ] && [ "$(cat "$dir/.runtime" 2>/dev/null || echo onnxruntime)" = "$package" ] \
    && [ "$(cat "$dir/.built-from" 2>/dev/null)" = "$(sha256sum deploy/ocr_graph.py | cut -c1-64)" ]; then
   echo "models: ready in $dir"
@@ -52,17 +61,29 @@ for p in "$site"/onnxruntime/capi/libonnxruntime_providers_*.so; do
 done
 cp "$rec" "$dir/ocr_rec.onnx"
 
-"$venv/bin/python" deploy/ocr_graph.py "$rec" "$dir" "$batch" "$width" >/dev/null
+# Graphs of an older layout (one batch of six, unnumbered).
+rm -f "$dir/ocr_features.onnx" "$dir/ocr_grad.onnx"
+for b in $batches; do
+  "$venv/bin/python" deploy/ocr_graph.py "$rec" "$dir" "$b" "$width" >/dev/null
+done
 sha() { sha256sum "$1" | cut -c1-64; }
+graphs=""
+for b in $batches; do
+  [ -z "$graphs" ] || graphs="$graphs,"
+  graphs="$graphs
+      { \"batch\": $b, \"features\": { \"file\": \"ocr_features_b$b.onnx\", \"sha256\": \"$(sha "$dir/ocr_features_b$b.onnx")\" },
+        \"gradient\": { \"file\": \"ocr_grad_b$b.onnx\", \"tool\": \"onnx-ad 0.3.0\", \"sha256\": \"$(sha "$dir/ocr_grad_b$b.onnx")\" } }"
+done
 cat > "$dir/manifest.json" <<EOF
 {
   "onnxruntime": { "package": "$package", "version": "1.31.1", "file": "libonnxruntime.so", "sha256": "$(sha "$lib")" },
   "ocr": {
     "model": "PP-OCRv6_rec_small", "source": "rapidocr 3.10.0", "sha256": "$(sha "$rec")",
     "recognizer": { "file": "ocr_rec.onnx", "sha256": "$(sha "$dir/ocr_rec.onnx")" },
-    "feature": "p2o.pd_op.transpose.8.0", "batch": $batch, "height": 48, "width": $width,
-    "features": { "file": "ocr_features.onnx", "sha256": "$(sha "$dir/ocr_features.onnx")" },
-    "gradient": { "file": "ocr_grad.onnx", "tool": "onnx-ad 0.3.0", "sha256": "$(sha "$dir/ocr_grad.onnx")" }
+    "feature": "p2o.pd_op.transpose.8.0", "height": 48, "width": $width,
+    "batches": [$(echo $batches | tr ' ' ',')],
+    "graphs": [$graphs
+    ]
   }
 }
 EOF

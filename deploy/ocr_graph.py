@@ -1,9 +1,9 @@
 """Builds the OCR feature and gradient graphs for the local level's OCR loss.
 
 Input: PP-OCRv6 small recognizer (rapidocr wheel). Outputs, for crops of
-[B, 3, 48, W] (BGR, (x/255 - 0.5)/0.5):
-  ocr_features.onnx  x -> feat                          (the reference features)
-  ocr_grad.onnx      x, f_ref, adj_loss -> loss, adj_x  (loss = mean (feat - f_ref)^2)
+[B, 3, 48, W] (BGR, (x/255 - 0.5)/0.5), B and W fixed:
+  ocr_features_bB.onnx  x -> feat                          (the reference features)
+  ocr_grad_bB.onnx      x, f_ref, adj_loss -> loss, adj_x  (loss = mean (feat - f_ref)^2)
 
 onnx-ad gives silently wrong gradients unless the model is prepared first, in
 this order (ASSETS.md): 1. cut at the feature tensor and append the MSE loss;
@@ -118,7 +118,7 @@ def main(src, out_dir, batch, width):
     base = fixed_input(onnx.load(src), batch, width)
     # The forward feature graph (no loss) for the reference features.
     feats = cut(base)
-    onnx.save(feats, f"{out_dir}/ocr_features.onnx")
+    onnx.save(feats, f"{out_dir}/ocr_features_b{batch}.onnx")
     m = append_mse(cut(base))                               # 1
     m = version_converter.convert_version(m, 17)            # 2
     m = explicit_pads(m)                                    # 3
@@ -128,7 +128,7 @@ def main(src, out_dir, batch, width):
     onnx.checker.check_model(m)
     g = reverse(m, inputs=["x"], outputs=["loss"], prefix="adj_", layout="onnx", dim="1")
     onnx.checker.check_model(g)
-    onnx.save(g, f"{out_dir}/ocr_grad.onnx")
+    onnx.save(g, f"{out_dir}/ocr_grad_b{batch}.onnx")
     print("inputs", [(i.name, [d.dim_value or d.dim_param for d in i.type.tensor_type.shape.dim]) for i in g.graph.input])
     print("outputs", [(o.name, [d.dim_value or d.dim_param for d in o.type.tensor_type.shape.dim]) for o in g.graph.output])
 

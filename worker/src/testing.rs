@@ -35,9 +35,21 @@ pub fn needs<T>(found: Result<T, String>) -> Option<T> {
     None
 }
 
-/// The files `deploy/models.sh` installs that the tests use.
-const MODEL_FILES: [&str; 5] =
-    ["manifest.json", "libonnxruntime.so", "ocr_features.onnx", "ocr_grad.onnx", "ocr_rec.onnx"];
+/// The files `deploy/models.sh` installs that the tests use (the OCR graphs
+/// for each batch size of its manifest).
+const MODEL_FILES: [&str; 11] = [
+    "manifest.json",
+    "libonnxruntime.so",
+    "ocr_rec.onnx",
+    "ocr_features_b2.onnx",
+    "ocr_grad_b2.onnx",
+    "ocr_features_b3.onnx",
+    "ocr_grad_b3.onnx",
+    "ocr_features_b4.onnx",
+    "ocr_grad_b4.onnx",
+    "ocr_features_b6.onnx",
+    "ocr_grad_b6.onnx",
+];
 
 /// The models folder for tests: `$MST_MODELS`, else the repository's
 /// `models/` (where `deploy/models.sh` puts them), when every model file is

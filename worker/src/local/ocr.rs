@@ -63,9 +63,10 @@ impl OcrCrops {
         o.map(|p| (p - c) * s + mid)
     }
 
-    /// Renders the glyphs `range` into `self.x` (a full batch, blank crops after them).
+    /// Renders the glyphs `range` into `self.x`: the batch of the graph that
+    /// runs them, blank crops after them.
     fn render(&mut self, outlines: &[Outline], range: std::ops::Range<usize>) {
-        let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.batch);
+        let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.batch_for(range.len()));
         self.x.clear();
         self.x.resize(b * 3 * h * w, 1.0);
         let side = self.raster.size() as usize;
@@ -92,7 +93,7 @@ impl OcrCrops {
     ) -> Result<Vec<Vec<f32>>, ModelError> {
         let outlines: Vec<Outline> = glyphs.iter().map(|o| o.borrow().clone()).collect();
         let kept = std::mem::replace(&mut self.frames, frames_of(&outlines));
-        let (b, len) = (self.model.batch, self.model.feature_len);
+        let (b, len) = (self.model.max_batch(), self.model.feature_len);
         let mut out = Vec::with_capacity(outlines.len());
         let mut result = Ok(());
         for start in (0..outlines.len()).step_by(b) {
@@ -112,7 +113,7 @@ impl OcrCrops {
 
     fn run(&mut self, outlines: &[Outline], scale: f32, grads: &mut [Vec<SegmentGrad>]) -> Result<f32, ModelError> {
         let n = outlines.len();
-        let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.batch);
+        let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.max_batch());
         if self.frames.is_empty() {
             self.frames = frames_of(outlines);
             for start in (0..n).step_by(b) {
@@ -125,8 +126,9 @@ impl OcrCrops {
         for (chunk, start) in (0..n).step_by(b).enumerate() {
             let end = (start + b).min(n);
             self.render(outlines, start..end);
-            // L = Σ_chunks B · loss_chunk / n (blank crops match their blank reference).
-            let k = b as f32 / n as f32;
+            // L = Σ_chunks B · loss_chunk / n, the chunk's batch B (blank
+            // crops match their blank reference).
+            let k = self.model.batch_for(end - start) as f32 / n as f32;
             let x = std::mem::take(&mut self.x);
             let (loss, adj) = self.model.loss_grad(&x, &self.f_ref[chunk], scale * k)?;
             self.x = x;

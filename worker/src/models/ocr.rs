@@ -1,9 +1,11 @@
 //! The OCR recognizer's feature and gradient graphs through ONNX Runtime.
 //!
-//! `ocr_features.onnx` maps crops `x` [B, 3, 48, W] to the encoder features
-//! (the input of the CTC head); `ocr_grad.onnx` maps `(x, f_ref, adj_loss)`
-//! to `loss = mean (feat − f_ref)²` and `adj_x = adj_loss · ∂loss/∂x`. Both
-//! are made offline by `deploy/models.sh`; B and W are fixed per graph.
+//! `ocr_features_b{B}.onnx` maps crops `x` [B, 3, 48, W] to the encoder
+//! features (the input of the CTC head); `ocr_grad_b{B}.onnx` maps
+//! `(x, f_ref, adj_loss)` to `loss = mean (feat − f_ref)²` and
+//! `adj_x = adj_loss · ∂loss/∂x`. Both are made offline by
+//! `deploy/models.sh`, for each batch size B the manifest lists (onnx-ad
+//! needs fixed shapes), so a word of two glyphs runs two crops, not six.
 
 use super::{ModelError, models_dir, open_session};
 use ort::session::Session;
@@ -17,11 +19,20 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// Crop height the recognizer reads.
 pub const HEIGHT: usize = 48;
 
-/// The loaded OCR graphs.
+/// Channels of the feature tensor [B, W/8, 120].
+const FEATURE_CHANNELS: usize = 120;
+
+/// The two graphs for one batch size, loaded on first use.
+struct Graphs {
+    batch: usize,
+    loaded: Option<(Session, Session)>,
+}
+
+/// The OCR graphs of every installed batch size.
 pub struct OcrModel {
-    features: Session,
-    grad: Session,
-    pub batch: usize,
+    dir: PathBuf,
+    /// Ascending batch sizes.
+    graphs: Vec<Graphs>,
     pub width: usize,
     /// Elements of one crop's feature tensor.
     pub feature_len: usize,
@@ -36,26 +47,44 @@ impl OcrModel {
         let text = std::fs::read_to_string(&manifest).map_err(|_| ModelError::missing(&manifest))?;
         let m: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| ModelError::Runtime(format!("{}: {e}", manifest.display())))?;
-        let num = |k: &str| m["ocr"][k].as_u64().map(|v| v as usize);
-        let (Some(batch), Some(width)) = (num("batch"), num("width")) else {
-            return Err(ModelError::Runtime(format!("{} has no ocr batch/width", manifest.display())));
+        let width = m["ocr"]["width"].as_u64().map(|v| v as usize);
+        let mut batches: Vec<usize> = m["ocr"]["batches"]
+            .as_array()
+            .map(|b| b.iter().filter_map(|v| v.as_u64()).map(|v| v as usize).filter(|&v| v > 0).collect())
+            .unwrap_or_default();
+        batches.sort_unstable();
+        batches.dedup();
+        let Some(width) = width.filter(|_| !batches.is_empty()) else {
+            return Err(ModelError::Runtime(format!(
+                "{} has no ocr batches/width (rerun deploy/models.sh)",
+                manifest.display()
+            )));
         };
         let mut model = OcrModel {
-            features: open_session(dir, "ocr_features.onnx")?,
-            grad: open_session(dir, "ocr_grad.onnx")?,
-            batch,
+            dir: dir.to_path_buf(),
+            graphs: batches.into_iter().map(|batch| Graphs { batch, loaded: None }).collect(),
             width,
             feature_len: 0,
             #[cfg(test)]
             id: LOADS.fetch_add(1, Ordering::Relaxed),
         };
-        let probe = vec![1.0f32; batch * 3 * HEIGHT * width];
-        model.feature_len = model.features_of(&probe)?.len() / batch;
+        // Graphs load on first use (a word of three glyphs needs one batch
+        // size), but a missing file is reported now, not mid-refinement.
+        for g in &model.graphs {
+            for name in [format!("ocr_features_b{}.onnx", g.batch), format!("ocr_grad_b{}.onnx", g.batch)] {
+                if !dir.join(&name).exists() {
+                    return Err(ModelError::missing(&dir.join(name)));
+                }
+            }
+        }
+        // The smallest graph tells the feature size.
+        let probe = vec![1.0f32; model.graphs[0].batch * model.crop_len()];
+        model.feature_len = model.features_of(&probe)?.len() / model.graphs[0].batch;
         Ok(model)
     }
 
     /// A model from this process's pool (loaded when the pool has none for
-    /// `dir`), back in the pool when the borrow is dropped: loading the two
+    /// `dir`), back in the pool when the borrow is dropped: loading the
     /// graphs takes seconds, a refinement's OCR term about as long.
     pub fn pooled(dir: &Path) -> Result<PooledOcr, ModelError> {
         let kept = {
@@ -74,27 +103,67 @@ impl OcrModel {
         OcrModel::pooled(&models_dir())
     }
 
-    fn shape(&self) -> Vec<i64> {
-        vec![self.batch as i64, 3, HEIGHT as i64, self.width as i64]
+    /// The batch to run `n` crops in: the smallest installed graph that
+    /// holds them, else the largest (run more than once).
+    pub fn batch_for(&self, n: usize) -> usize {
+        self.graphs.iter().map(|g| g.batch).find(|&b| b >= n).unwrap_or_else(|| self.max_batch())
     }
 
-    /// Features of a full batch of crops (`batch · 3 · 48 · width` values).
+    /// The largest installed batch.
+    pub fn max_batch(&self) -> usize {
+        self.graphs.last().map_or(1, |g| g.batch)
+    }
+
+    /// Values of one crop: `3 · 48 · width`.
+    pub fn crop_len(&self) -> usize {
+        3 * HEIGHT * self.width
+    }
+
+    /// The sessions of graph `i`, loading them the first time.
+    fn sessions(&mut self, i: usize) -> Result<&mut (Session, Session), ModelError> {
+        let g = &mut self.graphs[i];
+        if g.loaded.is_none() {
+            let b = g.batch;
+            let f = open_session(&self.dir, &format!("ocr_features_b{b}.onnx"))?;
+            let d = open_session(&self.dir, &format!("ocr_grad_b{b}.onnx"))?;
+            g.loaded = Some((f, d));
+        }
+        Ok(g.loaded.as_mut().expect("loaded above"))
+    }
+
+    /// The graph for a batch of `x.len()` values, which must be a whole
+    /// installed batch of crops.
+    fn graph_for(&mut self, len: usize) -> Result<(usize, &mut (Session, Session)), ModelError> {
+        let batch = len / self.crop_len();
+        let i = self.graphs.iter().position(|g| g.batch == batch && batch * self.crop_len() == len).ok_or_else(|| {
+            ModelError::Runtime(format!("no OCR graph for {len} values (crops of {} values)", self.crop_len()))
+        })?;
+        Ok((batch, self.sessions(i)?))
+    }
+
+    /// Features of a batch of crops (`B · 3 · 48 · width` values, B one of
+    /// the installed batch sizes).
     pub fn features_of(&mut self, x: &[f32]) -> Result<Vec<f32>, ModelError> {
         let rt = |e: ort::Error| ModelError::Runtime(e.to_string());
-        let t = Tensor::from_array((self.shape(), x.to_vec())).map_err(rt)?;
-        let out = self.features.run(ort::inputs![t]).map_err(rt)?;
+        let (h, w) = (HEIGHT as i64, self.width as i64);
+        let (batch, (features, _)) = self.graph_for(x.len())?;
+        let t = Tensor::from_array((vec![batch as i64, 3, h, w], x.to_vec())).map_err(rt)?;
+        let out = features.run(ort::inputs![t]).map_err(rt)?;
         let (_, f) = out[0].try_extract_tensor::<f32>().map_err(rt)?;
         Ok(f.to_vec())
     }
 
-    /// `loss` and `adj_x = seed · ∂loss/∂x` for a full batch.
+    /// `loss` and `adj_x = seed · ∂loss/∂x` for a batch of crops.
     pub fn loss_grad(&mut self, x: &[f32], f_ref: &[f32], seed: f32) -> Result<(f32, Vec<f32>), ModelError> {
         let rt = |e: ort::Error| ModelError::Runtime(e.to_string());
-        let fshape = vec![self.batch as i64, (self.feature_len / 120).max(1) as i64, 120];
-        let xs = Tensor::from_array((self.shape(), x.to_vec())).map_err(rt)?;
+        let (h, w) = (HEIGHT as i64, self.width as i64);
+        let steps = (self.feature_len / FEATURE_CHANNELS).max(1) as i64;
+        let (batch, (_, grad)) = self.graph_for(x.len())?;
+        let fshape = vec![batch as i64, steps, FEATURE_CHANNELS as i64];
+        let xs = Tensor::from_array((vec![batch as i64, 3, h, w], x.to_vec())).map_err(rt)?;
         let fr = Tensor::from_array((fshape, f_ref.to_vec())).map_err(rt)?;
         let sd = Tensor::from_array((vec![1i64], vec![seed])).map_err(rt)?;
-        let out = self.grad.run(ort::inputs!["x" => xs, "f_ref" => fr, "adj_loss" => sd]).map_err(rt)?;
+        let out = grad.run(ort::inputs!["x" => xs, "f_ref" => fr, "adj_loss" => sd]).map_err(rt)?;
         let (_, loss) = out["loss"].try_extract_tensor::<f32>().map_err(rt)?;
         let (_, adj) = out["adj_x"].try_extract_tensor::<f32>().map_err(rt)?;
         Ok((loss[0], adj.to_vec()))
@@ -139,11 +208,12 @@ impl Drop for PooledOcr {
 mod tests {
     use super::*;
 
-    /// A smooth crop batch: soft discs of different sizes, white background.
-    fn crops(m: &OcrModel, grow: f32) -> Vec<f32> {
+    /// A smooth batch of `batch` crops: soft discs of different sizes,
+    /// white background.
+    fn crops(m: &OcrModel, batch: usize, grow: f32) -> Vec<f32> {
         let (w, h) = (m.width, HEIGHT);
-        let mut x = vec![0.0; m.batch * 3 * h * w];
-        for b in 0..m.batch {
+        let mut x = vec![0.0; batch * 3 * h * w];
+        for b in 0..batch {
             let r = 8.0 + 2.0 * b as f32 + grow;
             for c in 0..3 {
                 for y in 0..h {
@@ -162,8 +232,9 @@ mod tests {
     fn gradient_graph_matches_finite_differences() {
         let Some(dir) = crate::testing::models() else { return };
         let mut m = OcrModel::load(&dir).expect("the installed models load");
-        let f_ref = m.features_of(&crops(&m, 3.0)).unwrap();
-        let x = crops(&m, 0.0);
+        let b = m.max_batch();
+        let f_ref = m.features_of(&crops(&m, b, 3.0)).unwrap();
+        let x = crops(&m, b, 0.0);
         let (loss, adj) = m.loss_grad(&x, &f_ref, 1.0).unwrap();
         assert!(loss > 0.0);
         // The forward loss equals the MSE of the feature graph's output.
@@ -171,7 +242,7 @@ mod tests {
         let mse = f.iter().zip(&f_ref).map(|(a, b)| (a - b) * (a - b)).sum::<f32>() / f.len() as f32;
         assert!((mse - loss).abs() < 1e-4 * loss.max(1e-3), "{mse} vs {loss}");
         // Directional derivative along a smooth direction: growing the discs.
-        let v: Vec<f32> = crops(&m, 0.5).iter().zip(&x).map(|(a, b)| (a - b) / 0.5).collect();
+        let v: Vec<f32> = crops(&m, b, 0.5).iter().zip(&x).map(|(a, b)| (a - b) / 0.5).collect();
         let at = |m: &mut OcrModel, t: f32| {
             let xs: Vec<f32> = x.iter().zip(&v).map(|(a, d)| a + t * d).collect();
             m.loss_grad(&xs, &f_ref, 1.0).unwrap().0 as f64
@@ -184,6 +255,33 @@ mod tests {
         let an: f64 = adj.iter().zip(&v).map(|(a, d)| *a as f64 * *d as f64).sum();
         println!("OCR graph: finite differences {fd:.6e} (h=0.02: {d1:.6e}, h=0.01: {d2:.6e}), graph {an:.6e}");
         assert!((fd - an).abs() < 0.02 * fd.abs().max(an.abs()), "finite differences {fd} vs graph {an}");
+    }
+
+    /// A crop reads the same in every batch size: a short word's smaller
+    /// graph changes nothing but the time.
+    #[test]
+    fn every_batch_size_gives_the_same_features_and_gradient() {
+        let Some(dir) = crate::testing::models() else { return };
+        let mut m = OcrModel::load(&dir).expect("the installed models load");
+        let (big, len) = (m.max_batch(), m.crop_len());
+        let x = crops(&m, big, 0.0);
+        let f_ref = m.features_of(&crops(&m, big, 2.0)).unwrap();
+        let f = m.features_of(&x).unwrap();
+        let (_, adj) = m.loss_grad(&x, &f_ref, big as f32).unwrap();
+        let batches: Vec<usize> = m.graphs.iter().map(|g| g.batch).collect();
+        assert!(batches.len() > 1, "graphs for several batch sizes: {batches:?}");
+        for b in batches {
+            let fl = m.feature_len;
+            let fb = m.features_of(&x[..b * len]).unwrap();
+            let (_, ab) = m.loss_grad(&x[..b * len], &f_ref[..b * fl], b as f32).unwrap();
+            // The loss is a mean over the batch: seeds of B give Σ over crops.
+            let close = |a: &[f32], e: &[f32]| a.iter().zip(e).all(|(a, e)| (a - e).abs() <= 1e-5 * e.abs().max(1e-3));
+            assert!(close(&fb, &f[..b * fl]), "features at batch {b}");
+            assert!(close(&ab, &adj[..b * len]), "gradient at batch {b}");
+        }
+        assert_eq!(m.batch_for(1), m.graphs[0].batch);
+        assert_eq!(m.batch_for(big + 1), big);
+        assert!(m.features_of(&x[..len / 2]).is_err(), "half a crop is refused");
     }
 
     #[test]
