@@ -67,7 +67,7 @@ impl Guidance for FillGuidance {
 
     fn evaluate(&mut self, outlines: &[Outline], grads: &mut [Vec<SegmentGrad>]) -> f32 {
         self.renderer.draw(outlines);
-        let value = loss::fill(self.renderer.raster().coverage(), &self.mask, &mut self.pixel_grad);
+        let value = loss::fill(self.renderer.raster().coverage(), &self.mask, 0.0, &mut self.pixel_grad);
         let size = self.renderer.size();
         let field = UnionField {
             pixel_grad: &self.pixel_grad,

@@ -67,6 +67,10 @@ pub struct GlobalWeights {
     /// each other along the row beyond what the typeset word does. `None`
     /// takes the per-script default ([`cell_weight`]).
     pub cells: Option<f32>,
+    /// λ_out of [`fill`]: ink on the background costs this much more (not
+    /// in the paper; off by default: the hull IoU rose and tesseract read
+    /// less on the tuning subset and on held-out words, see `docs/method.md`).
+    pub outside: f32,
 }
 
 impl GlobalWeights {
@@ -93,6 +97,7 @@ impl GlobalWeights {
             gap: 0.0,
             gap_px: 4.0,
             cells: Some(0.0),
+            outside: 0.0,
         }
     }
 }

@@ -429,7 +429,7 @@ impl<'a> Problem<'a> {
     /// The loss terms on the glyphs as drawn, before the edge gradient.
     fn losses(&mut self) -> Terms {
         let w = self.settings.weights;
-        let fill = loss::fill(self.renderer.raster().coverage(), &self.mask.data, &mut self.pixel_grad);
+        let fill = loss::fill(self.renderer.raster().coverage(), &self.mask.data, w.outside, &mut self.pixel_grad);
         let (overlap, pairs) = loss::overlap(self.renderer.raster());
         let areas: Vec<f32> = self.outlines.iter().map(Outline::area).collect();
         let ratios: Vec<f32> = areas.iter().zip(&self.glyphs).map(|(a, g)| a / g.rest_area).collect();
