@@ -87,6 +87,18 @@ pub fn reach_weight(script: Script) -> f32 {
     }
 }
 
+/// Adam's step normalisation by script: shared over the word for Latin,
+/// Chinese and Japanese (smooth edges; the hull rose on the suite and on
+/// held-out words), per point for Korean and Arabic, where the word's shared
+/// moment left the glyphs almost where they were and tesseract read less of
+/// them than after the per-point refinement (see `docs/method.md`).
+pub fn step_norm_for(script: Script) -> StepNorm {
+    match script {
+        Script::Latin | Script::Chinese | Script::Japanese => StepNorm::Word,
+        _ => StepNorm::Point,
+    }
+}
+
 /// Settings of one refinement. The paper's iterations and λ, but not all its
 /// defaults: fill guidance instead of SDS, terms summed per glyph, smoothed
 /// gradients, crossing-free checkpoints (see `docs/method.md`, "Where this
@@ -109,8 +121,9 @@ pub struct LocalSettings {
     pub ocr_every: u32,
     /// Adam step for control points, in local-resolution pixels.
     pub learning_rate: f32,
-    /// Which control points share Adam's second moment (see [`StepNorm`]).
-    pub step_norm: StepNorm,
+    /// Which control points share Adam's second moment (see [`StepNorm`]);
+    /// `None` takes the per-script default ([`step_norm_for`]).
+    pub step_norm: Option<StepNorm>,
     /// Segments longer than this (local pixels) are split before refining.
     pub max_segment_px: f32,
     /// Outline samples per segment: collision segments and mesh vertices.
@@ -153,7 +166,7 @@ impl Default for LocalSettings {
             arap: true,
             ocr_every: 25,
             learning_rate: 0.05,
-            step_norm: StepNorm::Point,
+            step_norm: None,
             max_segment_px: 12.0,
             samples_per_segment: 3,
             smooth_passes: 4,
@@ -174,13 +187,15 @@ impl Default for LocalSettings {
 #[serde(rename_all = "lowercase")]
 pub enum StepNorm {
     /// Each coordinate by its own second moment: every point moves about
-    /// `learning_rate` whatever its gradient's size.
+    /// `learning_rate` whatever its gradient's size, so points with a small,
+    /// noisy gradient wander and the outlines turn ragged.
     #[default]
     Point,
     /// By the glyph's mean second moment: a glyph's points move in
     /// proportion to their gradients.
     Glyph,
-    /// By the word's.
+    /// By the word's: edges stay smooth, and a glyph the guidance barely
+    /// pulls barely moves.
     Word,
 }
 

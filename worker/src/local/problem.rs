@@ -9,7 +9,7 @@ use super::ocr::OcrLoss;
 use super::points::ControlPoints;
 use super::reach::Reach;
 use super::untangle::{drop_collapsed, untangle};
-use super::{LocalSettings, RefineError, StepNorm, ocr_weight, reach_weight, resample};
+use super::{LocalSettings, RefineError, StepNorm, ocr_weight, reach_weight, resample, step_norm_for};
 use crate::candidate::{Candidate, PlacedGlyph};
 use crate::candidate::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, OcrStatus, UsedWeights};
 use crate::geom::intersections::{self, Intersections};
@@ -25,6 +25,8 @@ use std::time::Instant;
 
 pub struct Problem {
     s: LocalSettings,
+    /// `s.step_norm`, resolved by script.
+    step_norm: StepNorm,
     weights: UsedWeights,
     ocr_status: OcrStatus,
     ocr_note: String,
@@ -142,6 +144,7 @@ impl Problem {
         let ns = samples.len();
         Ok(Problem {
             s: s.clone(),
+            step_norm: s.step_norm.unwrap_or(step_norm_for(word.script)),
             weights,
             ocr_status,
             ocr_note: String::new(),
@@ -257,7 +260,7 @@ impl Problem {
         }
         let progress = it as f32 / self.s.iterations.max(1) as f32;
         let lr_scale = crate::optim::cosine_schedule(progress);
-        match self.s.step_norm {
+        match self.step_norm {
             StepNorm::Point => self.adam.step(&mut self.x, &self.flat_grad, &self.lr, lr_scale),
             StepNorm::Glyph => self.adam.step_grouped(&mut self.x, &self.flat_grad, &self.lr, lr_scale, &self.groups),
             StepNorm::Word => {

@@ -119,6 +119,48 @@ fn settings_round_trip_and_per_script_weights() {
     assert_eq!(ocr_weight(Script::Chinese), 0.2);
     assert_eq!(ocr_weight(Script::Korean), 0.2);
     assert_eq!(ocr_weight(Script::Latin), 0.4);
+    assert_eq!(s.step_norm, None, "resolved by script");
+    let w: LocalSettings = serde_json::from_str(r#"{"step_norm":"point"}"#).unwrap();
+    assert_eq!(w.step_norm, Some(StepNorm::Point));
+    assert_eq!(step_norm_for(Script::Latin), StepNorm::Word);
+    assert_eq!(step_norm_for(Script::Japanese), StepNorm::Word);
+    assert_eq!(step_norm_for(Script::Korean), StepNorm::Point);
+    assert_eq!(step_norm_for(Script::Arabic), StepNorm::Point);
+}
+
+/// Total absolute turn along each contour, radians: 2π for a convex
+/// outline, more for every wobble.
+fn turning(o: &Outline) -> f32 {
+    o.contours
+        .iter()
+        .map(|c| {
+            let p = c.sample(4);
+            let n = p.len();
+            (0..n)
+                .map(|i| {
+                    let (a, b) = (p[(i + 1) % n] - p[i], p[(i + 2) % n] - p[(i + 1) % n]);
+                    if a.length() < 1e-6 || b.length() < 1e-6 { 0.0 } else { a.perp_dot(b).atan2(a.dot(b)).abs() }
+                })
+                .sum::<f32>()
+        })
+        .sum()
+}
+
+/// Adam's per-point moment moves a point with a small, noisy gradient as far
+/// as one the guidance pulls, and the edges turn ragged; the word's shared
+/// moment moves points by their gradients.
+#[test]
+fn word_normalised_steps_keep_edges_smoother() {
+    let (c, mask) = overlapping_pair();
+    let ragged = |norm: StepNorm| {
+        let s = LocalSettings { step_norm: Some(norm), ocr: false, check_every: 0, ..quick() };
+        let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
+        r.outlines().map(turning).sum::<f32>()
+    };
+    let (point, word) = (ragged(StepNorm::Point), ragged(StepNorm::Word));
+    let start: f32 = c.outlines().map(turning).sum();
+    println!("turn along the edges: start {start:.2}, per point {point:.2}, per word {word:.2}");
+    assert!(word < point, "turn along the edges: per point {point:.2}, per word {word:.2} (start {start:.2})");
 }
 
 #[test]
