@@ -28,9 +28,10 @@ mkdir -p "$dir"
 dir="$(cd "$dir" && pwd)"
 venv="$dir/venv"
 batches="2 3 4 6"
+batch_list="$(echo $batches | tr ' ' ',')"
 width=48
 graphs_present() {
-  grep -q "\"batches\": \[$(echo $batches | tr ' ' ',')\]" "$dir/manifest.json" || return 1
+  grep -q "\"batches\": \[$batch_list\]" "$dir/manifest.json" || return 1
   for b in $batches; do
     [ -f "$dir/ocr_features_b$b.onnx" ] && [ -f "$dir/ocr_grad_b$b.onnx" ] || return 1
   done
@@ -81,7 +82,7 @@ cat > "$dir/manifest.json" <<EOF
     "model": "PP-OCRv6_rec_small", "source": "rapidocr 3.10.0", "sha256": "$(sha "$rec")",
     "recognizer": { "file": "ocr_rec.onnx", "sha256": "$(sha "$dir/ocr_rec.onnx")" },
     "feature": "p2o.pd_op.transpose.8.0", "height": 48, "width": $width,
-    "batches": [$(echo $batches | tr ' ' ',')],
+    "batches": [$batch_list],
     "graphs": [$graphs
     ]
   }

@@ -64,8 +64,8 @@ impl OcrCrops {
     }
 
     /// Renders the glyphs `range` into `self.x`: the batch of the graph that
-    /// runs them, blank crops after them.
-    fn render(&mut self, outlines: &[Outline], range: std::ops::Range<usize>) {
+    /// runs them, blank crops after them. Returns that batch size.
+    fn render(&mut self, outlines: &[Outline], range: std::ops::Range<usize>) -> usize {
         let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.batch_for(range.len()));
         self.x.clear();
         self.x.resize(b * 3 * h * w, 1.0);
@@ -83,6 +83,7 @@ impl OcrCrops {
                 }
             }
         }
+        b
     }
 
     /// Each glyph's encoder features, its crop framed by its own box (for
@@ -125,10 +126,9 @@ impl OcrCrops {
         let mut total = 0.0;
         for (chunk, start) in (0..n).step_by(b).enumerate() {
             let end = (start + b).min(n);
-            self.render(outlines, start..end);
             // L = Σ_chunks B · loss_chunk / n, the chunk's batch B (blank
             // crops match their blank reference).
-            let k = self.model.batch_for(end - start) as f32 / n as f32;
+            let k = self.render(outlines, start..end) as f32 / n as f32;
             let x = std::mem::take(&mut self.x);
             let (loss, adj) = self.model.loss_grad(&x, &self.f_ref[chunk], scale * k)?;
             self.x = x;

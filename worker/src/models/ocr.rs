@@ -71,7 +71,7 @@ impl OcrModel {
         // Graphs load on first use (a word of three glyphs needs one batch
         // size), but a missing file is reported now, not mid-refinement.
         for g in &model.graphs {
-            for name in [format!("ocr_features_b{}.onnx", g.batch), format!("ocr_grad_b{}.onnx", g.batch)] {
+            for name in graph_files(g.batch) {
                 if !dir.join(&name).exists() {
                     return Err(ModelError::missing(&dir.join(name)));
                 }
@@ -123,10 +123,8 @@ impl OcrModel {
     fn sessions(&mut self, i: usize) -> Result<&mut (Session, Session), ModelError> {
         let g = &mut self.graphs[i];
         if g.loaded.is_none() {
-            let b = g.batch;
-            let f = open_session(&self.dir, &format!("ocr_features_b{b}.onnx"))?;
-            let d = open_session(&self.dir, &format!("ocr_grad_b{b}.onnx"))?;
-            g.loaded = Some((f, d));
+            let [features, grad] = graph_files(g.batch);
+            g.loaded = Some((open_session(&self.dir, &features)?, open_session(&self.dir, &grad)?));
         }
         Ok(g.loaded.as_mut().expect("loaded above"))
     }
@@ -134,10 +132,12 @@ impl OcrModel {
     /// The graph for a batch of `x.len()` values, which must be a whole
     /// installed batch of crops.
     fn graph_for(&mut self, len: usize) -> Result<(usize, &mut (Session, Session)), ModelError> {
-        let batch = len / self.crop_len();
-        let i = self.graphs.iter().position(|g| g.batch == batch && batch * self.crop_len() == len).ok_or_else(|| {
-            ModelError::Runtime(format!("no OCR graph for {len} values (crops of {} values)", self.crop_len()))
-        })?;
+        let (crop, batch) = (self.crop_len(), len / self.crop_len());
+        let whole = batch * crop == len;
+        let i =
+            self.graphs.iter().position(|g| whole && g.batch == batch).ok_or_else(|| {
+                ModelError::Runtime(format!("no OCR graph for {len} values (crops of {crop} values)"))
+            })?;
         Ok((batch, self.sessions(i)?))
     }
 
@@ -168,6 +168,11 @@ impl OcrModel {
         let (_, adj) = out["adj_x"].try_extract_tensor::<f32>().map_err(rt)?;
         Ok((loss[0], adj.to_vec()))
     }
+}
+
+/// The feature and gradient graphs `deploy/models.sh` writes for `batch`.
+fn graph_files(batch: usize) -> [String; 2] {
+    [format!("ocr_features_b{batch}.onnx"), format!("ocr_grad_b{batch}.onnx")]
 }
 
 /// Models loaded so far.
