@@ -30,11 +30,13 @@ venv="$dir/venv"
 batches="2 3 4 6"
 batch_list="$(echo $batches | tr ' ' ',')"
 width=48
+line_width=320
 graphs_present() {
   grep -q "\"batches\": \[$batch_list\]" "$dir/manifest.json" || return 1
   for b in $batches; do
     [ -f "$dir/ocr_features_b$b.onnx" ] && [ -f "$dir/ocr_grad_b$b.onnx" ] || return 1
   done
+  [ -f "$dir/ocr_head_adj.onnx" ] && [ -f "$dir/ocr_line_features.onnx" ] && [ -f "$dir/ocr_line_grad.onnx" ]
 }
 
 if [ -f "$dir/manifest.json" ] && graphs_present && [ -f "$dir/ocr_rec.onnx" ] \
@@ -67,6 +69,8 @@ rm -f "$dir/ocr_features.onnx" "$dir/ocr_grad.onnx"
 for b in $batches; do
   "$venv/bin/python" deploy/ocr_graph.py "$rec" "$dir" "$b" "$width" >/dev/null
 done
+"$venv/bin/python" deploy/ocr_graph.py "$rec" "$dir" line "$line_width" >/dev/null
+"$venv/bin/python" deploy/ocr_graph.py "$rec" "$dir" head
 sha() { sha256sum "$1" | cut -c1-64; }
 graphs=""
 for b in $batches; do
@@ -83,6 +87,9 @@ cat > "$dir/manifest.json" <<EOF
     "recognizer": { "file": "ocr_rec.onnx", "sha256": "$(sha "$dir/ocr_rec.onnx")" },
     "feature": "p2o.pd_op.transpose.8.0", "height": 48, "width": $width,
     "batches": [$batch_list],
+    "head": { "file": "ocr_head_adj.onnx", "sha256": "$(sha "$dir/ocr_head_adj.onnx")" },
+    "line": { "width": $line_width, "features": { "file": "ocr_line_features.onnx", "sha256": "$(sha "$dir/ocr_line_features.onnx")" },
+      "gradient": { "file": "ocr_line_grad.onnx", "tool": "onnx-ad 0.3.0", "sha256": "$(sha "$dir/ocr_line_grad.onnx")" } },
     "graphs": [$graphs
     ]
   }

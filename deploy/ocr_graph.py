@@ -2,8 +2,12 @@
 
 Input: PP-OCRv6 small recognizer (rapidocr wheel). Outputs, for crops of
 [B, 3, 48, W] (BGR, (x/255 - 0.5)/0.5), B and W fixed:
-  ocr_features_bB.onnx  x -> feat                          (the reference features)
+  ocr_features_bB.onnx  x -> feat, probs                   (the features; the CTC head's softmax)
   ocr_grad_bB.onnx      x, f_ref, adj_loss -> loss, adj_x  (loss = mean (feat - f_ref)^2)
+and, with `line W` for the batch size, the same pair for one text line [1, 3, 48, W]:
+  ocr_line_features.onnx, ocr_line_grad.onnx
+and, with `head`:
+  ocr_head_adj.onnx     adj_logits [N, C] -> adj_feat [N, 120]  (through the head's linear map)
 
 onnx-ad gives silently wrong gradients unless the model is prepared first, in
 this order (ASSETS.md): 1. cut at the feature tensor and append the MSE loss;
@@ -17,6 +21,8 @@ import onnx
 from onnx import helper, numpy_helper, shape_inference, version_converter, TensorProto
 
 FEATURE = "p2o.pd_op.transpose.8.0"
+PROBS = "fetch_name_0"
+HEAD_WEIGHT = "linear_8.w_0"
 
 
 def fixed_input(model, b, w):
@@ -28,17 +34,36 @@ def fixed_input(model, b, w):
     return model
 
 
-def cut(model):
-    """Keeps only what the feature tensor needs."""
+def cut(model, outputs=(FEATURE,)):
+    """Keeps only what the outputs need."""
     inferred = shape_inference.infer_shapes(model)
     e = onnx.utils.Extractor(inferred)
-    return e.extract_model([model.graph.input[0].name], [FEATURE])
+    return e.extract_model([model.graph.input[0].name], list(outputs))
 
 
-def append_mse(model):
+def head_adjoint(src, out_dir):
+    """adj_feat = adj_logits . W^T: a gradient on the CTC head's logits
+    carried back to the features (the head is one linear map)."""
+    w = next(t for t in onnx.load(src).graph.initializer if t.name == HEAD_WEIGHT)
+    feat, classes = w.dims
+    g = helper.make_graph(
+        [helper.make_node("MatMul", ["adj_logits", "w_t"], ["adj_feat"])],
+        "ocr_head_adj",
+        [helper.make_tensor_value_info("adj_logits", TensorProto.FLOAT, ["n", classes])],
+        [helper.make_tensor_value_info("adj_feat", TensorProto.FLOAT, ["n", feat])],
+        [numpy_helper.from_array(numpy_helper.to_array(w).T.copy(), "w_t")],
+    )
+    m = helper.make_model(g, opset_imports=[helper.make_opsetid("", 17)])
+    m.ir_version = 8
+    onnx.checker.check_model(m)
+    onnx.save(m, f"{out_dir}/ocr_head_adj.onnx")
+
+
+def append_mse(model, batch, width):
     g = model.graph
     feat = g.output[0]
-    f_ref = helper.make_tensor_value_info("f_ref", TensorProto.FLOAT, [d.dim_value for d in feat.type.tensor_type.shape.dim])
+    # Declared, not inferred: at batch 1 inference loses the batch dimension.
+    f_ref = helper.make_tensor_value_info("f_ref", TensorProto.FLOAT, [batch, width // 8, 120])
     g.input.append(f_ref)
     g.node.extend([
         helper.make_node("Sub", [feat.name, "f_ref"], ["mse_diff"]),
@@ -111,15 +136,15 @@ def split_asymmetric(model):
     return model
 
 
-def main(src, out_dir, batch, width):
+def main(src, out_dir, batch, width, names):
     from onnx_ad import reverse
     from onnx_ad.fold import fold_constants
 
     base = fixed_input(onnx.load(src), batch, width)
-    # The forward feature graph (no loss) for the reference features.
-    feats = cut(base)
-    onnx.save(feats, f"{out_dir}/ocr_features_b{batch}.onnx")
-    m = append_mse(cut(base))                               # 1
+    # The forward graph (no loss): the features and the head's softmax.
+    feats = cut(base, (FEATURE, PROBS))
+    onnx.save(feats, f"{out_dir}/{names[0]}")
+    m = append_mse(cut(base), batch, width)                 # 1
     m = version_converter.convert_version(m, 17)            # 2
     m = explicit_pads(m)                                    # 3
     m = split_asymmetric(m)                                 # 4
@@ -128,10 +153,16 @@ def main(src, out_dir, batch, width):
     onnx.checker.check_model(m)
     g = reverse(m, inputs=["x"], outputs=["loss"], prefix="adj_", layout="onnx", dim="1")
     onnx.checker.check_model(g)
-    onnx.save(g, f"{out_dir}/ocr_grad_b{batch}.onnx")
+    onnx.save(g, f"{out_dir}/{names[1]}")
     print("inputs", [(i.name, [d.dim_value or d.dim_param for d in i.type.tensor_type.shape.dim]) for i in g.graph.input])
     print("outputs", [(o.name, [d.dim_value or d.dim_param for d in o.type.tensor_type.shape.dim]) for o in g.graph.output])
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]))
+    if sys.argv[3] == "head":
+        head_adjoint(sys.argv[1], sys.argv[2])
+    elif sys.argv[3] == "line":
+        main(sys.argv[1], sys.argv[2], 1, int(sys.argv[4]), ("ocr_line_features.onnx", "ocr_line_grad.onnx"))
+    else:
+        b = int(sys.argv[3])
+        main(sys.argv[1], sys.argv[2], b, int(sys.argv[4]), (f"ocr_features_b{b}.onnx", f"ocr_grad_b{b}.onnx"))

@@ -37,7 +37,7 @@ pub fn needs<T>(found: Result<T, String>) -> Option<T> {
 
 /// The files `deploy/models.sh` installs that the tests use (the OCR graphs
 /// for each batch size of its manifest).
-const MODEL_FILES: [&str; 11] = [
+const MODEL_FILES: [&str; 14] = [
     "manifest.json",
     "libonnxruntime.so",
     "ocr_rec.onnx",
@@ -49,6 +49,9 @@ const MODEL_FILES: [&str; 11] = [
     "ocr_grad_b4.onnx",
     "ocr_features_b6.onnx",
     "ocr_grad_b6.onnx",
+    "ocr_head_adj.onnx",
+    "ocr_line_features.onnx",
+    "ocr_line_grad.onnx",
 ];
 
 /// The models folder for tests: `$MST_MODELS`, else the repository's

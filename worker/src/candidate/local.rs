@@ -26,6 +26,9 @@ pub struct LocalLossSample {
     /// Pull of uncovered mask parts towards the nearest outline (`local::reach`).
     #[serde(default)]
     pub reach: f32,
+    /// The word's text line read back (`local::LineRead`, per character).
+    #[serde(default)]
+    pub line: f32,
 }
 
 /// Where the time went, in milliseconds.
@@ -62,6 +65,9 @@ pub struct UsedWeights {
     /// λ_reach.
     #[serde(default)]
     pub reach: f32,
+    /// λ_line.
+    #[serde(default)]
+    pub line: f32,
 }
 
 /// Whether the OCR term really ran.

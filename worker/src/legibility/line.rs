@@ -48,6 +48,58 @@ pub fn line_image(glyphs: &[&Outline], rtl: bool) -> GrayImage {
     pad(&side_by_side(&parts, (0.2 * GLYPH_PX) as u32), margin as u32)
 }
 
+/// Where [`line_image`] sets each glyph, by the glyphs' boxes (the image
+/// crops to the ink, which the boxes hold): glyph i's point p lands at
+/// `(p − origin[i]) · scale + offset[i]` in an image of `size`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LineLayout {
+    pub origin: Vec<Vec2>,
+    pub offset: Vec<Vec2>,
+    pub scale: f32,
+    pub size: Vec2,
+}
+
+/// [`line_image`]'s layout for glyphs with boxes `boxes` (reading order).
+pub fn line_layout(boxes: &[Rect], rtl: bool) -> LineLayout {
+    let inked: Vec<Rect> = boxes.iter().copied().filter(|b| !b.is_empty()).collect();
+    let n = boxes.len();
+    if inked.is_empty() {
+        return LineLayout { origin: vec![Vec2::ZERO; n], offset: vec![Vec2::ZERO; n], scale: 1.0, size: Vec2::ONE };
+    }
+    let mean_h = inked.iter().map(|b| b.size().y).sum::<f32>() / inked.len() as f32;
+    let k = GLYPH_PX / mean_h.max(1e-3);
+    let margin = Vec2::splat(0.25 * GLYPH_PX);
+    let all = inked.iter().fold(Rect::EMPTY, |a, b| a.union(*b));
+    let (first, last) = (inked[0].center(), inked[inked.len() - 1].center());
+    if (last.y - first.y).abs() <= (last.x - first.x).abs() {
+        return LineLayout {
+            origin: vec![all.min; n],
+            offset: vec![margin; n],
+            scale: k,
+            size: all.size() * k + 2.0 * margin,
+        };
+    }
+    // A column: side by side in reading order, centred on one row.
+    let height = inked.iter().map(|b| b.size().y * k).fold(0.0, f32::max);
+    let gap = 0.2 * GLYPH_PX;
+    let mut order: Vec<usize> = (0..n).collect();
+    if rtl {
+        order.reverse();
+    }
+    let (mut origin, mut offset) = (vec![Vec2::ZERO; n], vec![Vec2::ZERO; n]);
+    let mut x = 0.0;
+    for i in order {
+        let b = boxes[i];
+        if b.is_empty() {
+            continue;
+        }
+        origin[i] = b.min;
+        offset[i] = margin + Vec2::new(x, (height - b.size().y * k) / 2.0);
+        x += b.size().x * k + gap;
+    }
+    LineLayout { origin, offset, scale: k, size: Vec2::new(x - gap, height) + 2.0 * margin }
+}
+
 fn render(glyphs: &[&Outline], to_image: impl Fn(Vec2) -> Vec2 + Copy, size: Vec2) -> GrayImage {
     let (w, h) = (size.x.max(1.0) as u32, size.y.max(1.0) as u32);
     let mut pm = Pixmap::new(w, h).expect("positive size");
@@ -110,6 +162,23 @@ mod tests {
 
     fn ink_columns(img: &GrayImage) -> Vec<bool> {
         (0..img.width()).map(|x| (0..img.height()).any(|y| img.get_pixel(x, y).0[0] < 128)).collect()
+    }
+
+    /// The layout puts each glyph where the image draws it.
+    #[test]
+    fn the_layout_places_glyphs_where_the_line_image_draws_them() {
+        let row = [square(0.0, 0.0, 10.0), square(20.0, 2.0, 10.0)];
+        let column = [square(10.0, 0.0, 10.0), square(12.0, 20.0, 6.0), square(10.0, 40.0, 10.0)];
+        for glyphs in [&row[..], &column[..]] {
+            let refs: Vec<&Outline> = glyphs.iter().collect();
+            let img = line_image(&refs, false);
+            let l = line_layout(&glyphs.iter().map(|g| g.bbox()).collect::<Vec<_>>(), false);
+            assert!((l.size.x - img.width() as f32).abs() <= 2.0 && (l.size.y - img.height() as f32).abs() <= 2.0);
+            for (i, g) in glyphs.iter().enumerate() {
+                let c = (g.bbox().center() - l.origin[i]) * l.scale + l.offset[i];
+                assert!(img.get_pixel(c.x as u32, c.y as u32).0[0] < 128, "glyph {i}'s centre is ink");
+            }
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 mod line;
 
-pub use line::{GLYPH_PX, line_image};
+pub use line::{GLYPH_PX, LineLayout, line_image, line_layout};
 
 use crate::candidate::Candidate;
 use crate::geom::Outline;
@@ -34,4 +34,12 @@ pub fn measure_glyphs(glyphs: &[&Outline], word: &str, rtl: bool) -> Option<f32>
     let text: String = word.chars().filter(|ch| !ch.is_whitespace()).collect();
     let labels = rec.labels(&text)?;
     rec.likelihood(&line_image(glyphs, rtl), &labels).ok()
+}
+
+/// The word's characters as the recognizer's classes; None where it cannot
+/// read them (or is not installed).
+pub fn word_labels(word: &ShapedWord) -> Option<Vec<usize>> {
+    let guard = recognizer().lock().unwrap_or_else(|e| e.into_inner());
+    let text: String = word.word.chars().filter(|ch| !ch.is_whitespace()).collect();
+    guard.as_ref()?.labels(&text).filter(|l| !l.is_empty())
 }

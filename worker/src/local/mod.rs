@@ -24,6 +24,7 @@
 mod arap;
 mod collision;
 mod guidance;
+mod line_read;
 mod ocr;
 mod points;
 mod problem;
@@ -33,6 +34,7 @@ pub mod untangle;
 pub use arap::arap;
 pub use collision::{Collision, CollisionValue, seg_distance};
 pub use guidance::{FillGuidance, Guidance, GuidanceKind, Sds};
+pub use line_read::LineRead;
 pub use ocr::{OcrCrops, OcrLoss};
 pub use points::{ControlPoints, Ring};
 pub use problem::Problem;
@@ -58,11 +60,13 @@ pub struct LocalWeights {
     /// `L_reach` (see [`Reach`]); `None` takes the per-script default, 0 is
     /// the paper's `L_loc`.
     pub reach: Option<f32>,
+    /// `L_line` (see [`LineRead`]): the word read as one text line; 0 is off.
+    pub line: f32,
 }
 
 impl Default for LocalWeights {
     fn default() -> Self {
-        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5, reach: None }
+        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5, reach: None, line: 0.0 }
     }
 }
 
@@ -119,6 +123,9 @@ pub struct LocalSettings {
     /// Evaluate the OCR term every this many iterations (its gradient is
     /// reused in between).
     pub ocr_every: u32,
+    /// Evaluate the line read term every this many iterations (a text line
+    /// costs about four glyph batches; its gradient is reused in between).
+    pub line_every: u32,
     /// Adam step for control points, in local-resolution pixels.
     pub learning_rate: f32,
     /// Which control points share Adam's second moment (see [`StepNorm`]);
@@ -165,6 +172,7 @@ impl Default for LocalSettings {
             collision: true,
             arap: true,
             ocr_every: 25,
+            line_every: 50,
             learning_rate: 0.05,
             step_norm: None,
             max_segment_px: 12.0,

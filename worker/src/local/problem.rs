@@ -50,6 +50,10 @@ pub struct Problem {
     seg_grads: Vec<Vec<SegmentGrad>>,
     ocr_grads: Vec<Vec<SegmentGrad>>,
     ocr_value: f32,
+    /// The line read term, where its weight is on and the recognizer reads the word.
+    line: Option<Box<dyn OcrLoss>>,
+    line_grads: Vec<Vec<SegmentGrad>>,
+    line_value: f32,
     samples: Vec<Vec2>,
     sample_grad: Vec<Vec2>,
     arap_grad: Vec<Vec2>,
@@ -134,7 +138,14 @@ impl Problem {
             inter: s.weights.inter,
             arap: if s.arap { s.weights.arap } else { 0.0 },
             reach: if reach.is_some() { reach_w } else { 0.0 },
+            line: 0.0,
         };
+        let line = (s.ocr && s.weights.line > 0.0)
+            .then(|| crate::legibility::word_labels(word))
+            .flatten()
+            .and_then(|labels| crate::models::OcrModel::pooled_line_default().ok().map(|m| (m, labels)))
+            .map(|(m, labels)| Box::new(super::LineRead::new(m, labels, word.rtl)) as Box<dyn OcrLoss>);
+        let weights = UsedWeights { line: if line.is_some() { s.weights.line } else { 0.0 }, ..weights };
         let x: Vec<f32> = points.params.iter().flat_map(|p| [p.x, p.y]).collect();
         let seg_grads: Vec<Vec<SegmentGrad>> =
             outlines.iter().map(|o| vec![[Vec2::ZERO; 4]; o.segment_count()]).collect();
@@ -158,6 +169,9 @@ impl Problem {
             smooth_scratch: Vec::new(),
             x,
             ocr_grads: seg_grads.clone(),
+            line,
+            line_grads: seg_grads.clone(),
+            line_value: 0.0,
             seg_grads,
             ocr_value: 0.0,
             points,
@@ -228,6 +242,17 @@ impl Problem {
                 self.points.add_segment_grad(i, g, &mut self.param_grad);
             }
         }
+        if let Some(line) = self.line.as_mut().filter(|_| w.line > 0.0) {
+            if it.is_multiple_of(self.s.line_every.max(1)) {
+                for g in &mut self.line_grads {
+                    g.fill([Vec2::ZERO; 4]);
+                }
+                self.line_value = line.evaluate(&self.outlines, w.line, &mut self.line_grads);
+            }
+            for (i, g) in self.line_grads.iter().enumerate() {
+                self.points.add_segment_grad(i, g, &mut self.param_grad);
+            }
+        }
         let t2 = Instant::now();
 
         self.sample_grad.fill(Vec2::ZERO);
@@ -252,7 +277,8 @@ impl Problem {
             + w.ocr * self.ocr_value
             + w.collision * (coll.self_ + w.inter * coll.inter)
             + w.arap * arap_value
-            + w.reach * reach;
+            + w.reach * reach
+            + w.line * self.line_value;
         self.points.smooth(&mut self.param_grad, self.s.smooth_passes, &mut self.smooth_scratch);
         for (f, g) in self.flat_grad.chunks_exact_mut(2).zip(&self.param_grad) {
             f[0] = g.x;
@@ -288,6 +314,7 @@ impl Problem {
                 collision_pairs: coll.pairs,
                 arap: arap_value,
                 reach,
+                line: self.line_value,
             });
         }
         total

@@ -7,7 +7,8 @@
 mod ocr;
 mod recognizer;
 
-pub use ocr::{HEIGHT as OCR_HEIGHT, OcrModel, PooledOcr};
+pub use ocr::{FEATURE_CHANNELS as OCR_FEATURE_CHANNELS, HEIGHT as OCR_HEIGHT, OcrInput, OcrModel, PooledOcr};
+pub(crate) use recognizer::ctc_logit_gradient;
 pub use recognizer::{Reading, TextRecognizer};
 
 use ort::session::Session;

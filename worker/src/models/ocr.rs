@@ -1,11 +1,14 @@
 //! The OCR recognizer's feature and gradient graphs through ONNX Runtime.
 //!
 //! `ocr_features_b{B}.onnx` maps crops `x` [B, 3, 48, W] to the encoder
-//! features (the input of the CTC head); `ocr_grad_b{B}.onnx` maps
-//! `(x, f_ref, adj_loss)` to `loss = mean (feat − f_ref)²` and
-//! `adj_x = adj_loss · ∂loss/∂x`. Both are made offline by
-//! `deploy/models.sh`, for each batch size B the manifest lists (onnx-ad
-//! needs fixed shapes), so a word of two glyphs runs two crops, not six.
+//! features (the input of the CTC head) and the head's softmax;
+//! `ocr_grad_b{B}.onnx` maps `(x, f_ref, adj_loss)` to
+//! `loss = mean (feat − f_ref)²` and `adj_x = adj_loss · ∂loss/∂x`. Both are
+//! made offline by `deploy/models.sh`, for each batch size B the manifest
+//! lists (onnx-ad needs fixed shapes), so a word of two glyphs runs two
+//! crops, not six. `ocr_head_adj.onnx` carries a gradient on the head's
+//! logits back to the features (the head is one linear map), which the
+//! gradient graph then carries to the crops ([`OcrModel::backprop`]).
 
 use super::{ModelError, models_dir, open_session};
 use ort::session::Session;
@@ -20,19 +23,31 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub const HEIGHT: usize = 48;
 
 /// Channels of the feature tensor [B, W/8, 120].
-const FEATURE_CHANNELS: usize = 120;
+pub const FEATURE_CHANNELS: usize = 120;
 
 /// The two graphs for one batch size, loaded on first use.
 struct Graphs {
     batch: usize,
+    files: [String; 2],
     loaded: Option<(Session, Session)>,
+}
+
+/// What the graphs read: glyph crops (48 × 48, in batches) or one word's
+/// text line (48 × the manifest's line width).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OcrInput {
+    Crops,
+    Line,
 }
 
 /// The OCR graphs of every installed batch size.
 pub struct OcrModel {
     dir: PathBuf,
+    input: OcrInput,
     /// Ascending batch sizes.
     graphs: Vec<Graphs>,
+    /// The head's adjoint graph, loaded on first use.
+    head: Option<Session>,
     pub width: usize,
     /// Elements of one crop's feature tensor.
     pub feature_len: usize,
@@ -42,27 +57,43 @@ pub struct OcrModel {
 }
 
 impl OcrModel {
+    /// The crop graphs in `dir`.
     pub fn load(dir: &Path) -> Result<OcrModel, ModelError> {
+        OcrModel::load_input(dir, OcrInput::Crops)
+    }
+
+    pub fn load_input(dir: &Path, input: OcrInput) -> Result<OcrModel, ModelError> {
         let manifest = dir.join("manifest.json");
         let text = std::fs::read_to_string(&manifest).map_err(|_| ModelError::missing(&manifest))?;
         let m: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| ModelError::Runtime(format!("{}: {e}", manifest.display())))?;
-        let width = m["ocr"]["width"].as_u64().map(|v| v as usize);
-        let mut batches: Vec<usize> = m["ocr"]["batches"]
-            .as_array()
-            .map(|b| b.iter().filter_map(|v| v.as_u64()).map(|v| v as usize).filter(|&v| v > 0).collect())
-            .unwrap_or_default();
+        let (width, mut batches) = match input {
+            OcrInput::Crops => (
+                m["ocr"]["width"].as_u64().map(|v| v as usize),
+                m["ocr"]["batches"]
+                    .as_array()
+                    .map(|b| b.iter().filter_map(|v| v.as_u64()).map(|v| v as usize).filter(|&v| v > 0).collect())
+                    .unwrap_or_default(),
+            ),
+            OcrInput::Line => (m["ocr"]["line"]["width"].as_u64().map(|v| v as usize), vec![1]),
+        };
         batches.sort_unstable();
         batches.dedup();
         let Some(width) = width.filter(|_| !batches.is_empty()) else {
             return Err(ModelError::Runtime(format!(
-                "{} has no ocr batches/width (rerun deploy/models.sh)",
-                manifest.display()
+                "{} has no ocr {} graphs (rerun deploy/models.sh)",
+                manifest.display(),
+                if input == OcrInput::Line { "line" } else { "batches/width" }
             )));
         };
         let mut model = OcrModel {
             dir: dir.to_path_buf(),
-            graphs: batches.into_iter().map(|batch| Graphs { batch, loaded: None }).collect(),
+            input,
+            graphs: batches
+                .into_iter()
+                .map(|batch| Graphs { batch, files: graph_files(input, batch), loaded: None })
+                .collect(),
+            head: None,
             width,
             feature_len: 0,
             #[cfg(test)]
@@ -70,11 +101,10 @@ impl OcrModel {
         };
         // Graphs load on first use (a word of three glyphs needs one batch
         // size), but a missing file is reported now, not mid-refinement.
-        for g in &model.graphs {
-            for name in graph_files(g.batch) {
-                if !dir.join(&name).exists() {
-                    return Err(ModelError::missing(&dir.join(name)));
-                }
+        let names = model.graphs.iter().flat_map(|g| g.files.clone()).chain([HEAD_FILE.to_string()]);
+        for name in names {
+            if !dir.join(&name).exists() {
+                return Err(ModelError::missing(&dir.join(name)));
             }
         }
         // The smallest graph tells the feature size.
@@ -87,13 +117,18 @@ impl OcrModel {
     /// `dir`), back in the pool when the borrow is dropped: loading the
     /// graphs takes seconds, a refinement's OCR term about as long.
     pub fn pooled(dir: &Path) -> Result<PooledOcr, ModelError> {
+        OcrModel::pooled_input(dir, OcrInput::Crops)
+    }
+
+    /// [`OcrModel::pooled`] for either input.
+    pub fn pooled_input(dir: &Path, input: OcrInput) -> Result<PooledOcr, ModelError> {
         let kept = {
             let mut pool = POOL.lock().unwrap_or_else(|e| e.into_inner());
-            pool.iter().position(|(d, _)| d == dir).map(|i| pool.swap_remove(i).1)
+            pool.iter().position(|(d, m)| d == dir && m.input == input).map(|i| pool.swap_remove(i).1)
         };
         let model = match kept {
             Some(m) => m,
-            None => OcrModel::load(dir)?,
+            None => OcrModel::load_input(dir, input)?,
         };
         Ok(PooledOcr { dir: dir.to_path_buf(), model: Some(model) })
     }
@@ -101,6 +136,11 @@ impl OcrModel {
     /// [`OcrModel::pooled`] from `$MST_MODELS`.
     pub fn pooled_default() -> Result<PooledOcr, ModelError> {
         OcrModel::pooled(&models_dir())
+    }
+
+    /// The text-line graphs from `$MST_MODELS`'s pool.
+    pub fn pooled_line_default() -> Result<PooledOcr, ModelError> {
+        OcrModel::pooled_input(&models_dir(), OcrInput::Line)
     }
 
     /// The batch to run `n` crops in: the smallest installed graph that
@@ -123,8 +163,8 @@ impl OcrModel {
     fn sessions(&mut self, i: usize) -> Result<&mut (Session, Session), ModelError> {
         let g = &mut self.graphs[i];
         if g.loaded.is_none() {
-            let [features, grad] = graph_files(g.batch);
-            g.loaded = Some((open_session(&self.dir, &features)?, open_session(&self.dir, &grad)?));
+            let [features, grad] = &g.files;
+            g.loaded = Some((open_session(&self.dir, features)?, open_session(&self.dir, grad)?));
         }
         Ok(g.loaded.as_mut().expect("loaded above"))
     }
@@ -153,6 +193,42 @@ impl OcrModel {
         Ok(f.to_vec())
     }
 
+    /// Features and the CTC head's per-step class probabilities
+    /// ([B, W/8, classes]) of a batch of crops.
+    pub fn features_and_probs(&mut self, x: &[f32]) -> Result<(Vec<f32>, Vec<f32>), ModelError> {
+        let rt = |e: ort::Error| ModelError::Runtime(e.to_string());
+        let (h, w) = (HEIGHT as i64, self.width as i64);
+        let (batch, (features, _)) = self.graph_for(x.len())?;
+        let t = Tensor::from_array((vec![batch as i64, 3, h, w], x.to_vec())).map_err(rt)?;
+        let out = features.run(ort::inputs![t]).map_err(rt)?;
+        let (_, f) = out[0].try_extract_tensor::<f32>().map_err(rt)?;
+        let (_, p) = out[1].try_extract_tensor::<f32>().map_err(rt)?;
+        Ok((f.to_vec(), p.to_vec()))
+    }
+
+    /// A gradient on the head's logits, rows of `classes`, as a gradient
+    /// on the features (rows of 120).
+    pub fn head_adjoint(&mut self, adj_logits: &[f32], classes: usize) -> Result<Vec<f32>, ModelError> {
+        let rt = |e: ort::Error| ModelError::Runtime(e.to_string());
+        if self.head.is_none() {
+            self.head = Some(open_session(&self.dir, HEAD_FILE)?);
+        }
+        let head = self.head.as_mut().expect("loaded above");
+        let rows = (adj_logits.len() / classes.max(1)) as i64;
+        let t = Tensor::from_array((vec![rows, classes as i64], adj_logits.to_vec())).map_err(rt)?;
+        let out = head.run(ort::inputs![t]).map_err(rt)?;
+        let (_, f) = out[0].try_extract_tensor::<f32>().map_err(rt)?;
+        Ok(f.to_vec())
+    }
+
+    /// `adj_x = Σ adj_feat · ∂feat/∂x` for a batch of crops whose features
+    /// are `feat`: the gradient graph's MSE at `f_ref = feat − adj_feat`,
+    /// seeded with half the features' count, has exactly that gradient.
+    pub fn backprop(&mut self, x: &[f32], feat: &[f32], adj_feat: &[f32]) -> Result<Vec<f32>, ModelError> {
+        let f_ref: Vec<f32> = feat.iter().zip(adj_feat).map(|(f, g)| f - g).collect();
+        Ok(self.loss_grad(x, &f_ref, feat.len() as f32 / 2.0)?.1)
+    }
+
     /// `loss` and `adj_x = seed · ∂loss/∂x` for a batch of crops.
     pub fn loss_grad(&mut self, x: &[f32], f_ref: &[f32], seed: f32) -> Result<(f32, Vec<f32>), ModelError> {
         let rt = |e: ort::Error| ModelError::Runtime(e.to_string());
@@ -171,9 +247,15 @@ impl OcrModel {
 }
 
 /// The feature and gradient graphs `deploy/models.sh` writes for `batch`.
-fn graph_files(batch: usize) -> [String; 2] {
-    [format!("ocr_features_b{batch}.onnx"), format!("ocr_grad_b{batch}.onnx")]
+fn graph_files(input: OcrInput, batch: usize) -> [String; 2] {
+    match input {
+        OcrInput::Crops => [format!("ocr_features_b{batch}.onnx"), format!("ocr_grad_b{batch}.onnx")],
+        OcrInput::Line => ["ocr_line_features.onnx".into(), "ocr_line_grad.onnx".into()],
+    }
 }
+
+/// The head's adjoint graph `deploy/models.sh` writes.
+const HEAD_FILE: &str = "ocr_head_adj.onnx";
 
 /// Models loaded so far.
 #[cfg(test)]
@@ -260,6 +342,46 @@ mod tests {
         let an: f64 = adj.iter().zip(&v).map(|(a, d)| *a as f64 * *d as f64).sum();
         println!("OCR graph: finite differences {fd:.6e} (h=0.02: {d1:.6e}, h=0.01: {d2:.6e}), graph {an:.6e}");
         assert!((fd - an).abs() < 0.02 * fd.abs().max(an.abs()), "finite differences {fd} vs graph {an}");
+    }
+
+    /// `Σ_crops −log p(label | crop)` and its gradient on the crops, through
+    /// the features graph's softmax, the head's adjoint and the gradient graph.
+    fn read_loss(m: &mut OcrModel, x: &[f32], label: usize) -> (f64, Vec<f32>) {
+        let (feat, probs) = m.features_and_probs(x).unwrap();
+        let batch = x.len() / m.crop_len();
+        let classes = probs.len() / (batch * feat.len() / batch / FEATURE_CHANNELS);
+        let mut loss = 0.0;
+        let mut adj_logits = Vec::with_capacity(probs.len());
+        for crop in probs.chunks_exact(probs.len() / batch) {
+            let (l, g) = crate::models::recognizer::ctc_logit_gradient(crop, classes, &[label]).unwrap();
+            loss += l;
+            adj_logits.extend(g);
+        }
+        let adj_feat = m.head_adjoint(&adj_logits, classes).unwrap();
+        (loss, m.backprop(x, &feat, &adj_feat).unwrap())
+    }
+
+    #[test]
+    fn read_gradient_matches_finite_differences() {
+        let Some(dir) = crate::testing::models() else { return };
+        let mut m = OcrModel::load(&dir).expect("the installed models load");
+        let b = m.graphs[0].batch;
+        let x = crops(&m, b, 0.0);
+        // A class the discs are unlike: its likelihood has room to move.
+        let label = 40;
+        let (loss, adj) = read_loss(&mut m, &x, label);
+        assert!(loss.is_finite() && loss > 0.0, "{loss}");
+        let v: Vec<f32> = crops(&m, b, 0.5).iter().zip(&x).map(|(a, b)| (a - b) / 0.5).collect();
+        let at = |m: &mut OcrModel, t: f32| {
+            let xs: Vec<f32> = x.iter().zip(&v).map(|(a, d)| a + t * d).collect();
+            read_loss(m, &xs, label).0
+        };
+        let central = |m: &mut OcrModel, h: f32| (at(m, h) - at(m, -h)) / (2.0 * h as f64);
+        let (d1, d2) = (central(&mut m, 0.01), central(&mut m, 0.005));
+        let fd = (4.0 * d2 - d1) / 3.0;
+        let an: f64 = adj.iter().zip(&v).map(|(a, d)| *a as f64 * *d as f64).sum();
+        println!("read term: finite differences {fd:.6e} (h=0.01: {d1:.6e}, h=0.005: {d2:.6e}), graphs {an:.6e}");
+        assert!((fd - an).abs() < 0.02 * fd.abs().max(an.abs()), "finite differences {fd} vs graphs {an}");
     }
 
     /// A crop reads the same in every batch size: a short word's smaller

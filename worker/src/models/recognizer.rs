@@ -159,6 +159,81 @@ pub(crate) fn ctc_log_likelihood(scores: &[f32], classes: usize, labels: &[usize
     if n > 1 { add(alpha[n - 1], alpha[n - 2]) } else { alpha[0] }
 }
 
+/// `−log p(labels | scores)` and its gradient on the logits the scores are
+/// the softmax of, `p − γ` (γ: each class's posterior occupancy per step by
+/// the CTC forward–backward recursion), as [steps × classes]. None when the
+/// steps cannot hold the labels.
+pub(crate) fn ctc_logit_gradient(scores: &[f32], classes: usize, labels: &[usize]) -> Option<(f64, Vec<f32>)> {
+    let ext: Vec<usize> = std::iter::once(0).chain(labels.iter().flat_map(|&l| [l, 0])).collect();
+    let (n, steps) = (ext.len(), scores.len() / classes.max(1));
+    if steps == 0 {
+        return None;
+    }
+    let lp = |t: usize, s: usize| (scores[t * classes + ext[s]].max(1e-30) as f64).ln();
+    let add = |a: f64, b: f64| {
+        if a == f64::NEG_INFINITY {
+            b
+        } else if b == f64::NEG_INFINITY {
+            a
+        } else {
+            a.max(b) + (-(a - b).abs()).exp().ln_1p()
+        }
+    };
+    // May state s follow s − 2 directly (no blank between different labels)?
+    let skip = |s: usize| s >= 2 && ext[s] != 0 && ext[s] != ext[s - 2];
+    let ninf = f64::NEG_INFINITY;
+    let mut alpha = vec![ninf; steps * n];
+    let mut beta = vec![ninf; steps * n];
+    alpha[0] = lp(0, 0);
+    if n > 1 {
+        alpha[1] = lp(0, 1);
+    }
+    for t in 1..steps {
+        for s in 0..n {
+            let (prev, mut a) = ((t - 1) * n, alpha[(t - 1) * n + s]);
+            if s >= 1 {
+                a = add(a, alpha[prev + s - 1]);
+            }
+            if skip(s) {
+                a = add(a, alpha[prev + s - 2]);
+            }
+            alpha[t * n + s] = if a == ninf { a } else { a + lp(t, s) };
+        }
+    }
+    let last = (steps - 1) * n;
+    beta[last + n - 1] = lp(steps - 1, n - 1);
+    if n > 1 {
+        beta[last + n - 2] = lp(steps - 1, n - 2);
+    }
+    for t in (0..steps - 1).rev() {
+        for s in 0..n {
+            let next = (t + 1) * n;
+            let mut b = beta[next + s];
+            if s + 1 < n {
+                b = add(b, beta[next + s + 1]);
+            }
+            if s + 2 < n && skip(s + 2) {
+                b = add(b, beta[next + s + 2]);
+            }
+            beta[t * n + s] = if b == ninf { b } else { b + lp(t, s) };
+        }
+    }
+    let logp = if n > 1 { add(alpha[last + n - 1], alpha[last + n - 2]) } else { alpha[last] };
+    if logp == ninf {
+        return None;
+    }
+    let mut grad: Vec<f32> = scores[..steps * classes].to_vec();
+    for t in 0..steps {
+        for s in 0..n {
+            let (a, b) = (alpha[t * n + s], beta[t * n + s]);
+            if a > ninf && b > ninf {
+                grad[t * classes + ext[s]] -= (a + b - lp(t, s) - logp).exp() as f32;
+            }
+        }
+    }
+    Some((-logp, grad))
+}
+
 /// Best class per step, repeats merged, blanks dropped; the confidence is
 /// the mean probability of the kept steps.
 fn ctc_greedy(scores: &[f32], classes: &[String]) -> Reading {
@@ -234,6 +309,38 @@ mod tests {
         }
         // Two equal labels need a blank between them: not in 2 steps.
         assert_eq!(ctc_log_likelihood(&scores[..6], 3, &[2, 2]), f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn ctc_logit_gradient_matches_finite_differences() {
+        let (steps, classes) = (5, 4);
+        let logits: Vec<f64> = (0..steps * classes).map(|i| ((i * 37 % 11) as f64 - 5.0) * 0.4).collect();
+        let softmax = |z: &[f64]| -> Vec<f32> {
+            z.chunks(classes)
+                .flat_map(|row| {
+                    let m = row.iter().cloned().fold(f64::MIN, f64::max);
+                    let e: Vec<f64> = row.iter().map(|v| (v - m).exp()).collect();
+                    let sum: f64 = e.iter().sum();
+                    e.into_iter().map(move |v| (v / sum) as f32)
+                })
+                .collect()
+        };
+        for labels in [vec![2], vec![1, 3], vec![2, 2]] {
+            let (loss, grad) = ctc_logit_gradient(&softmax(&logits), classes, &labels).expect("steps hold the labels");
+            let nll = -ctc_log_likelihood(&softmax(&logits), classes, &labels);
+            assert!((loss - nll).abs() < 1e-6, "{labels:?}: {loss} vs {nll}");
+            for i in 0..logits.len() {
+                let h = 1e-3;
+                let at = |d: f64| {
+                    let mut z = logits.clone();
+                    z[i] += d;
+                    -ctc_log_likelihood(&softmax(&z), classes, &labels)
+                };
+                let fd = (at(h) - at(-h)) / (2.0 * h);
+                assert!((fd - grad[i] as f64).abs() < 1e-3, "{labels:?} logit {i}: {fd} vs {}", grad[i]);
+            }
+        }
+        assert!(ctc_logit_gradient(&softmax(&logits[..classes]), classes, &[1, 1]).is_none());
     }
 
     #[test]
