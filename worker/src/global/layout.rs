@@ -20,6 +20,10 @@ pub struct LayoutSettings {
     pub jitter_along: f32,
     pub jitter_across: f32,
     pub jitter_scale: f32,
+    /// How much better (initial hull IoU) a top-to-bottom column must fit
+    /// than a row; None takes the per-script default (see
+    /// [`column_margin`]).
+    pub column_margin: Option<f32>,
 }
 
 impl Default for LayoutSettings {
@@ -31,6 +35,7 @@ impl Default for LayoutSettings {
             jitter_along: 0.5,
             jitter_across: 0.3,
             jitter_scale: 0.15,
+            column_margin: None,
         }
     }
 }

@@ -110,7 +110,8 @@ impl<'a> Problem<'a> {
         let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
         // The row whose plain layout's hull fits the object best; a column
         // only by a clear margin where the script is not written in columns.
-        let column_handicap = if word.script.reads_in_columns() { 0.0 } else { COLUMN_MARGIN };
+        let column_handicap =
+            settings.layout.column_margin.unwrap_or(if word.script.reads_in_columns() { 0.0 } else { COLUMN_MARGIN });
         let lay = |em: &[&Outline], mask: &Mask, jitter: &[[f32; 2]]| {
             candidate_rows(mask, word.rtl)
                 .iter()
