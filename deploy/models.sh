@@ -8,8 +8,9 @@
 #   - the OCR feature and gradient graphs built from it with onnx-ad 0.3.0
 #     (deploy/ocr_graph.py, following ASSETS.md's five preparation steps),
 #     one pair per batch size: onnx-ad needs fixed shapes, and a word of two
-#     glyphs should not pay for six crops (at one crop shape inference
-#     loses the batch dimension, so a single glyph runs in a batch of two)
+#     glyphs should not pay for six crops (a single glyph runs in a batch of
+#     two); one pair for a whole text line (1 x 48 x 320, the line read term);
+#     and the CTC head's adjoint (ocr_head_adj.onnx)
 #   - manifest.json: model, version, sha256 of every file the engine reads
 # With --gpu, ONNX Runtime is the GPU build (onnxruntime-gpu 1.31.1, the CUDA
 # execution provider; the CUDA and cuDNN libraries come from the system, e.g.
