@@ -8,7 +8,7 @@
 //! reads, `legibility::line_image`) reads less and less. This term reads
 //! that line, laid out as the ranking lays it out.
 
-use super::ocr::OcrLoss;
+use super::ocr::{OcrLoss, value_or_record};
 use crate::geom::{Outline, Vec2};
 use crate::legibility::line_layout;
 use crate::models::{ModelError, OCR_FEATURE_CHANNELS, OCR_HEIGHT, PooledOcr, ctc_logit_gradient};
@@ -137,13 +137,8 @@ impl LineRead {
 
 impl OcrLoss for LineRead {
     fn evaluate(&mut self, outlines: &[Outline], scale: f32, grads: &mut [Vec<SegmentGrad>]) -> f32 {
-        match self.run(outlines, scale, grads) {
-            Ok(v) => v,
-            Err(e) => {
-                self.error = Some(e);
-                0.0
-            }
-        }
+        let run = self.run(outlines, scale, grads);
+        value_or_record(run, &mut self.error)
     }
 
     fn error(&self) -> Option<String> {

@@ -19,6 +19,15 @@ pub trait OcrLoss: Send {
     }
 }
 
+/// An evaluation's value, or 0 with its error kept (the term then added
+/// nothing this time, and says why in the report).
+pub(super) fn value_or_record(run: Result<f32, ModelError>, error: &mut Option<ModelError>) -> f32 {
+    run.unwrap_or_else(|e| {
+        *error = Some(e);
+        0.0
+    })
+}
+
 use crate::geom::{Rect, Vec2};
 use crate::models::{ModelError, OCR_HEIGHT, PooledOcr};
 use crate::render::{Raster, edge_gradient};
@@ -170,13 +179,8 @@ fn frames_of(outlines: &[Outline]) -> Vec<(Vec2, f32)> {
 
 impl OcrLoss for OcrCrops {
     fn evaluate(&mut self, outlines: &[Outline], scale: f32, grads: &mut [Vec<SegmentGrad>]) -> f32 {
-        match self.run(outlines, scale, grads) {
-            Ok(v) => v,
-            Err(e) => {
-                self.error = Some(e);
-                0.0
-            }
-        }
+        let run = self.run(outlines, scale, grads);
+        value_or_record(run, &mut self.error)
     }
 
     fn error(&self) -> Option<String> {

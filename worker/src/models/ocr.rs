@@ -184,13 +184,7 @@ impl OcrModel {
     /// Features of a batch of crops (`B · 3 · 48 · width` values, B one of
     /// the installed batch sizes).
     pub fn features_of(&mut self, x: &[f32]) -> Result<Vec<f32>, ModelError> {
-        let rt = |e: ort::Error| ModelError::Runtime(e.to_string());
-        let (h, w) = (HEIGHT as i64, self.width as i64);
-        let (batch, (features, _)) = self.graph_for(x.len())?;
-        let t = Tensor::from_array((vec![batch as i64, 3, h, w], x.to_vec())).map_err(rt)?;
-        let out = features.run(ort::inputs![t]).map_err(rt)?;
-        let (_, f) = out[0].try_extract_tensor::<f32>().map_err(rt)?;
-        Ok(f.to_vec())
+        Ok(self.features_and_probs(x)?.0)
     }
 
     /// Features and the CTC head's per-step class probabilities
