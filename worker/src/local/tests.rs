@@ -42,7 +42,10 @@ fn refinement_separates_crossing_glyphs() {
     let (c, mask) = overlapping_pair();
     let before = intersections::count(&c.outlines().cloned().collect::<Vec<_>>());
     assert!(before.glyph_crossings > 0, "the test starts with crossing glyphs");
-    let r = refine(&word(), &mask, &c, &quick(), 0, &mut |_| ControlFlow::Continue(())).unwrap();
+    // Collision and ARAP alone: the OCR term (on wherever $MST_MODELS finds
+    // the models) would read two squares as letters.
+    let s = LocalSettings { ocr: false, ..quick() };
+    let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
     let rep = r.report.local.as_ref().unwrap();
     assert_eq!(rep.intersections_before, before);
     assert_eq!(rep.intersections_after, Intersections::default(), "{rep:?}");
@@ -53,13 +56,24 @@ fn refinement_separates_crossing_glyphs() {
         assert!((a - 576.0).abs() < 0.15 * 576.0, "area {a}");
     }
     assert!(rep.faces > 0 && rep.samples > 0);
-    // Without models on the search path the report says so and weighs it 0.
-    if load_ocr().0.is_none() {
-        assert_eq!(rep.ocr, OcrStatus::Unavailable);
-        assert!(rep.ocr_note.contains("deploy/models.sh"), "{}", rep.ocr_note);
-        assert_eq!(rep.weights.ocr, 0.0);
-    }
+    assert_eq!((rep.ocr, rep.weights.ocr), (OcrStatus::Off, 0.0));
     assert!(rep.losses.len() > 10);
+}
+
+/// Without models on the search path the report says the OCR term did not
+/// run, and why, and weighs it 0.
+#[test]
+fn missing_ocr_models_are_reported() {
+    if load_ocr().0.is_some() {
+        return;
+    }
+    let (c, mask) = overlapping_pair();
+    let s = LocalSettings { iterations: 20, ..quick() };
+    let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
+    let rep = r.report.local.as_ref().unwrap();
+    assert_eq!(rep.ocr, OcrStatus::Unavailable);
+    assert!(rep.ocr_note.contains("deploy/models.sh"), "{}", rep.ocr_note);
+    assert_eq!(rep.weights.ocr, 0.0);
 }
 
 #[test]
