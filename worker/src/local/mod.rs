@@ -123,6 +123,11 @@ pub struct LocalSettings {
     /// Evaluate the OCR term every this many iterations (its gradient is
     /// reused in between).
     pub ocr_every: u32,
+    /// The share of the font's glyph (fitted to the glyph's box at the
+    /// start) in the OCR term's reference; 0 is the paper's (the start).
+    /// Off: at 1 the pipeline's reader's feature distance fell, but
+    /// tesseract read about as much as before (`docs/method.md`).
+    pub ocr_font_share: f32,
     /// Evaluate the line read term every this many iterations (a text line
     /// costs about four glyph batches; its gradient is reused in between).
     pub line_every: u32,
@@ -172,6 +177,7 @@ impl Default for LocalSettings {
             collision: true,
             arap: true,
             ocr_every: 25,
+            ocr_font_share: 0.0,
             line_every: 50,
             learning_rate: 0.05,
             step_norm: None,
@@ -233,7 +239,10 @@ pub fn refine(
     on_progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<Candidate, RefineError> {
     let _ = seed;
-    let (ocr, note) = if s.ocr { load_ocr() } else { (None, String::new()) };
+    let (mut ocr, note) = if s.ocr { load_ocr() } else { (None, String::new()) };
+    if let Some(o) = ocr.as_mut() {
+        o.set_font_reference(word.glyphs.iter().map(|g| g.outline.clone()).collect(), s.ocr_font_share);
+    }
     let mut problem = Problem::new(word, mask, c, s, ocr)?;
     problem.set_ocr_note(note);
     for it in 0..s.iterations {

@@ -17,6 +17,10 @@ pub trait OcrLoss: Send {
     fn error(&self) -> Option<String> {
         None
     }
+
+    /// Blends `share` of the font's glyphs (`font[i]` for glyph i, any frame)
+    /// into the reference: each fitted to its glyph's box at the start.
+    fn set_font_reference(&mut self, _font: Vec<Outline>, _share: f32) {}
 }
 
 /// An evaluation's value, or 0 with its error kept (the term then added
@@ -39,12 +43,17 @@ const CROP_PAD: f32 = 4.0;
 /// into a 48-pixel crop by the box it had after the global level (the same
 /// transform every iteration, so moving and bending show). The reference
 /// features are the glyphs' own at the first evaluation, which is the
-/// refinement's starting point: the glyphs after the global level.
+/// refinement's starting point: the glyphs after the global level (blended
+/// with the font's glyphs, fitted to the same boxes, by
+/// [`OcrLoss::set_font_reference`]).
 pub struct OcrCrops {
     model: PooledOcr,
     /// Per glyph: crop = (p − centre) · scale + crop centre.
     frames: Vec<(Vec2, f32)>,
     f_ref: Vec<Vec<f32>>,
+    /// The font's glyphs and their share of the reference.
+    font: Vec<Outline>,
+    font_share: f32,
     raster: Raster,
     x: Vec<f32>,
     seg_grad: Vec<SegmentGrad>,
@@ -59,6 +68,8 @@ impl OcrCrops {
             model,
             frames: Vec::new(),
             f_ref: Vec::new(),
+            font: Vec::new(),
+            font_share: 0.0,
             raster: Raster::new(side, 1),
             x: Vec::new(),
             seg_grad: Vec::new(),
@@ -126,9 +137,22 @@ impl OcrCrops {
         let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.max_batch());
         if self.frames.is_empty() {
             self.frames = frames_of(outlines);
+            let fitted: Vec<Outline> = if self.font_share > 0.0 && self.font.len() == n {
+                self.font.iter().zip(outlines).map(|(f, o)| fit_to_box(f, o.bbox())).collect()
+            } else {
+                Vec::new()
+            };
+            let a = if fitted.is_empty() { 0.0 } else { self.font_share };
             for start in (0..n).step_by(b) {
                 self.render(outlines, start..(start + b).min(n));
-                let f = self.model.features_of(&self.x.clone())?;
+                let mut f = self.model.features_of(&self.x.clone())?;
+                if a > 0.0 {
+                    self.render(&fitted, start..(start + b).min(n));
+                    let g = self.model.features_of(&self.x.clone())?;
+                    for (f, g) in f.iter_mut().zip(&g) {
+                        *f += a * (g - *f);
+                    }
+                }
                 self.f_ref.push(f);
             }
         }
@@ -165,6 +189,13 @@ impl OcrCrops {
     }
 }
 
+/// `o` scaled along each axis onto `to`.
+fn fit_to_box(o: &Outline, to: Rect) -> Outline {
+    let from = o.bbox();
+    let k = to.size() / from.size().max(Vec2::splat(1e-6));
+    o.map(|p| to.min + (p - from.min) * k)
+}
+
 /// Per glyph: its box's centre and the scale that fits the box into a crop.
 fn frames_of(outlines: &[Outline]) -> Vec<(Vec2, f32)> {
     outlines
@@ -185,5 +216,10 @@ impl OcrLoss for OcrCrops {
 
     fn error(&self) -> Option<String> {
         self.error.as_ref().map(|e| e.to_string())
+    }
+
+    fn set_font_reference(&mut self, font: Vec<Outline>, share: f32) {
+        self.font = font;
+        self.font_share = share;
     }
 }

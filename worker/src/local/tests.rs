@@ -215,3 +215,57 @@ fn the_kept_checkpoint_ranks_highest() {
     }
     assert_eq!(rep.hull_iou_after, kept.hull_iou, "the result is the kept checkpoint");
 }
+
+/// With the font's glyphs in the reference, a deformed word costs from the
+/// start, and a small step down the term's gradient lowers that cost: the
+/// term leads the glyphs back towards the font's forms (with share 0 the
+/// start is its own reference and costs nothing).
+#[test]
+fn a_font_reference_leads_deformed_glyphs_towards_the_font() {
+    let Some(dir) = crate::testing::models() else { return };
+    let w = word();
+    // The font's glyphs, 24 px tall and sheared, side by side.
+    let sheared: Vec<Outline> = w
+        .glyphs
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let b = g.outline.bbox();
+            let k = 24.0 / b.size().y;
+            g.outline.map(|p| {
+                let q = (p - b.min) * k;
+                Vec2::new(8.0 + 28.0 * i as f32 + q.x + 0.5 * (24.0 - q.y), 20.0 + q.y)
+            })
+        })
+        .collect();
+    let zero = || sheared.iter().map(|o| vec![[Vec2::ZERO; 4]; o.segment_count()]).collect::<Vec<_>>();
+    let crops = || OcrCrops::new(crate::models::OcrModel::pooled(&dir).expect("installed models load"));
+
+    let mut own = crops();
+    assert!(own.evaluate(&sheared, 1.0, &mut zero()) < 1e-8, "share 0: the start is the reference");
+
+    let mut towards_font = crops();
+    towards_font.set_font_reference(w.glyphs.iter().map(|g| g.outline.clone()).collect(), 1.0);
+    let mut grad = zero();
+    let start = towards_font.evaluate(&sheared, 1.0, &mut grad);
+    assert!(start > 1e-4, "the sheared glyphs differ from the font's: {start}");
+    let longest = grad.iter().flatten().flatten().map(|v| v.length()).fold(0.0, f32::max);
+    assert!(longest > 0.0);
+    let step = 0.3 / longest;
+    let moved: Vec<Outline> = sheared
+        .iter()
+        .zip(&grad)
+        .map(|(o, g)| {
+            let mut o = o.clone();
+            for (s, d) in o.contours.iter_mut().flat_map(|c| c.segments.iter_mut()).zip(g) {
+                for (p, d) in s.0.iter_mut().zip(d) {
+                    *p -= *d * step;
+                }
+            }
+            o
+        })
+        .collect();
+    let after = towards_font.evaluate(&moved, 1.0, &mut zero());
+    println!("L_OCR against the font: {start:.5} -> {after:.5} after a step of at most 0.3 px");
+    assert!(after < start, "{start} -> {after}");
+}
