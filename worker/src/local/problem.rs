@@ -52,6 +52,8 @@ pub struct Problem {
     ocr_value: f32,
     /// The line read term, where its weight is on and the recognizer reads the word.
     line: Option<Box<dyn OcrLoss>>,
+    /// Why the line read term is off although its weight is on (empty: it runs, or is not asked for).
+    line_note: String,
     line_grads: Vec<Vec<SegmentGrad>>,
     line_value: f32,
     samples: Vec<Vec2>,
@@ -140,11 +142,20 @@ impl Problem {
             reach: if reach.is_some() { reach_w } else { 0.0 },
             line: 0.0,
         };
-        let line = (s.ocr && s.weights.line > 0.0)
-            .then(|| crate::legibility::word_labels(word))
-            .flatten()
-            .and_then(|labels| crate::models::OcrModel::pooled_line_default().ok().map(|m| (m, labels)))
-            .map(|(m, labels)| Box::new(super::LineRead::new(m, labels, word.rtl)) as Box<dyn OcrLoss>);
+        // The line read term where asked for; why not, for the report, where it cannot run.
+        let (line, line_note) = if s.ocr && s.weights.line > 0.0 {
+            match crate::legibility::word_labels(word) {
+                None => (None, format!("line read off: no installed recognizer reads {:?}", word.word)),
+                Some(labels) => match crate::models::OcrModel::pooled_line_default() {
+                    Ok(m) => {
+                        (Some(Box::new(super::LineRead::new(m, labels, word.rtl)) as Box<dyn OcrLoss>), String::new())
+                    }
+                    Err(e) => (None, format!("line read off: {e}")),
+                },
+            }
+        } else {
+            (None, String::new())
+        };
         let weights = UsedWeights { line: if line.is_some() { s.weights.line } else { 0.0 }, ..weights };
         let x: Vec<f32> = points.params.iter().flat_map(|p| [p.x, p.y]).collect();
         let seg_grads: Vec<Vec<SegmentGrad>> =
@@ -170,6 +181,7 @@ impl Problem {
             x,
             ocr_grads: seg_grads.clone(),
             line,
+            line_note,
             line_grads: seg_grads.clone(),
             line_value: 0.0,
             seg_grads,
@@ -382,6 +394,14 @@ impl Problem {
         if let Some(e) = self.ocr.as_ref().and_then(|o| o.error()) {
             ocr_status = OcrStatus::Failed;
             ocr_note = e;
+        }
+        // The line term's own trouble, beside the crops' (it never fails the crops' status).
+        let line_note = match self.line.as_ref().and_then(|l| l.error()) {
+            Some(e) => format!("line read failed: {e}"),
+            None => self.line_note.clone(),
+        };
+        if !line_note.is_empty() {
+            ocr_note = if ocr_note.is_empty() { line_note } else { format!("{ocr_note}; {line_note}") };
         }
         let mut c = self.source.clone();
         c.report.pixel_iou = pixel_iou;

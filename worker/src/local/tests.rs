@@ -76,6 +76,20 @@ fn missing_ocr_models_are_reported() {
     assert_eq!(rep.weights.ocr, 0.0);
 }
 
+/// The line read term asked for where no installed recognizer reads the
+/// word (PP-OCR has no Hangul) is off, weighs 0, and the report says why.
+#[test]
+fn a_line_read_that_cannot_run_is_reported() {
+    let (c, mask) = overlapping_pair();
+    let korean = shape_word("고래", None, &FontRequest::Default).unwrap();
+    let mut s = LocalSettings { iterations: 10, ..quick() };
+    s.weights.line = 8.0;
+    let r = refine(&korean, &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
+    let rep = r.report.local.as_ref().unwrap();
+    assert_eq!(rep.weights.line, 0.0);
+    assert!(rep.ocr_note.contains("line read off"), "{}", rep.ocr_note);
+}
+
 #[test]
 fn folds_from_the_global_level_are_cut_before_refining() {
     // The first square's top-right corner overshoots into a small loop (a
