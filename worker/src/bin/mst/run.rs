@@ -178,7 +178,7 @@ pub(crate) fn run(a: RunArgs) -> Result<()> {
         .enumerate()
         .map(|(r, c)| SheetEntry {
             candidate: c,
-            label: format!("#{} IoU {:.3}", r + 1, c.report.hull_iou),
+            label: sheet_label(&format!("#{}", r + 1), c),
             highlight: r < top as usize,
         })
         .collect();
@@ -191,11 +191,7 @@ pub(crate) fn run(a: RunArgs) -> Result<()> {
         }
     }
     for (r, c) in refined.iter().enumerate() {
-        sheet.push(SheetEntry {
-            candidate: c,
-            label: format!("refined #{} IoU {:.3}", r + 1, c.report.hull_iou),
-            highlight: true,
-        });
+        sheet.push(SheetEntry { candidate: c, label: sheet_label(&format!("R{}", r + 1), c), highlight: true });
     }
     std::fs::write(a.out.join("sheet.png"), contact_sheet(&sheet, &mask.data, 192, 8))?;
     if let Some(best) = refined.first() {
@@ -285,4 +281,14 @@ fn refine_top(a: &RunArgs, input: &ValidInput, top: &[Candidate]) -> Result<Vec<
     let (refined, _) = pipeline::refine_each(word, mask, &fine_mask, top, &s, &tick)?;
     bar.finish_and_clear();
     Ok(refined)
+}
+
+/// A sheet cell's label: its rank (`#k` a global candidate, `Rk` a refined
+/// one), hull IoU and, where the ranking's reader reads the script, its
+/// legibility, so a candidate ranked low for reading badly shows why.
+fn sheet_label(rank: &str, c: &mst::candidate::Candidate) -> String {
+    match c.report.legibility {
+        Some(l) => format!("{rank} IoU {:.2} read {:.2}", c.report.hull_iou, l),
+        None => format!("{rank} IoU {:.3}", c.report.hull_iou),
+    }
 }
