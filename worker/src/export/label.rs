@@ -8,6 +8,16 @@ static FONT: &[u8] = include_bytes!("../../assets/fonts/LeagueSpartan-Black.otf"
 pub struct Label;
 
 impl Label {
+    /// How wide `text` is at `px` pixels per em.
+    pub fn width(text: &str, px: f32) -> f32 {
+        let Ok(face) = ttf_parser::Face::parse(FONT, 0) else { return 0.0 };
+        let k = px / face.units_per_em() as f32;
+        text.chars()
+            .filter_map(|ch| face.glyph_index(ch))
+            .map(|id| face.glyph_hor_advance(id).unwrap_or(0) as f32 * k)
+            .sum()
+    }
+
     /// Draws `text` with its baseline-left at `(x, y)`, `px` pixels per em.
     pub fn draw(pm: &mut Pixmap, text: &str, x: f32, y: f32, px: f32, rgb: [u8; 3]) {
         let Ok(face) = ttf_parser::Face::parse(FONT, 0) else { return };

@@ -45,14 +45,54 @@ pub fn contact_sheet(entries: &[SheetEntry], mask: &[u8], cell: u32, columns: u3
         if let Some(r) = Rect::from_xywh(x as f32, (y + cell) as f32, cell as f32, label_h as f32) {
             sheet.fill_rect(r, &p, Transform::identity(), None);
         }
+        // A long caption is set smaller to fit its cell, never cut off by the next one.
+        let room = cell as f32 - 8.0;
+        let px = label_h as f32 * 0.8;
+        let wide = Label::width(&e.label, px);
+        let px = if wide > room { px * room / wide } else { px };
         Label::draw(
             &mut sheet,
             &e.label,
             x as f32 + 4.0,
             (y + cell + label_h) as f32 - label_h as f32 * 0.25,
-            label_h as f32 * 0.8,
+            px,
             [20, 20, 20],
         );
     }
     sheet.encode_png().unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::candidate::CandidateReport;
+
+    /// A caption longer than its cell is set smaller: nothing of it spills
+    /// into the gap before the next cell.
+    #[test]
+    fn long_captions_stay_in_their_cell() {
+        let c = Candidate { seed: 0, canvas: 64, glyphs: Vec::new(), report: CandidateReport::default() };
+        let long = "#12 IoU 0.80 read 0.58 and a good deal more besides".to_string();
+        let entries = [
+            SheetEntry { candidate: &c, label: long.clone(), highlight: false },
+            SheetEntry { candidate: &c, label: "#13".into(), highlight: false },
+        ];
+        let cell = 96;
+        assert!(Label::width(&long, cell as f32 / 8.0 * 0.8) > cell as f32, "the caption is longer than the cell");
+        let png = contact_sheet(&entries, &vec![0u8; 64 * 64], cell, 2);
+        let img = image::load_from_memory(&png).unwrap().to_luma8();
+        let (pad, label_h) = (6, cell / 8);
+        // The gap between the two cells, along the caption's row.
+        let inked = (pad + cell..2 * pad + cell)
+            .flat_map(|x| (pad + cell..pad + cell + label_h).map(move |y| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0[0] < 200)
+            .count();
+        assert_eq!(inked, 0, "caption ink in the gap");
+        // The caption is still drawn.
+        let drawn = (pad..pad + cell)
+            .flat_map(|x| (pad + cell..pad + cell + label_h).map(move |y| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0[0] < 128)
+            .count();
+        assert!(drawn > 50, "{drawn} dark pixels");
+    }
 }
