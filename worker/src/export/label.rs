@@ -11,32 +11,48 @@ impl Label {
     /// How wide `text` is at `px` pixels per em.
     pub fn width(text: &str, px: f32) -> f32 {
         let Ok(face) = ttf_parser::Face::parse(FONT, 0) else { return 0.0 };
-        let k = px / face.units_per_em() as f32;
-        text.chars()
-            .filter_map(|ch| face.glyph_index(ch))
-            .map(|id| face.glyph_hor_advance(id).unwrap_or(0) as f32 * k)
-            .sum()
+        placed(&face, text, px).last().map_or(0.0, |(_, pen, advance)| pen + advance)
     }
 
     /// Draws `text` with its baseline-left at `(x, y)`, `px` pixels per em.
     pub fn draw(pm: &mut Pixmap, text: &str, x: f32, y: f32, px: f32, rgb: [u8; 3]) {
         let Ok(face) = ttf_parser::Face::parse(FONT, 0) else { return };
         let k = px / face.units_per_em() as f32;
-        let mut pen = 0.0;
         let mut paint = Paint::default();
         paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
         paint.anti_alias = true;
-        for ch in text.chars() {
-            let Some(id) = face.glyph_index(ch) else { continue };
+        for (id, pen, _) in placed(&face, text, px) {
             let mut b = Builder(PathBuilder::new());
             face.outline_glyph(id, &mut b);
             if let Some(path) = b.0.finish() {
                 let t = Transform::from_row(k, 0.0, 0.0, -k, x + pen, y);
                 pm.fill_path(&path, &paint, FillRule::Winding, t, None);
             }
-            pen += face.glyph_hor_advance(id).unwrap_or(0) as f32 * k;
         }
     }
+
+    /// [`Label::draw`], set smaller where `text` would be wider than `room`.
+    pub fn draw_within(pm: &mut Pixmap, text: &str, x: f32, y: f32, px: f32, room: f32, rgb: [u8; 3]) {
+        let wide = Label::width(text, px);
+        let px = if wide > room { px * room / wide } else { px };
+        Label::draw(pm, text, x, y, px, rgb);
+    }
+}
+
+/// Each glyph of `text` the font has, with its pen position and advance at
+/// `px` pixels per em (kerning-free).
+fn placed<'f>(
+    face: &'f ttf_parser::Face<'f>,
+    text: &'f str,
+    px: f32,
+) -> impl Iterator<Item = (ttf_parser::GlyphId, f32, f32)> + 'f {
+    let k = px / face.units_per_em() as f32;
+    let mut pen = 0.0;
+    text.chars().filter_map(|ch| face.glyph_index(ch)).map(move |id| {
+        let (at, advance) = (pen, face.glyph_hor_advance(id).unwrap_or(0) as f32 * k);
+        pen += advance;
+        (id, at, advance)
+    })
 }
 
 struct Builder(PathBuilder);

@@ -46,16 +46,13 @@ pub fn contact_sheet(entries: &[SheetEntry], mask: &[u8], cell: u32, columns: u3
             sheet.fill_rect(r, &p, Transform::identity(), None);
         }
         // A long caption is set smaller to fit its cell, never cut off by the next one.
-        let room = cell as f32 - 8.0;
-        let px = label_h as f32 * 0.8;
-        let wide = Label::width(&e.label, px);
-        let px = if wide > room { px * room / wide } else { px };
-        Label::draw(
+        Label::draw_within(
             &mut sheet,
             &e.label,
             x as f32 + 4.0,
             (y + cell + label_h) as f32 - label_h as f32 * 0.25,
-            px,
+            label_h as f32 * 0.8,
+            cell as f32 - 8.0,
             [20, 20, 20],
         );
     }

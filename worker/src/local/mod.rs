@@ -240,7 +240,7 @@ pub fn refine(
 ) -> Result<Candidate, RefineError> {
     let _ = seed;
     let (mut ocr, note) = if s.ocr { load_ocr() } else { (None, String::new()) };
-    if let Some(o) = ocr.as_mut() {
+    if let Some(o) = ocr.as_mut().filter(|_| s.ocr_font_share > 0.0) {
         o.set_font_reference(word.glyphs.iter().map(|g| g.outline.clone()).collect(), s.ocr_font_share);
     }
     let mut problem = Problem::new(word, mask, c, s, ocr)?;

@@ -137,12 +137,13 @@ impl OcrCrops {
         let (w, h, b) = (self.model.width, OCR_HEIGHT, self.model.max_batch());
         if self.frames.is_empty() {
             self.frames = frames_of(outlines);
-            let fitted: Vec<Outline> = if self.font_share > 0.0 && self.font.len() == n {
+            // The font's share, where each glyph has its font glyph.
+            let a = if self.font.len() == n { self.font_share } else { 0.0 };
+            let fitted: Vec<Outline> = if a > 0.0 {
                 self.font.iter().zip(outlines).map(|(f, o)| fit_to_box(f, o.bbox())).collect()
             } else {
                 Vec::new()
             };
-            let a = if fitted.is_empty() { 0.0 } else { self.font_share };
             for start in (0..n).step_by(b) {
                 self.render(outlines, start..(start + b).min(n));
                 let mut f = self.model.features_of(&self.x.clone())?;
