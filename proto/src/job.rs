@@ -193,6 +193,12 @@ pub struct CandidateSummary {
     /// The ranking key, defined by the engine (higher is better): the server culls
     /// global candidates and ranks results by it, ties by seed.
     pub score: f32,
+    /// The word's legibility as the ranking read it: the recognizer's per-character
+    /// likelihood of the word on its text line, 0..=1. The score falls below `hull_iou`
+    /// where this falls short of the engine's floor. Absent where no recognizer reads the
+    /// script (the score is then shape alone) or the worker predates it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub legibility: Option<f32>,
     /// The last total loss of the stage that produced it, when known.
     #[serde(default)]
     pub loss: Option<f32>,

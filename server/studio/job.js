@@ -7,7 +7,7 @@ import { ApiError } from './api.js';
 import { EventStreamParser, readEvents } from './events.js';
 import { Images } from './images.js';
 import { Results } from './results.js';
-import { cap, fmt } from './format.js';
+import { cap, fmt, readOf } from './format.js';
 
 const STAGES = ['queued', 'global', 'culling', 'local', 'succeeded'];
 const TERMINAL = new Set(['succeeded', 'failed', 'cancelled']);
@@ -148,7 +148,7 @@ export class JobView {
     if (this.#cands.has(c.seed)) return;
     const li = document.createElement('li');
     li.dataset.seed = c.seed;
-    li.dataset.iou = c.hull_iou;
+    li.dataset.score = c.score;
     const img = document.createElement('img');
     img.alt = `Candidate seed ${c.seed}`;
     this.#images.show(img, c.links.png);
@@ -156,7 +156,7 @@ export class JobView {
     meta.className = 'meta';
     meta.innerHTML = '<span class="s"></span><span class="v"></span>';
     meta.querySelector('.s').textContent = `seed ${c.seed}`;
-    meta.querySelector('.v').textContent = `IoU ${fmt(c.hull_iou)}`;
+    meta.querySelector('.v').textContent = `IoU ${fmt(c.hull_iou)}` + readOf(c);
     li.append(img, meta);
     this.#cands.set(c.seed, li);
     // Keep the grid in seed order (they arrive in any order).
@@ -165,14 +165,14 @@ export class JobView {
     this.#markTop();
   }
 
-  // The culled top N: best hull IoU, ties by seed (as the scheduler ranks them).
+  // The culled top N: best score, ties by seed (as the scheduler ranks them).
   #markTop() {
     const job = this.#job;
     if (!job) return;
     const n = this.#cands.size;
     const culled = ['local', 'succeeded'].includes(job.state) || (job.state === 'culling' && n >= job.candidates);
     const lis = [...this.#cands.values()];
-    const ranked = lis.slice().sort((a, b) => b.dataset.iou - a.dataset.iou || a.dataset.seed - b.dataset.seed);
+    const ranked = lis.slice().sort((a, b) => b.dataset.score - a.dataset.score || a.dataset.seed - b.dataset.seed);
     const top = new Set(culled ? ranked.slice(0, job.top) : []);
     for (const li of lis) {
       if (li.classList.contains('result')) continue;

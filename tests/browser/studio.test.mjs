@@ -176,6 +176,9 @@ test('pick a shape, submit, watch candidates arrive, get a result, download its 
   assert.equal(await page.locator('#cands li').count(), 4);
   assert.equal(await page.locator('#cands li.result').count(), 2);
   await page.locator('#big[src^="blob:"]').waitFor();
+  // FISH is Latin, which the recognizer the test command installs reads: the caption says
+  // how well, beside the score it lowers.
+  assert.match(await page.locator('#big-caption').textContent(), /score \d\.\d{3} · hull IoU \d\.\d{3} · read \d\.\d\d/);
   await page.waitForFunction(() => [...document.querySelectorAll('img')].every((i) => !i.src || i.complete));
   console.log(`job finished in the page after ${Date.now() - t0} ms`);
 

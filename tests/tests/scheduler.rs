@@ -164,6 +164,39 @@ fn the_pieces_a_candidate_used_show_in_the_job_view() {
     assert_eq!(plain.len(), 1, "the one-piece candidate says nothing of pieces: {v}");
 }
 
+/// The legibility a worker read (`summary.legibility`) is stored and shown with each
+/// candidate and result, so a client sees why a score falls below its hull IoU; a
+/// script no recognizer reads reports none, and none is shown.
+#[test]
+fn the_legibility_a_worker_read_shows_with_its_result() {
+    let server = Server::start(ServerOpts::default());
+    let w = server.create_user("w", "worker");
+    let alice = server.create_user("alice", "user");
+    let spec = json!({ "word": "HI", "shape": "shark", "candidates": 2, "top": 2, "iterations": 10, "refine": false });
+    let id = server.submit(&alice, &spec)["id"].as_str().unwrap().to_string();
+    for k in 0..2 {
+        let t = lease(&server, &w, &["global"]).expect("a global task");
+        let seed = t["payload"]["seed"].clone();
+        let mut candidate = mst_tests::square_candidate(10.0);
+        candidate["seed"] = seed.clone();
+        let mut summary = json!({ "seed": seed, "hull_iou": 0.8, "score": 0.6 + k as f64 });
+        if k == 0 {
+            summary["legibility"] = json!(0.7);
+        }
+        let body = json!({ "lease_id": t["lease_id"], "candidate": candidate, "summary": summary });
+        let r = server.post_json(&format!("/v1/worker/tasks/{}/complete", t["task_id"].as_str().unwrap()), &w, &body);
+        assert_eq!(r.status, 200, "{}", r.text());
+    }
+    let v = server.job(&id, &alice);
+    assert_eq!(v["state"], "succeeded", "{v}");
+    let results = v["results"].as_array().unwrap();
+    assert!(results[0]["legibility"].is_null(), "the best (score 1.6) was read by no one: {v}");
+    assert!((results[1]["legibility"].as_f64().unwrap() - 0.7).abs() < 1e-6, "{v}");
+    let read: Vec<&Value> =
+        v["global_candidates"].as_array().unwrap().iter().filter(|c| !c["legibility"].is_null()).collect();
+    assert_eq!(read.len(), 1, "one candidate carries its legibility: {v}");
+}
+
 /// An upload with specks: the server drops them when it binarises the upload at submit,
 /// and the task tells the worker how many (its stored canvases hold only what was kept).
 #[test]

@@ -43,7 +43,8 @@ impl Store {
         let mut tx = self.write.begin().await?;
         let row = sqlx::query(
             "UPDATE tasks SET state = 'done', result = $3, hull_iou = $4, score = $5, loss = $6, elapsed_ms = $7, \
-             completions = completions + 1, lease_deadline = NULL, error = NULL, updated_at = $8, pieces = $9 \
+             completions = completions + 1, lease_deadline = NULL, error = NULL, updated_at = $8, pieces = $9, \
+             legibility = $10 \
              WHERE id = $1 AND lease_id = $2 AND state = 'leased' RETURNING job_id, kind",
         )
         .bind(task)
@@ -55,6 +56,7 @@ impl Store {
         .bind(s.elapsed_ms as i64)
         .bind(now)
         .bind(s.pieces.map(|p| serde_json::to_string(&p).unwrap_or_default()))
+        .bind(s.legibility.map(|l| l as f64))
         .fetch_optional(&mut *tx)
         .await?;
         let Some(row) = row else {

@@ -133,6 +133,7 @@ pub fn execute(
         seed: p.seed,
         hull_iou: candidate.report.hull_iou,
         score: candidate.report.score,
+        legibility: candidate.report.legibility,
         loss: candidate.report.losses.last().map(|l| l.total),
         elapsed_ms: t.elapsed().as_millis() as u64,
         pieces: candidate.report.pieces.map(|p| PiecesSummary {
