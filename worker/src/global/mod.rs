@@ -109,6 +109,7 @@ impl GlobalSettings {
     pub fn for_candidate(&self, script: Script, seed: u64) -> GlobalSettings {
         let mut s = self.clone();
         s.weights.cells = Some(s.weights.cells.unwrap_or_else(|| crate::loss::cell_weight(script)));
+        s.weights.tone = Some(s.weights.tone.unwrap_or_else(|| crate::loss::tone_weight(script)));
         let (upright, upright_free_deg) = crate::loss::upright_weight(script);
         s.weights.upright = Some(s.weights.upright.unwrap_or(upright));
         s.weights.upright_free_deg = Some(s.weights.upright_free_deg.unwrap_or(upright_free_deg));

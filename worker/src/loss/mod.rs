@@ -10,6 +10,7 @@ mod jacobian;
 mod order;
 mod overlap;
 mod parts;
+mod tone;
 mod uniformity;
 mod upright;
 
@@ -21,6 +22,7 @@ pub use jacobian::{FaceRest, jacobian};
 pub use order::order;
 pub use overlap::{PairOverlap, overlap};
 pub use parts::part_balance;
+pub use tone::Tone;
 pub use uniformity::{area_bounds, uniformity};
 pub use upright::{mean_rotation, rotation, upright};
 
@@ -71,6 +73,12 @@ pub struct GlobalWeights {
     /// in the paper; off by default: the hull IoU rose and tesseract read
     /// less on the tuning subset and on held-out words, see `docs/method.md`).
     pub outside: f32,
+    /// Weight of the tone term (not in the paper; see [`Tone`]): each glyph's
+    /// blurred ink stays where its start puts it inside the glyph's box; and
+    /// the tone error a glyph may reach before it costs. `None` takes the
+    /// per-script default ([`tone_weight`]).
+    pub tone: Option<f32>,
+    pub tone_free: f32,
 }
 
 impl GlobalWeights {
@@ -98,6 +106,8 @@ impl GlobalWeights {
             gap_px: 4.0,
             cells: Some(0.0),
             outside: 0.0,
+            tone: Some(0.0),
+            tone_free: 0.0,
         }
     }
 }
@@ -128,6 +138,7 @@ impl Default for GlobalWeights {
             size_free: 1.15,
             parts: 30.0,
             cells: None,
+            tone: None,
             ..Self::paper()
         }
     }
@@ -145,6 +156,13 @@ pub fn upright_weight(script: crate::text::Script) -> (f32, f32) {
         Script::Korean => (20.0, 5.0),
         _ => (2.0, 15.0),
     }
+}
+
+/// λ_tone by script: off everywhere (see `docs/method.md` for what it was
+/// measured at).
+pub fn tone_weight(script: crate::text::Script) -> f32 {
+    let _ = script;
+    0.0
 }
 
 /// λ_cell by script: 30 where the ranking reads the word back (Latin,

@@ -86,6 +86,8 @@ pub struct Problem<'a> {
     /// The best checkpoint so far by the ranking key.
     best: Option<Checkpoint>,
     gentle_start: bool,
+    /// The tone term, where it has a weight.
+    tone: Option<loss::Tone>,
 }
 
 /// A state of the run kept for [`Problem::finish`]: its iteration, ranking
@@ -219,6 +221,8 @@ impl<'a> Problem<'a> {
             }
         }
         let cell_pairs = cell_pairs(word, &glyphs, &order_runs);
+        let w_tone = settings.weights.tone.unwrap_or(0.0);
+        let tone = (w_tone > 0.0).then(|| loss::Tone::new(glyphs.iter().map(|g| &g.rest)));
         let params = deform.params.len();
         let glyphs_faces = glyphs.iter().map(|g| g.faces.len()).sum();
         let outlines: Vec<Outline> = glyphs.iter().map(|g| g.rest.clone()).collect();
@@ -248,6 +252,7 @@ impl<'a> Problem<'a> {
             rtl: word.rtl,
             best: None,
             gentle_start,
+            tone,
         }
     }
 
@@ -523,6 +528,17 @@ impl<'a> Problem<'a> {
                 *d += *c * w_cells;
             }
         }
+        let mut tone = 0.0;
+        if let Some(t) = self.tone.as_mut() {
+            if d_gap.is_empty() {
+                d_gap = self.outlines.iter().map(|o| vec![Vec2::ZERO; 4 * o.segment_count()]).collect();
+            }
+            // Averaged over the glyphs; d_gap carries every outline term's weighted gradient.
+            let n = self.outlines.len().max(1) as f32;
+            for (i, (o, d)) in self.outlines.iter().zip(&mut d_gap).enumerate() {
+                tone += t.glyph(i, o, w.tone_free, w.tone.unwrap_or(0.0) / n, d) / n;
+            }
+        }
         Terms {
             fill,
             overlap,
@@ -535,6 +551,7 @@ impl<'a> Problem<'a> {
             pair_terms,
             gap,
             cells,
+            tone,
             d_gap,
         }
     }
@@ -556,6 +573,7 @@ impl<'a> Problem<'a> {
             d_centroid,
             gap,
             cells,
+            tone,
             d_gap,
             ..
         } = terms;
@@ -637,6 +655,7 @@ impl<'a> Problem<'a> {
             + w.order * order
             + w.gap * gap
             + w.cells.unwrap_or(0.0) * cells
+            + w.tone.unwrap_or(0.0) * tone
             + w.pix * (w.uniformity * uniformity + w.overlap * overlap)
             + w.jacobian * jacobian
             + upright * upright_total / self.glyphs.len().max(1) as f32
@@ -778,6 +797,8 @@ struct Terms {
     gap: f32,
     /// `L_cell`; its weighted `∂/∂P` is added into `d_gap`.
     cells: f32,
+    /// `L_tone`; its weighted `∂/∂P` is added into `d_gap`.
+    tone: f32,
     d_gap: Vec<Vec<Vec2>>,
 }
 

@@ -85,6 +85,15 @@ fn global_gradient_matches_finite_differences_with_the_cell_term() {
     });
 }
 
+/// The whole chain with the tone term weighted to rival the fill (seed 3's
+/// lattice noise has moved each glyph's ink within its box).
+#[test]
+fn global_gradient_matches_finite_differences_with_the_tone_term() {
+    let mut settings = GlobalSettings::default();
+    settings.weights.tone = Some(30.0);
+    check_with("SHARK", "shark", 3, settings, 2e-2);
+}
+
 fn gradient_check(text: &str, shape: &str, seed: u64, span: f32, tol: f64) {
     let mut settings = GlobalSettings::default();
     settings.layout.span = span;
