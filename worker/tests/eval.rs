@@ -63,17 +63,19 @@ fn quick_eval_keeps_its_floors() {
     let f = |stage: &str, metric: &str| num(all, &[stage, metric]);
     println!("summary: {all:#}");
     // The floors of README.md's "Evaluation" section.
-    // Measured 0.690 (0.705 before the cell term, which trades hull for separate glyphs).
+    // Measured 0.685 (0.691 before the tone term on Korean and Arabic, 0.705 before the cell
+    // term, both of which trade hull for legible glyphs).
     assert!(f("refined", "hull_iou") >= 0.67, "final hull IoU {}", f("refined", "hull_iou"));
     assert!(f("refined", "hull_iou") >= f("baseline", "hull_iou") + 0.25, "shaping moves toward the object");
     assert!(f("refined", "hull_iou") >= f("global", "hull_iou") - 0.03, "refinement keeps the shape");
     // Ranking by legibility: PP-OCR reads the final SHARK, 鲨鱼 and うさぎ (measured 3 of 3).
     assert!(f("refined", "ppocr_exact") >= 0.66, "PP-OCR reads the final words: {}", f("refined", "ppocr_exact"));
     assert!(f("refined", "ppocr_char_accuracy") >= 0.9, "PP-OCR char accuracy {}", f("refined", "ppocr_char_accuracy"));
-    // Tesseract, which the pipeline does not use (measured 0.57 with the cell term; 0.38
-    // before it, 0.33 before the part balance).
+    // Tesseract, which the pipeline does not use (measured 0.67 with the tone term on Korean
+    // and Arabic: 고양이 and جمل; 0.53 before it, 0.38 before the cell term, 0.33 before the
+    // part balance).
     assert!(
-        f("refined", "tesseract_char_accuracy") >= 0.45,
+        f("refined", "tesseract_char_accuracy") >= 0.55,
         "tesseract char {}",
         f("refined", "tesseract_char_accuracy")
     );
@@ -88,7 +90,7 @@ fn quick_eval_keeps_its_floors() {
         let word = e["entry"]["word"].as_str().unwrap();
         // جمل, typeset as one joined run on a horizontal row: measured 0.609, then 0.550
         // with the part balance holding the run's letters at one zoom (tesseract reads it
-        // better: 0.33 -> 0.67).
+        // better: 0.33 -> 0.67), 0.544 with the tone term (read exactly).
         assert!(num(e, &["refined", "hull_iou"]) >= 0.5, "{word}: {}", e["refined"]);
         assert!(num(e, &["times", "total_ms"]) > 0.0);
         // Letters stay upright (measured at most 6°) and apart (at least 1.4 px at 256²).

@@ -218,14 +218,20 @@ mod tests {
         let s = GlobalSettings::default();
         let up = |s: &GlobalSettings, script| {
             let w = s.for_candidate(script, 3).weights;
-            (w.upright, w.upright_free_deg, w.cells)
+            (w.upright, w.upright_free_deg, w.cells, w.tone)
         };
-        assert_eq!(up(&s, Script::Korean), (Some(20.0), Some(5.0), Some(0.0)));
-        assert_eq!(up(&s, Script::Latin), (Some(2.0), Some(15.0), Some(30.0)));
+        assert_eq!(up(&s, Script::Korean), (Some(20.0), Some(5.0), Some(0.0), Some(10.0)));
+        assert_eq!(up(&s, Script::Arabic).3, Some(10.0));
+        assert_eq!(up(&s, Script::Latin), (Some(2.0), Some(15.0), Some(30.0), Some(0.0)));
         let mut set = GlobalSettings::default();
         set.weights.upright = Some(7.0);
         set.weights.cells = Some(1.0);
-        assert_eq!(up(&set, Script::Korean), (Some(7.0), Some(5.0), Some(1.0)), "what a caller sets is kept");
+        set.weights.tone = Some(0.0);
+        assert_eq!(
+            up(&set, Script::Korean),
+            (Some(7.0), Some(5.0), Some(1.0), Some(0.0)),
+            "what a caller sets is kept"
+        );
     }
 
     /// 낙타 on the camel: at the other scripts' upright weight the syllables

@@ -158,11 +158,19 @@ pub fn upright_weight(script: crate::text::Script) -> (f32, f32) {
     }
 }
 
-/// λ_tone by script: off everywhere (see `docs/method.md` for what it was
-/// measured at).
+/// λ_tone by script: 10 for Korean and Arabic, 0 elsewhere. No reader in
+/// the ranking protects a Korean or Arabic word, and the fill swelled their
+/// strokes into blobs; held to their tone, tesseract's character accuracy
+/// rose from 0.45 to 0.67 on the suite's and from 0.30 to 0.74 on held-out
+/// words, for 0.05–0.09 of their hull IoU. Where the ranking reads the word
+/// (Latin, Chinese, Japanese) the term cost hull and PP-OCR already read
+/// every final (see `docs/method.md`).
 pub fn tone_weight(script: crate::text::Script) -> f32 {
-    let _ = script;
-    0.0
+    use crate::text::Script;
+    match script {
+        Script::Korean | Script::Arabic => 10.0,
+        _ => 0.0,
+    }
 }
 
 /// λ_cell by script: 30 where the ranking reads the word back (Latin,

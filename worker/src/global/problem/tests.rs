@@ -251,3 +251,33 @@ fn neighbours_keep_to_their_cells() {
         assert!(slid > 0.3 && kept < 0.1, "seed {seed}: deepest slide past the font's {slid:.2} -> {kept:.2}");
     }
 }
+
+/// قطة on the cat: at Arabic's default tone weight each glyph's blurred ink
+/// stays nearer where its start put it than with the term off (the fill
+/// swells ق's bowl into a blob).
+#[test]
+fn the_tone_term_keeps_each_glyphs_ink_where_its_start_put_it() {
+    let word = shape_word("قطة", None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin("cat", 256).unwrap();
+    let tone_error = |tone: Option<f32>| {
+        let mut settings = GlobalSettings { iterations: 200, ..GlobalSettings::default() };
+        settings.weights.tone = tone;
+        let mut p = Problem::new(&word, &mask, &settings, 1);
+        for it in 0..settings.iterations {
+            p.step(it);
+        }
+        p.forward();
+        let mut t = loss::Tone::new(p.glyphs.iter().map(|g| &g.rest));
+        let n = p.outlines.len();
+        (0..n)
+            .map(|i| {
+                let mut scratch = vec![Vec2::ZERO; 4 * p.outlines[i].segment_count()];
+                t.glyph(i, &p.outlines[i], 0.0, 0.0, &mut scratch)
+            })
+            .sum::<f32>()
+            / n as f32
+    };
+    let (off, held) = (tone_error(Some(0.0)), tone_error(None));
+    println!("tone error: off {off:.4}, Arabic's default {held:.4}");
+    assert!(held < 0.7 * off, "tone error off {off:.4}, held {held:.4}");
+}
