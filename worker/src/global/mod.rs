@@ -244,9 +244,12 @@ mod tests {
             let c = run(&word, &mask, s, seed, &mut |_| ControlFlow::Continue(())).unwrap();
             c.report.tilts.iter().fold(0.0f32, |m, t| m.max(t.abs()))
         };
-        let mut loose = GlobalSettings::default();
+        // The upright term alone: the tone term (on for Korean) keeps them near upright too
+        // (1.8° at seed 1 with the loose upright weight).
+        let mut held = GlobalSettings::default();
+        held.weights.tone = Some(0.0);
+        let mut loose = held.clone();
         (loose.weights.upright, loose.weights.upright_free_deg) = (Some(2.0), Some(15.0));
-        let held = GlobalSettings::default();
         for seed in [1, 3] {
             let (a, b) = (tilt(&loose, seed), tilt(&held, seed));
             // Measured 13.5° -> 6.0° (seed 1) and 17.3° -> 6.2° (seed 3).
