@@ -18,11 +18,16 @@ fn lease(server: &Server, key: &str, kinds: &[&str]) -> Option<Value> {
 }
 
 fn complete(server: &Server, key: &str, t: &Value, hull: f64, score: f64) {
+    complete_with(server, key, t, json!({ "hull_iou": hull, "score": score }));
+}
+
+/// Completes task `t` with a square candidate and `summary` (its seed filled in).
+fn complete_with(server: &Server, key: &str, t: &Value, mut summary: Value) {
     let seed = t["payload"]["seed"].clone();
     let mut candidate = mst_tests::square_candidate(10.0);
     candidate["seed"] = seed.clone();
-    let body = json!({ "lease_id": t["lease_id"], "candidate": candidate,
-                       "summary": { "seed": seed, "hull_iou": hull, "score": score } });
+    summary["seed"] = seed;
+    let body = json!({ "lease_id": t["lease_id"], "candidate": candidate, "summary": summary });
     let r = server.post_json(&format!("/v1/worker/tasks/{}/complete", t["task_id"].as_str().unwrap()), key, &body);
     assert_eq!(r.status, 200, "{}", r.text());
 }
@@ -144,16 +149,11 @@ fn the_pieces_a_candidate_used_show_in_the_job_view() {
     let id = server.submit(&alice, &spec)["id"].as_str().unwrap().to_string();
     for k in 0..2 {
         let t = lease(&server, &w, &["global"]).expect("a global task");
-        let seed = t["payload"]["seed"].clone();
-        let mut candidate = mst_tests::square_candidate(10.0);
-        candidate["seed"] = seed.clone();
-        let mut summary = json!({ "seed": seed, "hull_iou": 0.5, "score": 0.5 + k as f64 });
+        let mut summary = json!({ "hull_iou": 0.5, "score": 0.5 + k as f64 });
         if k == 1 {
             summary["pieces"] = json!({ "used": 2, "left_out": 1, "dropped_specks": 0 });
         }
-        let body = json!({ "lease_id": t["lease_id"], "candidate": candidate, "summary": summary });
-        let r = server.post_json(&format!("/v1/worker/tasks/{}/complete", t["task_id"].as_str().unwrap()), &w, &body);
-        assert_eq!(r.status, 200, "{}", r.text());
+        complete_with(&server, &w, &t, summary);
     }
     let v = server.job(&id, &alice);
     assert_eq!(v["state"], "succeeded", "{v}");
@@ -176,16 +176,11 @@ fn the_legibility_a_worker_read_shows_with_its_result() {
     let id = server.submit(&alice, &spec)["id"].as_str().unwrap().to_string();
     for k in 0..2 {
         let t = lease(&server, &w, &["global"]).expect("a global task");
-        let seed = t["payload"]["seed"].clone();
-        let mut candidate = mst_tests::square_candidate(10.0);
-        candidate["seed"] = seed.clone();
-        let mut summary = json!({ "seed": seed, "hull_iou": 0.8, "score": 0.6 + k as f64 });
+        let mut summary = json!({ "hull_iou": 0.8, "score": 0.6 + k as f64 });
         if k == 0 {
             summary["legibility"] = json!(0.7);
         }
-        let body = json!({ "lease_id": t["lease_id"], "candidate": candidate, "summary": summary });
-        let r = server.post_json(&format!("/v1/worker/tasks/{}/complete", t["task_id"].as_str().unwrap()), &w, &body);
-        assert_eq!(r.status, 200, "{}", r.text());
+        complete_with(&server, &w, &t, summary);
     }
     let v = server.job(&id, &alice);
     assert_eq!(v["state"], "succeeded", "{v}");

@@ -162,32 +162,21 @@ impl Tone {
     /// Separable Gaussian blur of a `TONE_SIDE²` image into `out`, zero
     /// outside.
     fn blur(&self, src: &[f32], out: &mut [f32]) {
-        let s = TONE_SIDE as i32;
-        let r = (self.kernel.len() / 2) as i32;
         let mut rows = vec![0.0; src.len()];
-        for y in 0..s {
-            for x in 0..s {
-                let mut acc = 0.0;
-                for (j, w) in self.kernel.iter().enumerate() {
-                    let xx = x + j as i32 - r;
-                    if (0..s).contains(&xx) {
-                        acc += w * src[(y * s + xx) as usize];
-                    }
-                }
-                rows[(y * s + x) as usize] = acc;
-            }
-        }
-        for y in 0..s {
-            for x in 0..s {
-                let mut acc = 0.0;
-                for (j, w) in self.kernel.iter().enumerate() {
-                    let yy = y + j as i32 - r;
-                    if (0..s).contains(&yy) {
-                        acc += w * rows[(yy * s + x) as usize];
-                    }
-                }
-                out[(y * s + x) as usize] = acc;
-            }
+        self.pass(src, &mut rows, 1);
+        self.pass(&rows, out, TONE_SIDE as usize);
+    }
+
+    /// One pass of the blur along rows (`step` 1) or columns (`step` the side).
+    fn pass(&self, src: &[f32], out: &mut [f32], step: usize) {
+        let s = TONE_SIDE as usize;
+        let r = self.kernel.len() / 2;
+        for (i, o) in out.iter_mut().enumerate() {
+            // The pixel's place along the pass's axis.
+            let at = if step == 1 { i % s } else { i / s };
+            let lo = r.saturating_sub(at);
+            let hi = self.kernel.len().min(s + r - at);
+            *o = (lo..hi).map(|j| self.kernel[j] * src[i + j * step - r * step]).sum();
         }
     }
 }
