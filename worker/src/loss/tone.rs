@@ -29,7 +29,7 @@ const TONE_SIDE: u32 = 40;
 const MARGIN: f32 = 3.0;
 /// The blur's standard deviation, crop pixels (a twentieth of the box).
 const SIGMA: f32 = 1.7;
-/// Edge samples per crop pixel of outline.
+/// Spacing of the edge samples along the outline, crop pixels.
 const SPACING: f32 = 0.5;
 
 /// The tone term of one word: each glyph's blurred start, and scratch.
