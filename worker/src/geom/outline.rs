@@ -31,6 +31,24 @@ impl Rect {
         (self.min + self.max) * 0.5
     }
 
+    /// The scale along each axis that lays this box onto `to`.
+    pub fn scale_onto(&self, to: Rect) -> Vec2 {
+        to.size() / self.size().max(Vec2::splat(1e-6))
+    }
+
+    /// The map that lays this box onto `to`, stretched along each axis.
+    ///
+    /// ```
+    /// use mst::geom::{Rect, Vec2};
+    /// let from = Rect { min: Vec2::new(10.0, 0.0), max: Vec2::new(20.0, 40.0) };
+    /// let to = Rect { min: Vec2::ZERO, max: Vec2::splat(20.0) };
+    /// assert_eq!(from.onto(to)(Vec2::new(15.0, 40.0)), Vec2::new(10.0, 20.0));
+    /// ```
+    pub fn onto(self, to: Rect) -> impl Fn(Vec2) -> Vec2 + Copy {
+        let k = self.scale_onto(to);
+        move |p| to.min + (p - self.min) * k
+    }
+
     pub fn is_empty(&self) -> bool {
         !(self.max.x > self.min.x && self.max.y > self.min.y)
     }

@@ -192,9 +192,7 @@ impl OcrCrops {
 
 /// `o` scaled along each axis onto `to`.
 fn fit_to_box(o: &Outline, to: Rect) -> Outline {
-    let from = o.bbox();
-    let k = to.size() / from.size().max(Vec2::splat(1e-6));
-    o.map(|p| to.min + (p - from.min) * k)
+    o.map(o.bbox().onto(to))
 }
 
 /// Per glyph: its box's centre and the scale that fits the box into a crop.

@@ -187,7 +187,10 @@ pub fn cell_weight(script: crate::text::Script) -> f32 {
 
 #[cfg(test)]
 pub(crate) mod fd {
-    //! Central finite differences for the gradient tests.
+    //! Central finite differences for the gradient tests, and outlines'
+    //! control points as their variables.
+
+    use crate::geom::{Outline, Vec2};
 
     /// Relative error `|a − b| / max(|a|, |b|, floor)` of every component,
     /// asserting each is below `tol`.
@@ -197,6 +200,65 @@ pub(crate) mod fd {
             let err = (a - n).abs() / a.abs().max(n.abs()).max(floor);
             assert!(err < tol, "component {i}: analytic {a} vs numeric {n} (rel. error {err:.2e})");
         }
+    }
+
+    /// The variables of `outlines`: their distinct control points (a
+    /// segment's end is the next segment's start, as in every outline the
+    /// engine builds).
+    pub(crate) fn params(outlines: &[Outline]) -> Vec<f64> {
+        let mut x = Vec::new();
+        for o in outlines {
+            for c in &o.contours {
+                for s in &c.segments {
+                    x.extend(s.0[..3].iter().flat_map(|p| [p.x as f64, p.y as f64]));
+                }
+            }
+        }
+        x
+    }
+
+    /// `template` with its variables set to `x` (see [`params`]).
+    pub(crate) fn with_params(template: &[Outline], x: &[f64]) -> Vec<Outline> {
+        let mut k = 0;
+        template
+            .iter()
+            .map(|o| {
+                let mut o = o.clone();
+                for c in &mut o.contours {
+                    for s in &mut c.segments {
+                        for p in &mut s.0[..3] {
+                            *p = Vec2::new(x[k] as f32, x[k + 1] as f32);
+                            k += 2;
+                        }
+                    }
+                    let n = c.segments.len();
+                    for i in 0..n {
+                        c.segments[i].0[3] = c.segments[(i + 1) % n].0[0];
+                    }
+                }
+                o
+            })
+            .collect()
+    }
+
+    /// A per-segment gradient of `o` on its variables: each segment's end
+    /// gradient folded into the next segment's start.
+    pub(crate) fn fold(o: &Outline, g: &[[Vec2; 4]]) -> Vec<f64> {
+        let mut out = Vec::new();
+        let mut base = 0;
+        for c in &o.contours {
+            let n = c.segments.len();
+            for i in 0..n {
+                let prev = &g[base + (i + n - 1) % n];
+                let s = &g[base + i];
+                let p0 = s[0] + prev[3];
+                for p in [p0, s[1], s[2]] {
+                    out.extend([p.x as f64, p.y as f64]);
+                }
+            }
+            base += n;
+        }
+        out
     }
 
     /// Central differences of `f` at `x` with step `h`.

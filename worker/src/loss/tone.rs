@@ -37,11 +37,13 @@ pub struct Tone {
     /// Supersampling of the crop's coverage (1: the raster as the engine
     /// uses it; the tests measure exact coverage with 4).
     ss: u32,
-    kernel: Vec<f32>,
+    blur: Blur,
     raster: Raster,
     targets: Vec<Vec<f32>>,
+    /// The crop's coverage, its blur (then `∂L/∂(B x)`), and `∂L/∂x`.
+    cov: Vec<f32>,
     blurred: Vec<f32>,
-    scratch: Vec<f32>,
+    dx: Vec<f32>,
     seg_grad: Vec<[Vec2; 4]>,
 }
 
@@ -52,23 +54,21 @@ impl Tone {
     }
 
     fn supersampled<'o>(rest: impl IntoIterator<Item = &'o Outline>, ss: u32) -> Tone {
-        let r = (3.0 * SIGMA).ceil() as i32;
-        let w: Vec<f32> = (-r..=r).map(|d| (-(d * d) as f32 / (2.0 * SIGMA * SIGMA)).exp()).collect();
-        let sum: f32 = w.iter().sum();
         let n = (TONE_SIDE * TONE_SIDE) as usize;
         let mut tone = Tone {
             ss,
-            kernel: w.iter().map(|v| v / sum).collect(),
+            blur: Blur::new(),
             raster: Raster::new(TONE_SIDE * ss, 1),
             targets: Vec::new(),
+            cov: vec![0.0; n],
             blurred: vec![0.0; n],
-            scratch: vec![0.0; n],
+            dx: vec![0.0; n],
             seg_grad: Vec::new(),
         };
         for o in rest {
-            let cov = tone.coverage(&o.map(crop_map(o.bbox())));
+            tone.draw(&o.map(o.bbox().onto(CROP)));
             let mut t = vec![0.0; n];
-            tone.blur(&cov, &mut t);
+            tone.blur.apply(&tone.cov, &mut t);
             tone.targets.push(t);
         }
         tone
@@ -79,29 +79,25 @@ impl Tone {
     /// point, segment by segment, four per segment) times `weight`.
     pub fn glyph(&mut self, i: usize, outline: &Outline, free: f32, weight: f32, grad: &mut [Vec2]) -> f32 {
         let frame = outline.bbox();
-        let map = crop_map(frame);
-        let k = crop_scale(frame);
-        let crop = outline.map(map);
-        let cov = self.coverage(&crop);
-        let mut blurred = std::mem::take(&mut self.blurred);
-        self.blur(&cov, &mut blurred);
-        let n = blurred.len() as f32;
+        let k = frame.scale_onto(CROP);
+        let crop = outline.map(frame.onto(CROP));
+        self.draw(&crop);
+        self.blur.apply(&self.cov, &mut self.blurred);
+        let n = self.blurred.len() as f32;
         let mut value = 0.0;
-        for (b, t) in blurred.iter_mut().zip(&self.targets[i]) {
+        for (b, t) in self.blurred.iter_mut().zip(&self.targets[i]) {
             let d = *b - *t;
             value += d * d;
             *b = 2.0 * d / n;
         }
         if value / n <= free {
-            self.blurred = blurred;
             return 0.0;
         }
         // ∂L/∂x = B (2/n)(Bx − Bx₀): the blur is its own transpose.
-        let mut dx = std::mem::take(&mut self.scratch);
-        self.blur(&blurred, &mut dx);
+        self.blur.apply(&self.blurred, &mut self.dx);
         self.seg_grad.clear();
         self.seg_grad.resize(crop.segment_count(), [Vec2::ZERO; 4]);
-        let side = TONE_SIDE;
+        let (side, dx) = (TONE_SIDE, &self.dx);
         edge_gradient(&crop, SPACING, &mut self.seg_grad, |x, y| {
             if x >= side || y >= side { 0.0 } else { dx[(y * side + x) as usize] }
         });
@@ -130,69 +126,69 @@ impl Tone {
             grad[at_min[a].0][a] += d_min[a] * weight;
             grad[at_max[a].0][a] += d_max[a] * weight;
         }
-        self.blurred = blurred;
-        self.scratch = dx;
         value / n - free
     }
 
-    /// The coverage of `crop` (crop frame), `TONE_SIDE²` row-major.
-    fn coverage(&mut self, crop: &Outline) -> Vec<f32> {
+    /// Draws `crop` (crop frame) into `self.cov`, `TONE_SIDE²` row-major.
+    fn draw(&mut self, crop: &Outline) {
         let ss = self.ss;
         if ss == 1 {
             self.raster.draw(std::slice::from_ref(crop));
-            return self.raster.coverage().to_vec();
+            self.cov.copy_from_slice(self.raster.coverage());
+            return;
         }
         self.raster.draw(std::slice::from_ref(&crop.map(|p| p * ss as f32)));
         let (fine, side) = (self.raster.coverage(), TONE_SIDE * ss);
         let k = 1.0 / (ss * ss) as f32;
-        (0..TONE_SIDE * TONE_SIDE)
-            .map(|i| {
-                let (x, y) = (i % TONE_SIDE * ss, i / TONE_SIDE * ss);
-                let mut acc = 0.0;
-                for dy in 0..ss {
-                    for dx in 0..ss {
-                        acc += fine[((y + dy) * side + x + dx) as usize];
-                    }
+        for (i, c) in (0..TONE_SIDE * TONE_SIDE).zip(&mut self.cov) {
+            let (x, y) = (i % TONE_SIDE * ss, i / TONE_SIDE * ss);
+            let mut acc = 0.0;
+            for dy in 0..ss {
+                for dx in 0..ss {
+                    acc += fine[((y + dy) * side + x + dx) as usize];
                 }
-                acc * k
-            })
-            .collect()
-    }
-
-    /// Separable Gaussian blur of a `TONE_SIDE²` image into `out`, zero
-    /// outside.
-    fn blur(&self, src: &[f32], out: &mut [f32]) {
-        let mut rows = vec![0.0; src.len()];
-        self.pass(src, &mut rows, 1);
-        self.pass(&rows, out, TONE_SIDE as usize);
-    }
-
-    /// One pass of the blur along rows (`step` 1) or columns (`step` the side).
-    fn pass(&self, src: &[f32], out: &mut [f32], step: usize) {
-        let s = TONE_SIDE as usize;
-        let r = self.kernel.len() / 2;
-        for (i, o) in out.iter_mut().enumerate() {
-            // The pixel's place along the pass's axis.
-            let at = if step == 1 { i % s } else { i / s };
-            let lo = r.saturating_sub(at);
-            let hi = self.kernel.len().min(s + r - at);
-            *o = (lo..hi).map(|j| self.kernel[j] * src[i + j * step - r * step]).sum();
+            }
+            *c = acc * k;
         }
     }
 }
 
-/// Per-axis scale from canvas to crop for a glyph boxed by `frame`.
-fn crop_scale(frame: Rect) -> Vec2 {
-    let inner = TONE_SIDE as f32 - 2.0 * MARGIN;
-    Vec2::splat(inner) / frame.size().max(Vec2::splat(1e-3))
+/// A separable Gaussian blur of `TONE_SIDE²` images, zero outside.
+struct Blur {
+    kernel: Vec<f32>,
+    /// The pass along rows.
+    rows: Vec<f32>,
 }
 
-/// The canvas-to-crop map that fits `frame` into the crop along each axis.
-fn crop_map(frame: Rect) -> impl Fn(Vec2) -> Vec2 + Copy {
-    let k = crop_scale(frame);
-    let min = frame.min;
-    move |p| (p - min) * k + Vec2::splat(MARGIN)
+impl Blur {
+    fn new() -> Blur {
+        let r = (3.0 * SIGMA).ceil() as i32;
+        let w: Vec<f32> = (-r..=r).map(|d| (-(d * d) as f32 / (2.0 * SIGMA * SIGMA)).exp()).collect();
+        let sum: f32 = w.iter().sum();
+        Blur { kernel: w.iter().map(|v| v / sum).collect(), rows: vec![0.0; (TONE_SIDE * TONE_SIDE) as usize] }
+    }
+
+    fn apply(&mut self, src: &[f32], out: &mut [f32]) {
+        pass(&self.kernel, src, &mut self.rows, 1);
+        pass(&self.kernel, &self.rows, out, TONE_SIDE as usize);
+    }
 }
+
+/// One pass of `kernel` along rows (`step` 1) or columns (`step` the side).
+fn pass(kernel: &[f32], src: &[f32], out: &mut [f32], step: usize) {
+    let s = TONE_SIDE as usize;
+    let r = kernel.len() / 2;
+    for (i, o) in out.iter_mut().enumerate() {
+        // The pixel's place along the pass's axis.
+        let at = if step == 1 { i % s } else { i / s };
+        let lo = r.saturating_sub(at);
+        let hi = kernel.len().min(s + r - at);
+        *o = (lo..hi).map(|j| kernel[j] * src[i + j * step - r * step]).sum();
+    }
+}
+
+/// The crop's box for the glyph: inside the margin.
+const CROP: Rect = Rect { min: Vec2::splat(MARGIN), max: Vec2::splat(TONE_SIDE as f32 - MARGIN) };
 
 #[cfg(test)]
 mod tests {
@@ -212,47 +208,10 @@ mod tests {
         Outline { contours: vec![Contour::from_polygon(&out), Contour::from_polygon(&hole)] }
     }
 
-    /// The free points of `o`: each segment's first three (its last is the
-    /// next one's first).
-    fn params(o: &Outline) -> Vec<f64> {
-        o.contours
-            .iter()
-            .flat_map(|c| c.segments.iter().flat_map(|s| s.0[..3].iter().flat_map(|p| [p.x as f64, p.y as f64])))
-            .collect()
-    }
-
-    fn with_params(o: &Outline, x: &[f64]) -> Outline {
-        let mut o = o.clone();
-        let mut k = 0;
-        for c in &mut o.contours {
-            let n = c.segments.len();
-            for i in 0..n {
-                for j in 0..3 {
-                    c.segments[i].0[j] = Vec2::new(x[k] as f32, x[k + 1] as f32);
-                    k += 2;
-                }
-                let first = c.segments[i].0[0];
-                c.segments[(i + n - 1) % n].0[3] = first;
-            }
-        }
-        o
-    }
-
-    /// Per-control-point gradients folded onto [`params`].
-    fn fold(o: &Outline, g: &[Vec2]) -> Vec<f64> {
-        let mut out = Vec::new();
-        let mut base = 0;
-        for c in &o.contours {
-            let n = c.segments.len();
-            for i in 0..n {
-                let (s, prev) = (&g[4 * (base + i)..], &g[4 * (base + (i + n - 1) % n)..]);
-                for p in [s[0] + prev[3], s[1], s[2]] {
-                    out.extend([p.x as f64, p.y as f64]);
-                }
-            }
-            base += n;
-        }
-        out
+    /// A flat gradient (four entries per segment) on `o`'s variables.
+    fn folded(o: &Outline, g: &[Vec2]) -> Vec<f64> {
+        let per_segment: Vec<[Vec2; 4]> = g.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+        fd::fold(o, &per_segment)
     }
 
     #[test]
@@ -307,20 +266,26 @@ mod tests {
         let net: Vec2 = g.iter().sum();
         let total: f32 = g.iter().map(|v| v.length()).sum();
         assert!(net.length() < 1e-4 * total, "net pull {net} of {total}");
-        let x = params(&glyph);
+        let x = fd::params(std::slice::from_ref(&glyph));
         // Against exact-area coverage (4×4 supersampled): the math itself.
         let mut exact = Tone::supersampled([&start], 4);
         let num = fd::gradient(&x, 1.0, |x| {
-            exact.glyph(0, &with_params(&glyph, x), 0.0, 0.0, &mut vec![Vec2::ZERO; g.len()]) as f64
+            exact.glyph(
+                0,
+                &fd::with_params(std::slice::from_ref(&glyph), x)[0],
+                0.0,
+                0.0,
+                &mut vec![Vec2::ZERO; g.len()],
+            ) as f64
         });
         let mut ge = vec![Vec2::ZERO; g.len()];
         exact.glyph(0, &glyph, 0.0, 1.0, &mut ge);
         let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
         let rel = |a: &[f64]| norm(&a.iter().zip(&num).map(|(a, b)| a - b).collect::<Vec<_>>()) / norm(&num);
-        let e = rel(&fold(&glyph, &ge));
+        let e = rel(&folded(&glyph, &ge));
         assert!(e < 0.05, "relative error against exact coverage {e:.3e}");
         // The engine's own raster (quantised anti-aliasing) is noisier.
-        let e = rel(&fold(&glyph, &g));
+        let e = rel(&folded(&glyph, &g));
         assert!(e < 0.1, "relative error of the engine's raster {e:.3e}");
     }
 }

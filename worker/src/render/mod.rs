@@ -25,7 +25,7 @@ pub use renderer::Renderer;
 mod tests {
     use super::*;
     use crate::geom::{Contour, Cubic, Outline, Vec2};
-    use crate::loss::fd;
+    use crate::loss::fd::{self, fold, params, with_params};
 
     /// A blob of four cubics around `c` (the GPU tests draw it too).
     pub(crate) fn blob(c: Vec2, r: f32) -> Outline {
@@ -45,62 +45,6 @@ mod tests {
     fn weight(x: u32, y: u32) -> f32 {
         let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
         2.0 + (x / 9.0).sin() + 0.5 * (y / 7.0).cos()
-    }
-
-    /// Parameters are the distinct control points: a segment's end is the
-    /// next segment's start, as in every outline the engine builds.
-    fn params(outlines: &[Outline]) -> Vec<f64> {
-        let mut x = Vec::new();
-        for o in outlines {
-            for c in &o.contours {
-                for s in &c.segments {
-                    x.extend(s.0[..3].iter().flat_map(|p| [p.x as f64, p.y as f64]));
-                }
-            }
-        }
-        x
-    }
-
-    fn with_params(template: &[Outline], x: &[f64]) -> Vec<Outline> {
-        let mut k = 0;
-        template
-            .iter()
-            .map(|o| {
-                let mut o = o.clone();
-                for c in &mut o.contours {
-                    for s in &mut c.segments {
-                        for p in &mut s.0[..3] {
-                            *p = Vec2::new(x[k] as f32, x[k + 1] as f32);
-                            k += 2;
-                        }
-                    }
-                    let n = c.segments.len();
-                    for i in 0..n {
-                        c.segments[i].0[3] = c.segments[(i + 1) % n].0[0];
-                    }
-                }
-                o
-            })
-            .collect()
-    }
-
-    /// Folds each segment's end gradient into the next segment's start.
-    fn fold(o: &Outline, g: &[[Vec2; 4]]) -> Vec<f64> {
-        let mut out = Vec::new();
-        let mut base = 0;
-        for c in &o.contours {
-            let n = c.segments.len();
-            for i in 0..n {
-                let prev = &g[base + (i + n - 1) % n];
-                let s = &g[base + i];
-                let p0 = s[0] + prev[3];
-                for p in [p0, s[1], s[2]] {
-                    out.extend([p.x as f64, p.y as f64]);
-                }
-            }
-            base += n;
-        }
-        out
     }
 
     /// `Σ w·X` on the 64-pixel canvas, with coverage measured on a canvas

@@ -497,10 +497,15 @@ impl<'a> Problem<'a> {
                     .collect()
             })
             .collect();
-        let mut d_gap: Vec<Vec<Vec2>> = Vec::new();
+        // The outline terms' weighted gradients, per glyph and control point (gap, cells, tone).
+        let w_cells = w.cells.unwrap_or(0.0);
+        let mut d_gap: Vec<Vec<Vec2>> = if w.gap > 0.0 || w_cells > 0.0 || self.tone.is_some() {
+            self.outlines.iter().map(|o| vec![Vec2::ZERO; 4 * o.segment_count()]).collect()
+        } else {
+            Vec::new()
+        };
         let mut gap = 0.0;
         if w.gap > 0.0 {
-            d_gap = self.outlines.iter().map(|o| vec![Vec2::ZERO; 4 * o.segment_count()]).collect();
             let px = self.mask.size as f32 / 256.0;
             gap = loss::gap(&self.outlines, w.gap_px * px, GAP_SAMPLES, &mut d_gap);
             for g in d_gap.iter_mut().flatten() {
@@ -508,11 +513,7 @@ impl<'a> Problem<'a> {
             }
         }
         let mut cells = 0.0;
-        let w_cells = w.cells.unwrap_or(0.0);
         if w_cells > 0.0 {
-            if d_gap.is_empty() {
-                d_gap = self.outlines.iter().map(|o| vec![Vec2::ZERO; 4 * o.segment_count()]).collect();
-            }
             let n = self.outlines.len();
             self.cell_points.resize_with(n, Vec::new);
             self.cell_grads.resize_with(n, Vec::new);
@@ -523,17 +524,13 @@ impl<'a> Problem<'a> {
                 g.resize(p.len(), Vec2::ZERO);
             }
             cells = loss::cells(&self.cell_points, &self.cell_pairs, &mut self.cell_grads);
-            // d_gap carries both outline terms' weighted gradients.
             for (d, c) in d_gap.iter_mut().flatten().zip(self.cell_grads.iter().flatten()) {
                 *d += *c * w_cells;
             }
         }
         let mut tone = 0.0;
         if let Some(t) = self.tone.as_mut() {
-            if d_gap.is_empty() {
-                d_gap = self.outlines.iter().map(|o| vec![Vec2::ZERO; 4 * o.segment_count()]).collect();
-            }
-            // Averaged over the glyphs; d_gap carries every outline term's weighted gradient.
+            // Averaged over the glyphs.
             let n = self.outlines.len().max(1) as f32;
             for (i, (o, d)) in self.outlines.iter().zip(&mut d_gap).enumerate() {
                 tone += t.glyph(i, o, w.tone_free, w.tone.unwrap_or(0.0) / n, d) / n;
