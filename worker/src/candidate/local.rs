@@ -29,6 +29,9 @@ pub struct LocalLossSample {
     /// The word's text line read back (`local::LineRead`, per character).
     #[serde(default)]
     pub line: f32,
+    /// Each glyph's blurred ink against the refinement's start (`loss::Tone`).
+    #[serde(default)]
+    pub tone: f32,
 }
 
 /// Where the time went, in milliseconds.
@@ -42,6 +45,9 @@ pub struct LocalTimings {
     pub collision_ms: f64,
     /// The ARAP term.
     pub arap_ms: f64,
+    /// The tone term.
+    #[serde(default)]
+    pub tone_ms: f64,
     /// Adam steps.
     pub optimise_ms: f64,
     /// Checkpoints: hull IoU, crossings and legibility.
@@ -68,6 +74,9 @@ pub struct UsedWeights {
     /// λ_line.
     #[serde(default)]
     pub line: f32,
+    /// λ_tone.
+    #[serde(default)]
+    pub tone: f32,
 }
 
 /// Whether the OCR term really ran.

@@ -34,6 +34,11 @@ pub trait Guidance: Send {
     fn coverage(&self) -> Option<&[f32]> {
         None
     }
+    /// Pixels (0/1, the guidance's canvas) that count as covered from now
+    /// on whatever the word's ink there: no pull into them (`None`: none).
+    fn count_as_covered(&mut self, pixels: Option<&[u8]>) {
+        let _ = pixels;
+    }
 
     /// The renderer it ran on, when it renders (see [`Renderer::label`]).
     fn backend(&self) -> Option<&str> {
@@ -51,12 +56,22 @@ pub struct FillGuidance {
     renderer: Renderer,
     mask: Vec<u8>,
     pixel_grad: Vec<f32>,
+    /// Pixels that count as covered (see [`Guidance::count_as_covered`]),
+    /// and the coverage with them filled in.
+    covered: Option<Vec<u8>>,
+    filled: Vec<f32>,
 }
 
 impl FillGuidance {
     pub fn new(mask: Vec<u8>, size: u32, glyphs: usize, backend: Backend) -> FillGuidance {
         assert_eq!(mask.len(), (size * size) as usize);
-        FillGuidance { renderer: Renderer::new(backend, size, glyphs), pixel_grad: vec![0.0; mask.len()], mask }
+        FillGuidance {
+            renderer: Renderer::new(backend, size, glyphs),
+            pixel_grad: vec![0.0; mask.len()],
+            covered: None,
+            filled: Vec::new(),
+            mask,
+        }
     }
 }
 
@@ -67,7 +82,22 @@ impl Guidance for FillGuidance {
 
     fn evaluate(&mut self, outlines: &[Outline], grads: &mut [Vec<SegmentGrad>]) -> f32 {
         self.renderer.draw(outlines);
-        let value = loss::fill(self.renderer.raster().coverage(), &self.mask, 0.0, &mut self.pixel_grad);
+        let x = self.renderer.raster().coverage();
+        let value = match &self.covered {
+            None => loss::fill(x, &self.mask, 0.0, &mut self.pixel_grad),
+            Some(c) => {
+                // Covered pixels are constants at 1: no cost, no pull.
+                self.filled.clear();
+                self.filled.extend(x.iter().zip(c).map(|(&v, &c)| if c != 0 { 1.0 } else { v }));
+                let value = loss::fill(&self.filled, &self.mask, 0.0, &mut self.pixel_grad);
+                for (g, &c) in self.pixel_grad.iter_mut().zip(c) {
+                    if c != 0 {
+                        *g = 0.0;
+                    }
+                }
+                value
+            }
+        };
         let size = self.renderer.size();
         let field = UnionField {
             pixel_grad: &self.pixel_grad,
@@ -83,6 +113,9 @@ impl Guidance for FillGuidance {
 
     fn coverage(&self) -> Option<&[f32]> {
         Some(self.renderer.raster().coverage())
+    }
+    fn count_as_covered(&mut self, pixels: Option<&[u8]>) {
+        self.covered = pixels.map(|p| p.to_vec());
     }
 
     fn backend(&self) -> Option<&str> {

@@ -62,11 +62,26 @@ pub struct LocalWeights {
     pub reach: Option<f32>,
     /// `L_line` (see [`LineRead`]): the word read as one text line; 0 is off.
     pub line: f32,
+    /// `L_tone` (`loss::Tone`, as at the global level): each glyph's blurred
+    /// ink stays where the refinement's start put it inside the glyph's box.
+    /// `None` takes the per-script default ([`tone_weight`]); 0 is off.
+    pub tone: Option<f32>,
+    /// The tone error a glyph may reach before it costs.
+    pub tone_free: f32,
 }
 
 impl Default for LocalWeights {
     fn default() -> Self {
-        LocalWeights { ocr: None, collision: 1.0, inter: 1.0, arap: 0.5, reach: None, line: 0.0 }
+        LocalWeights {
+            ocr: None,
+            collision: 1.0,
+            inter: 1.0,
+            arap: 0.5,
+            reach: None,
+            line: 0.0,
+            tone: None,
+            tone_free: 0.0,
+        }
     }
 }
 
@@ -89,6 +104,12 @@ pub fn reach_weight(script: Script) -> f32 {
         Script::Latin | Script::Chinese | Script::Japanese => 2.0,
         _ => 0.0,
     }
+}
+
+/// λ_tone of the local level by script: 0 everywhere (the paper's `L_loc`).
+pub fn tone_weight(script: Script) -> f32 {
+    let _ = script;
+    0.0
 }
 
 /// Adam's step normalisation by script: shared over the word for Latin,
@@ -136,6 +157,13 @@ pub struct LocalSettings {
     /// Which control points share Adam's second moment (see [`StepNorm`]);
     /// `None` takes the per-script default ([`step_norm_for`]).
     pub step_norm: Option<StepNorm>,
+    /// The fill and reach pull only where the word's concave hull misses
+    /// the mask: inside the hull (the gaps between glyphs, the counters)
+    /// the mask counts as covered, since the silhouette is judged by the
+    /// hull, not the ink. Off: the paper's fill over every pixel.
+    pub hull_guided: bool,
+    /// Recompute that hull every this many iterations.
+    pub hull_every: u32,
     /// Segments longer than this (local pixels) are split before refining.
     pub max_segment_px: f32,
     /// Outline samples per segment: collision segments and mesh vertices.
@@ -181,6 +209,8 @@ impl Default for LocalSettings {
             line_every: 50,
             learning_rate: 0.05,
             step_norm: None,
+            hull_guided: false,
+            hull_every: 25,
             max_segment_px: 12.0,
             samples_per_segment: 3,
             smooth_passes: 4,

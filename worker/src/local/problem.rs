@@ -9,12 +9,12 @@ use super::ocr::OcrLoss;
 use super::points::ControlPoints;
 use super::reach::Reach;
 use super::untangle::{drop_collapsed, untangle};
-use super::{LocalSettings, RefineError, StepNorm, ocr_weight, reach_weight, resample, step_norm_for};
+use super::{LocalSettings, RefineError, StepNorm, ocr_weight, reach_weight, resample, step_norm_for, tone_weight};
 use crate::candidate::{Candidate, PlacedGlyph};
 use crate::candidate::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, OcrStatus, UsedWeights};
 use crate::geom::intersections::{self, Intersections};
 use crate::geom::{Mesh, Outline, Vec2};
-use crate::loss::FaceRest;
+use crate::loss::{FaceRest, Tone};
 use crate::mask::Mask;
 use crate::metric;
 use crate::optim::Adam;
@@ -40,6 +40,14 @@ pub struct Problem {
     ocr: Option<Box<dyn OcrLoss>>,
     collision: Option<Collision>,
     reach: Option<Reach>,
+    /// Where the mask counts as covered (`s.hull_guided`): inside the
+    /// word's hull, recomputed every `s.hull_every` iterations; and the
+    /// coverage with it filled in, for the reach term.
+    covered: Option<Vec<u8>>,
+    reach_coverage: Vec<f32>,
+    /// The tone term, where it has a weight, and its gradient per glyph.
+    tone: Option<Tone>,
+    tone_grads: Vec<Vec<SegmentGrad>>,
     faces: Vec<FaceRest>,
     adam: Adam,
     x: Vec<f32>,
@@ -141,7 +149,9 @@ impl Problem {
             arap: if s.arap { s.weights.arap } else { 0.0 },
             reach: if reach.is_some() { reach_w } else { 0.0 },
             line: 0.0,
+            tone: s.weights.tone.unwrap_or(tone_weight(word.script)).max(0.0),
         };
+        let tone = (weights.tone > 0.0).then(|| Tone::new(&outlines));
         // The line read term where asked for; why not, for the report, where it cannot run.
         let (line, line_note) = if s.ocr && s.weights.line > 0.0 {
             match crate::legibility::word_labels(word) {
@@ -180,6 +190,10 @@ impl Problem {
             smooth_scratch: Vec::new(),
             x,
             ocr_grads: seg_grads.clone(),
+            covered: None,
+            reach_coverage: Vec::new(),
+            tone_grads: if tone.is_some() { seg_grads.clone() } else { Vec::new() },
+            tone,
             line,
             line_note,
             line_grads: seg_grads.clone(),
@@ -233,6 +247,12 @@ impl Problem {
             self.checkpoint(it);
         }
         let t0 = Instant::now();
+        if self.s.hull_guided && it.is_multiple_of(self.s.hull_every.max(1)) {
+            let hull = metric::hull_mask_in(self.outlines.iter(), &self.mask);
+            let covered: Vec<u8> = hull.iter().zip(&self.mask.data).map(|(&h, &m)| h & m).collect();
+            self.guidance.count_as_covered(Some(&covered));
+            self.covered = Some(covered);
+        }
         for g in &mut self.seg_grads {
             g.fill([Vec2::ZERO; 4]);
         }
@@ -266,6 +286,16 @@ impl Problem {
             }
         }
         let t2 = Instant::now();
+        let mut tone = 0.0;
+        if let Some(t) = self.tone.as_mut() {
+            let n = self.outlines.len() as f32;
+            for (i, (o, g)) in self.outlines.iter().zip(&mut self.tone_grads).enumerate() {
+                g.fill([Vec2::ZERO; 4]);
+                tone += t.glyph(i, o, self.s.weights.tone_free, w.tone / n, g.as_flattened_mut()) / n;
+                self.points.add_segment_grad(i, g, &mut self.param_grad);
+            }
+        }
+        let t_tone = Instant::now();
 
         self.sample_grad.fill(Vec2::ZERO);
         let coll = match self.collision.as_mut() {
@@ -273,7 +303,17 @@ impl Problem {
             None => Default::default(),
         };
         let reach = match (self.reach.as_ref(), self.guidance.coverage()) {
-            (Some(r), Some(cov)) => r.evaluate(&self.samples, cov, w.reach, &mut self.sample_grad).value,
+            (Some(r), Some(cov)) => {
+                let cov = match &self.covered {
+                    None => cov,
+                    Some(c) => {
+                        self.reach_coverage.clear();
+                        self.reach_coverage.extend(cov.iter().zip(c).map(|(&v, &c)| if c != 0 { 1.0 } else { v }));
+                        &self.reach_coverage
+                    }
+                };
+                r.evaluate(&self.samples, cov, w.reach, &mut self.sample_grad).value
+            }
             _ => 0.0,
         };
         let t3 = Instant::now();
@@ -290,7 +330,8 @@ impl Problem {
             + w.collision * (coll.self_ + w.inter * coll.inter)
             + w.arap * arap_value
             + w.reach * reach
-            + w.line * self.line_value;
+            + w.line * self.line_value
+            + w.tone * tone;
         self.points.smooth(&mut self.param_grad, self.s.smooth_passes, &mut self.smooth_scratch);
         for (f, g) in self.flat_grad.chunks_exact_mut(2).zip(&self.param_grad) {
             f[0] = g.x;
@@ -311,7 +352,8 @@ impl Problem {
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         self.timings.guide_ms += ms(t0, t1);
         self.timings.ocr_ms += ms(t1, t2);
-        self.timings.collision_ms += ms(t2, t3);
+        self.timings.tone_ms += ms(t2, t_tone);
+        self.timings.collision_ms += ms(t_tone, t3);
         self.timings.arap_ms += ms(t3, t4);
         self.timings.optimise_ms += ms(t4, t5);
         self.timings.total_ms += ms(t0, t5);
@@ -327,6 +369,7 @@ impl Problem {
                 arap: arap_value,
                 reach,
                 line: self.line_value,
+                tone,
             });
         }
         total

@@ -283,3 +283,91 @@ fn a_font_reference_leads_deformed_glyphs_towards_the_font() {
     println!("L_OCR against the font: {start:.5} -> {after:.5} after a step of at most 0.3 px");
     assert!(after < start, "{start} -> {after}");
 }
+
+/// The overlapping pair's mask with an ear above the first square: the
+/// reach term pulls that square's top edge up into it.
+fn pair_with_an_ear() -> (Candidate, Mask) {
+    let (c, _) = overlapping_pair();
+    let mut png = image::GrayImage::from_pixel(64, 64, image::Luma([255]));
+    for y in 4..48 {
+        for x in 4..60 {
+            if y >= 16 || (8..18).contains(&x) {
+                png.put_pixel(x, y, image::Luma([0]));
+            }
+        }
+    }
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    png.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+    (c, Mask::from_bytes(&bytes.into_inner(), 64).unwrap())
+}
+
+/// The tone term holds each glyph's blurred ink where the refinement's start
+/// put it in its box: pulled into the ear, the square keeps its tone better
+/// with the term on, and the term costs nothing at the start.
+#[test]
+fn the_tone_term_holds_a_glyph_pulled_into_a_part() {
+    let (c, mask) = pair_with_an_ear();
+    let tone_error = |tone: f32| {
+        let mut weights = LocalWeights { reach: Some(8.0), tone: Some(tone), ..LocalWeights::default() };
+        weights.ocr = Some(0.0);
+        let s = LocalSettings { weights, ocr: false, check_every: 0, learning_rate: 0.2, ..quick() };
+        let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
+        let rep = r.report.local.as_ref().unwrap();
+        assert_eq!(rep.weights.tone, tone);
+        assert_eq!(rep.losses[0].tone, 0.0, "the start is its own reference");
+        let mut t = crate::loss::Tone::new(c.outlines());
+        let o = &r.glyphs[0].outline;
+        let mut g = vec![Vec2::ZERO; o.segment_count() * 4];
+        (t.glyph(0, o, 0.0, 0.0, &mut g), rep.hull_iou_after - rep.hull_iou_before)
+    };
+    let ((off, gain_off), (on, gain_on)) = (tone_error(0.0), tone_error(100.0));
+    println!("tone error of the pulled square: off {off:.4} (gain {gain_off:+.3}), on {on:.4} (gain {gain_on:+.3})");
+    assert!(gain_off > 0.0, "the reach pulls the square into the ear: {gain_off}");
+    assert!(on < 0.7 * off, "tone error off {off:.4}, on {on:.4}");
+}
+
+/// Hull-guided, the fill pulls only where the word's hull misses the mask:
+/// the gap between two glyphs lies inside the hull, so their facing sides
+/// barely move (the smoothing along each contour carries a little of the
+/// outer sides' pull round the corners), while with the paper's fill both
+/// grow into it (fill alone: no ARAP or collision to hold them).
+#[test]
+fn hull_guided_fill_leaves_the_gap_between_glyphs() {
+    let glyphs = vec![
+        PlacedGlyph { text: "a".into(), outline: square(8.0, 20.0, 22.0) },
+        PlacedGlyph { text: "b".into(), outline: square(36.0, 20.0, 22.0) },
+    ];
+    let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
+    let mut png = image::GrayImage::from_pixel(64, 64, image::Luma([255]));
+    for y in 12..52 {
+        for x in 2..62 {
+            png.put_pixel(x, y, image::Luma([0]));
+        }
+    }
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    png.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+    let mask = Mask::from_bytes(&bytes.into_inner(), 64).unwrap();
+    let gap = |hull_guided: bool| {
+        let s = LocalSettings {
+            hull_guided,
+            ocr: false,
+            collision: false,
+            arap: false,
+            check_every: 0,
+            learning_rate: 0.1,
+            ..quick()
+        };
+        let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
+        let right_of_a = r.glyphs[0].outline.bbox().max.x;
+        let left_of_b = r.glyphs[1].outline.bbox().min.x;
+        (left_of_b - right_of_a, r.report.hull_iou)
+    };
+    let ((plain, hull_plain), (guided, hull_guided)) = (gap(false), gap(true));
+    println!(
+        "gap: paper's fill {plain:.2} px (hull {hull_plain:.3}), hull-guided {guided:.2} px (hull {hull_guided:.3})"
+    );
+    // The gap starts 6 px wide.
+    let (closed_plain, closed_guided) = (6.0 - plain, 6.0 - guided);
+    assert!(closed_plain > 1.0, "the paper's fill grows both glyphs into the gap: {plain}");
+    assert!(closed_guided < 0.6 * closed_plain, "hull-guided {guided}, paper's {plain}");
+}
