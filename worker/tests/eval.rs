@@ -63,17 +63,23 @@ fn quick_eval_keeps_its_floors() {
     let f = |stage: &str, metric: &str| num(all, &[stage, metric]);
     println!("summary: {all:#}");
     // The floors of README.md's "Evaluation" section.
-    // Measured 0.685 (0.691 before the tone term on Korean and Arabic, 0.705 before the cell
-    // term, both of which trade hull for legible glyphs).
+    // Measured 0.690 (0.685 before the hull-guided reach, 0.691 before the tone term on
+    // Korean and Arabic, 0.705 before the cell term, both of which trade hull for legible glyphs).
     assert!(f("refined", "hull_iou") >= 0.67, "final hull IoU {}", f("refined", "hull_iou"));
     assert!(f("refined", "hull_iou") >= f("baseline", "hull_iou") + 0.25, "shaping moves toward the object");
     assert!(f("refined", "hull_iou") >= f("global", "hull_iou") - 0.03, "refinement keeps the shape");
+    // The local level brings in the silhouette's parts: its gain over the same candidate
+    // before refining, averaged over the entries (measured +0.013 with the hull-guided
+    // reach at these 150 iterations, +0.004 before).
+    let entries = r["entries"].as_array().unwrap();
+    let gain = entries.iter().map(|e| num(e, &["arrangement", "local_gain"])).sum::<f64>() / entries.len() as f64;
+    assert!(gain >= 0.006, "local gain {gain:+.3}");
     // Ranking by legibility: PP-OCR reads the final SHARK, 鲨鱼 and うさぎ (measured 3 of 3).
     assert!(f("refined", "ppocr_exact") >= 0.66, "PP-OCR reads the final words: {}", f("refined", "ppocr_exact"));
     assert!(f("refined", "ppocr_char_accuracy") >= 0.9, "PP-OCR char accuracy {}", f("refined", "ppocr_char_accuracy"));
-    // Tesseract, which the pipeline does not use (measured 0.67 with the tone term on Korean
-    // and Arabic: 고양이 and جمل; 0.53 before it, 0.38 before the cell term, 0.33 before the
-    // part balance).
+    // Tesseract, which the pipeline does not use (measured 0.61 with the hull-guided reach,
+    // うさぎ 0.50 -> 0.20; 0.67 with the tone term on Korean and Arabic: 고양이 and جمل; 0.53
+    // before it, 0.38 before the cell term, 0.33 before the part balance).
     assert!(
         f("refined", "tesseract_char_accuracy") >= 0.55,
         "tesseract char {}",
@@ -85,7 +91,6 @@ fn quick_eval_keeps_its_floors() {
     assert!(f("baseline", "ppocr_char_accuracy") >= 0.8);
     assert!(f("baseline", "tesseract_char_accuracy") >= 0.6);
     assert!(f("baseline", "feature_distance") < 1e-3);
-    let entries = r["entries"].as_array().unwrap();
     for e in entries {
         let word = e["entry"]["word"].as_str().unwrap();
         // جمل, typeset as one joined run on a horizontal row: measured 0.609, then 0.550

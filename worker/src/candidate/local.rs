@@ -124,6 +124,10 @@ pub struct LocalReport {
     pub ocr_provider: String,
     /// The weights it ran with.
     pub weights: UsedWeights,
+    /// Whether the fill and reach pulled only where the word's hull missed
+    /// the mask (`LocalSettings::hull_guided`).
+    #[serde(default)]
+    pub hull_guided: bool,
     /// Iterations run.
     pub iterations: u32,
     /// Side of the canvas it rendered at.

@@ -17,6 +17,11 @@
 //! one point to the next), and the result is the best crossing-free
 //! checkpoint by the ranking key (see [`LocalSettings::check_every`]).
 //!
+//! Not in the paper: a reach term pulls the parts of the silhouette no edge
+//! is near, and (hull-guided) the fill and reach pull only where the word's
+//! concave hull misses the mask, which is what the silhouette is judged by;
+//! Korean is held to its tone as at the global level.
+//!
 //! Before refining, the folds the global level left (a contour crossing
 //! itself in a small loop, a collapsed contour crossing its own glyph) are
 //! cut off ([`untangle`]): no gradient of these terms can undo them.
@@ -95,21 +100,37 @@ pub fn ocr_weight(script: Script) -> f32 {
     }
 }
 
-/// λ_reach by script: 2 where the ranking reads the word back (Latin,
-/// Chinese, Japanese), so a pull that costs legibility loses the cull; 0 for
-/// Korean and Arabic, where no reader in the ranking would catch it and
-/// tesseract read less of them on the tuning subset with it on.
+/// λ_reach by script: 8 with the hull-guided fill and a 4 px dead zone for
+/// Latin, Chinese, Japanese and Korean, where the refinement then brought in
+/// the silhouette's parts (local gain +0.010 → +0.037 on the suite's Latin,
+/// Chinese and Japanese entries, +0.015 → +0.039 on held-out ones) while
+/// PP-OCR read every final and tesseract about as much as before; 0 for
+/// Arabic, whose joined runs tesseract read less of when pulled (see
+/// `docs/method.md`).
 pub fn reach_weight(script: Script) -> f32 {
     match script {
-        Script::Latin | Script::Chinese | Script::Japanese => 2.0,
-        _ => 0.0,
+        Script::Arabic => 0.0,
+        _ => 8.0,
     }
 }
 
-/// λ_tone of the local level by script: 0 everywhere (the paper's `L_loc`).
+/// Whether the fill and reach pull only where the word's hull misses the
+/// mask ([`LocalSettings::hull_guided`]), by script: wherever the reach
+/// term is on.
+pub fn hull_guided_for(script: Script) -> bool {
+    reach_weight(script) > 0.0
+}
+
+/// λ_tone of the local level by script: 30 for Korean, whose syllables the
+/// reach term otherwise pulls apart (held to their tone, tesseract read as
+/// much as before on the suite); 0 elsewhere, where it changed nothing
+/// measurable (Latin, Chinese, Japanese) or could not hold the reads
+/// (Arabic).
 pub fn tone_weight(script: Script) -> f32 {
-    let _ = script;
-    0.0
+    match script {
+        Script::Korean => 30.0,
+        _ => 0.0,
+    }
 }
 
 /// Adam's step normalisation by script: shared over the word for Latin,
@@ -160,8 +181,9 @@ pub struct LocalSettings {
     /// The fill and reach pull only where the word's concave hull misses
     /// the mask: inside the hull (the gaps between glyphs, the counters)
     /// the mask counts as covered, since the silhouette is judged by the
-    /// hull, not the ink. Off: the paper's fill over every pixel.
-    pub hull_guided: bool,
+    /// hull, not the ink. Off is the paper's fill over every pixel.
+    /// `None` takes the per-script default ([`hull_guided_for`]).
+    pub hull_guided: Option<bool>,
     /// Recompute that hull every this many iterations.
     pub hull_every: u32,
     /// Segments longer than this (local pixels) are split before refining.
@@ -209,12 +231,12 @@ impl Default for LocalSettings {
             line_every: 50,
             learning_rate: 0.05,
             step_norm: None,
-            hull_guided: false,
+            hull_guided: None,
             hull_every: 25,
             max_segment_px: 12.0,
             samples_per_segment: 3,
             smooth_passes: 4,
-            reach_px: 12.0,
+            reach_px: 4.0,
             reach_stride: 4,
             reach_spread_px: 24.0,
             tau_px: 9.0,

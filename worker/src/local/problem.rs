@@ -9,7 +9,10 @@ use super::ocr::OcrLoss;
 use super::points::ControlPoints;
 use super::reach::Reach;
 use super::untangle::{drop_collapsed, untangle};
-use super::{LocalSettings, RefineError, StepNorm, ocr_weight, reach_weight, resample, step_norm_for, tone_weight};
+use super::{
+    LocalSettings, RefineError, StepNorm, hull_guided_for, ocr_weight, reach_weight, resample, step_norm_for,
+    tone_weight,
+};
 use crate::candidate::{Candidate, PlacedGlyph};
 use crate::candidate::{Checkpoint, LocalLossSample, LocalReport, LocalTimings, OcrStatus, UsedWeights};
 use crate::geom::intersections::{self, Intersections};
@@ -27,6 +30,8 @@ pub struct Problem {
     s: LocalSettings,
     /// `s.step_norm`, resolved by script.
     step_norm: StepNorm,
+    /// `s.hull_guided`, resolved by script.
+    hull_guided: bool,
     weights: UsedWeights,
     ocr_status: OcrStatus,
     ocr_note: String,
@@ -40,7 +45,7 @@ pub struct Problem {
     ocr: Option<Box<dyn OcrLoss>>,
     collision: Option<Collision>,
     reach: Option<Reach>,
-    /// Where the mask counts as covered (`s.hull_guided`): inside the
+    /// Where the mask counts as covered (`hull_guided`): inside the
     /// word's hull, recomputed every `s.hull_every` iterations; and the
     /// coverage with it filled in, for the reach term.
     covered: Option<Vec<u8>>,
@@ -177,6 +182,7 @@ impl Problem {
         Ok(Problem {
             s: s.clone(),
             step_norm: s.step_norm.unwrap_or(step_norm_for(word.script)),
+            hull_guided: s.hull_guided.unwrap_or(hull_guided_for(word.script)),
             weights,
             ocr_status,
             ocr_note: String::new(),
@@ -247,7 +253,7 @@ impl Problem {
             self.checkpoint(it);
         }
         let t0 = Instant::now();
-        if self.s.hull_guided && it.is_multiple_of(self.s.hull_every.max(1)) {
+        if self.hull_guided && it.is_multiple_of(self.s.hull_every.max(1)) {
             let hull = metric::hull_mask_in(self.outlines.iter(), &self.mask);
             let covered: Vec<u8> = hull.iter().zip(&self.mask.data).map(|(&h, &m)| h & m).collect();
             self.guidance.count_as_covered(Some(&covered));
@@ -460,6 +466,7 @@ impl Problem {
             ocr: ocr_status,
             ocr_note,
             weights: self.weights,
+            hull_guided: self.hull_guided,
             iterations: self.s.iterations,
             resolution: self.mask.size,
             hull_iou_before: self.hull_before,

@@ -18,15 +18,15 @@ fn overlapping_pair() -> (Candidate, Mask) {
         PlacedGlyph { text: "b".into(), outline: square(29.0, 21.3, 24.0) },
     ];
     let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
-    let mut png = image::GrayImage::from_pixel(64, 64, image::Luma([255]));
-    for y in 16..48 {
-        for x in 4..60 {
-            png.put_pixel(x, y, image::Luma([0]));
-        }
-    }
+    (c, mask_of(|x, y| (4..60).contains(&x) && (16..48).contains(&y)))
+}
+
+/// A 64² mask of the pixels where `inside` holds, loaded as a user's PNG is.
+fn mask_of(inside: impl Fn(u32, u32) -> bool) -> Mask {
+    let png = image::GrayImage::from_fn(64, 64, |x, y| image::Luma([if inside(x, y) { 0 } else { 255 }]));
     let mut bytes = std::io::Cursor::new(Vec::new());
     png.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
-    (c, Mask::from_bytes(&bytes.into_inner(), 64).unwrap())
+    Mask::from_bytes(&bytes.into_inner(), 64).unwrap()
 }
 
 fn word() -> ShapedWord {
@@ -154,6 +154,15 @@ fn settings_round_trip_and_per_script_weights() {
     assert_eq!(step_norm_for(Script::Japanese), StepNorm::Word);
     assert_eq!(step_norm_for(Script::Korean), StepNorm::Point);
     assert_eq!(step_norm_for(Script::Arabic), StepNorm::Point);
+    for script in [Script::Latin, Script::Chinese, Script::Japanese, Script::Korean] {
+        assert_eq!((reach_weight(script), hull_guided_for(script)), (8.0, true), "{script:?}");
+    }
+    assert_eq!((reach_weight(Script::Arabic), hull_guided_for(Script::Arabic)), (0.0, false));
+    assert_eq!(
+        (tone_weight(Script::Korean), tone_weight(Script::Latin), tone_weight(Script::Arabic)),
+        (30.0, 0.0, 0.0)
+    );
+    assert_eq!((s.hull_guided, s.weights.tone, s.weights.reach), (None, None, None), "resolved by script");
 }
 
 /// Total absolute turn along each contour, radians: 2π for a convex
@@ -181,7 +190,9 @@ fn turning(o: &Outline) -> f32 {
 fn word_normalised_steps_keep_edges_smoother() {
     let (c, mask) = overlapping_pair();
     let ragged = |norm: StepNorm| {
-        let s = LocalSettings { step_norm: Some(norm), ocr: false, check_every: 0, ..quick() };
+        // The fill alone pulls (no reach: it would pull the edges towards the mask as well).
+        let weights = LocalWeights { reach: Some(0.0), ..LocalWeights::default() };
+        let s = LocalSettings { step_norm: Some(norm), weights, ocr: false, check_every: 0, ..quick() };
         let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
         r.outlines().map(turning).sum::<f32>()
     };
@@ -288,17 +299,8 @@ fn a_font_reference_leads_deformed_glyphs_towards_the_font() {
 /// reach term pulls that square's top edge up into it.
 fn pair_with_an_ear() -> (Candidate, Mask) {
     let (c, _) = overlapping_pair();
-    let mut png = image::GrayImage::from_pixel(64, 64, image::Luma([255]));
-    for y in 4..48 {
-        for x in 4..60 {
-            if y >= 16 || (8..18).contains(&x) {
-                png.put_pixel(x, y, image::Luma([0]));
-            }
-        }
-    }
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    png.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
-    (c, Mask::from_bytes(&bytes.into_inner(), 64).unwrap())
+    let body = |x: u32, y: u32| (4..60).contains(&x) && (16..48).contains(&y);
+    (c, mask_of(|x, y| body(x, y) || ((8..18).contains(&x) && (4..16).contains(&y))))
 }
 
 /// The tone term holds each glyph's blurred ink where the refinement's start
@@ -338,18 +340,13 @@ fn hull_guided_fill_leaves_the_gap_between_glyphs() {
         PlacedGlyph { text: "b".into(), outline: square(36.0, 20.0, 22.0) },
     ];
     let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
-    let mut png = image::GrayImage::from_pixel(64, 64, image::Luma([255]));
-    for y in 12..52 {
-        for x in 2..62 {
-            png.put_pixel(x, y, image::Luma([0]));
-        }
-    }
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    png.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
-    let mask = Mask::from_bytes(&bytes.into_inner(), 64).unwrap();
+    let mask = mask_of(|x, y| (2..62).contains(&x) && (12..52).contains(&y));
     let gap = |hull_guided: bool| {
         let s = LocalSettings {
-            hull_guided,
+            hull_guided: Some(hull_guided),
+            // A gentle reach with a wide dead zone (the gap stays out of it either way).
+            weights: LocalWeights { reach: Some(2.0), ..LocalWeights::default() },
+            reach_px: 12.0,
             ocr: false,
             collision: false,
             arap: false,
