@@ -36,8 +36,13 @@ pub trait Guidance: Send {
     }
     /// Pixels (0/1, the guidance's canvas) that count as covered from now
     /// on whatever the word's ink there: no pull into them (`None`: none).
-    fn count_as_covered(&mut self, pixels: Option<&[u8]>) {
+    fn count_as_covered(&mut self, pixels: Option<Vec<u8>>) {
         let _ = pixels;
+    }
+    /// The last coverage as the pulls see it: [`Guidance::coverage`] with
+    /// the pixels that count as covered filled in.
+    fn covered_coverage(&self) -> Option<&[f32]> {
+        self.coverage()
     }
 
     /// The renderer it ran on, when it renders (see [`Renderer::label`]).
@@ -114,8 +119,11 @@ impl Guidance for FillGuidance {
     fn coverage(&self) -> Option<&[f32]> {
         Some(self.renderer.raster().coverage())
     }
-    fn count_as_covered(&mut self, pixels: Option<&[u8]>) {
-        self.covered = pixels.map(|p| p.to_vec());
+    fn count_as_covered(&mut self, pixels: Option<Vec<u8>>) {
+        self.covered = pixels;
+    }
+    fn covered_coverage(&self) -> Option<&[f32]> {
+        if self.covered.is_some() { Some(&self.filled) } else { self.coverage() }
     }
 
     fn backend(&self) -> Option<&str> {

@@ -45,11 +45,6 @@ pub struct Problem {
     ocr: Option<Box<dyn OcrLoss>>,
     collision: Option<Collision>,
     reach: Option<Reach>,
-    /// Where the mask counts as covered (`hull_guided`): inside the
-    /// word's hull, recomputed every `s.hull_every` iterations; and the
-    /// coverage with it filled in, for the reach term.
-    covered: Option<Vec<u8>>,
-    reach_coverage: Vec<f32>,
     /// The tone term, where it has a weight, and its gradient per glyph.
     tone: Option<Tone>,
     tone_grads: Vec<Vec<SegmentGrad>>,
@@ -196,8 +191,6 @@ impl Problem {
             smooth_scratch: Vec::new(),
             x,
             ocr_grads: seg_grads.clone(),
-            covered: None,
-            reach_coverage: Vec::new(),
             tone_grads: if tone.is_some() { seg_grads.clone() } else { Vec::new() },
             tone,
             line,
@@ -255,9 +248,9 @@ impl Problem {
         let t0 = Instant::now();
         if self.hull_guided && it.is_multiple_of(self.s.hull_every.max(1)) {
             let hull = metric::hull_mask_in(self.outlines.iter(), &self.mask);
-            let covered: Vec<u8> = hull.iter().zip(&self.mask.data).map(|(&h, &m)| h & m).collect();
-            self.guidance.count_as_covered(Some(&covered));
-            self.covered = Some(covered);
+            // Inside the word's hull the mask counts as covered, for the fill and the reach.
+            let covered = hull.iter().zip(&self.mask.data).map(|(&h, &m)| h & m).collect();
+            self.guidance.count_as_covered(Some(covered));
         }
         for g in &mut self.seg_grads {
             g.fill([Vec2::ZERO; 4]);
@@ -308,18 +301,8 @@ impl Problem {
             Some(c) => c.evaluate(&self.samples, w.collision, &mut self.sample_grad),
             None => Default::default(),
         };
-        let reach = match (self.reach.as_ref(), self.guidance.coverage()) {
-            (Some(r), Some(cov)) => {
-                let cov = match &self.covered {
-                    None => cov,
-                    Some(c) => {
-                        self.reach_coverage.clear();
-                        self.reach_coverage.extend(cov.iter().zip(c).map(|(&v, &c)| if c != 0 { 1.0 } else { v }));
-                        &self.reach_coverage
-                    }
-                };
-                r.evaluate(&self.samples, cov, w.reach, &mut self.sample_grad).value
-            }
+        let reach = match (self.reach.as_ref(), self.guidance.covered_coverage()) {
+            (Some(r), Some(cov)) => r.evaluate(&self.samples, cov, w.reach, &mut self.sample_grad).value,
             _ => 0.0,
         };
         let t3 = Instant::now();
