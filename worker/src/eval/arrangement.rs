@@ -16,6 +16,29 @@ pub fn min_gap(c: &Candidate) -> Option<f32> {
     crate::spacing::min_gap(&outlines, c.canvas)
 }
 
+/// The share of the word's ink that lies outside its canvas (0 when all of
+/// it is inside). The fill cannot see ink off the canvas, so a glyph that
+/// does not fit costs nothing there, and the picture a user gets cuts it.
+pub fn outside(c: &Candidate) -> f32 {
+    let side = c.canvas;
+    // Drawn on a canvas three times the side with the candidate's in the middle.
+    let shift = Vec2::splat(side as f32);
+    let shifted: Vec<Outline> = c.outlines().map(|o| o.map(|p| p + shift)).collect();
+    let mut raster = crate::render::Raster::new(3 * side, shifted.len());
+    raster.draw(&shifted);
+    let cov = raster.coverage();
+    let (mut all, mut inside) = (0.0f64, 0.0f64);
+    for y in 0..3 * side {
+        let row = &cov[(y * 3 * side) as usize..((y + 1) * 3 * side) as usize];
+        let ink: f64 = row.iter().map(|&v| v as f64).sum();
+        all += ink;
+        if (side..2 * side).contains(&y) {
+            inside += row[side as usize..2 * side as usize].iter().map(|&v| v as f64).sum::<f64>();
+        }
+    }
+    if all <= 0.0 { 0.0 } else { (1.0 - inside / all).max(0.0) as f32 }
+}
+
 /// How evenly the glyphs share the word, against the font's glyphs `em`
 /// (one per glyph of `c`): the smallest glyph's linear scale (the square
 /// root of its area over its area in the font) over the word's geometric
@@ -89,6 +112,15 @@ mod tests {
                 .collect(),
             report: CandidateReport::default(),
         }
+    }
+
+    #[test]
+    fn ink_off_the_canvas_is_a_share_of_the_word() {
+        assert!(outside(&word(&[(10.0, 10.0), (100.0, 10.0)])) < 1e-3);
+        // One of two 40² squares half off the left edge: a quarter of the ink.
+        let half_off = outside(&word(&[(-20.0, 10.0), (100.0, 10.0)]));
+        assert!((half_off - 0.25).abs() < 0.01, "{half_off}");
+        assert!((outside(&word(&[(-60.0, 10.0), (300.0, 10.0)])) - 1.0).abs() < 1e-3);
     }
 
     #[test]

@@ -17,7 +17,7 @@ mod sheet;
 mod suite;
 
 pub use ablation::{AblationRow, SeedResult, VARIANTS, VariantResult, ablate, ablation_markdown};
-pub use arrangement::{balance, max_tilt, min_gap, spread};
+pub use arrangement::{balance, max_tilt, min_gap, outside, spread};
 pub use readers::{Read, Readers, Tesseract, char_accuracy, cosine_distance, normalise};
 pub use report::{LanguageSummary, Summary, markdown, summarise};
 pub use sheet::{finals_sheet, language_sheet};
@@ -109,6 +109,9 @@ pub struct Arrangement {
     /// and of two glyphs through each other (a word piled on itself).
     #[serde(default)]
     pub final_crossings: u32,
+    /// The share of the final's ink outside its canvas (see [`arrangement::outside`]).
+    #[serde(default)]
+    pub final_outside: f32,
 }
 
 /// Wall time per stage, milliseconds.
@@ -193,6 +196,7 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
         spread,
         final_min_gap: min_gap(&best_refined),
         final_max_tilt: max_tilt(&best_refined),
+        final_outside: outside(&best_refined),
         local_gain,
         final_legibility: best_refined.report.legibility,
         // Counted by the local level on the kept outlines, as the ranking saw them.

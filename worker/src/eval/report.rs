@@ -172,18 +172,19 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
          *legibility*: the per-character likelihood of the word under PP-OCR that the ranking uses. \
          *smallest*: the final's smallest glyph, its linear scale over the word's geometric mean (1: all alike). \
          *aspect*: the largest factor by which a final glyph grew wider or narrower for its height than the \
-         font's. *crossings*: the final's edges that cross, in one glyph or between two.\n"
+         font's. *crossings*: the final's edges that cross, in one glyph or between two. *off canvas*: the share of \
+         the final's ink outside the canvas (cut from the picture).\n"
     );
     let _ = writeln!(
         md,
-        "| language | word | spread | local gain | gap px | tilt ° | legibility | smallest | aspect | crossings |"
+        "| language | word | spread | local gain | gap px | tilt ° | legibility | smallest | aspect | crossings | off canvas |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         let a = &r.arrangement;
         let _ = writeln!(
             md,
-            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {} | {:.2} | {:.2} | {} |",
+            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {} | {:.2} | {:.2} | {} | {:.1}% |",
             r.entry.language.name(),
             r.entry.word,
             a.spread,
@@ -193,7 +194,8 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
             opt(a.final_legibility),
             a.final_smallest,
             a.final_aspect,
-            a.final_crossings
+            a.final_crossings,
+            a.final_outside * 100.0
         );
     }
     let n = results.len().max(1) as f32;
@@ -201,7 +203,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     let _ = writeln!(
         md,
         "\nMeans: spread {:.3}, local gain {:+.3}, gap {:.1} px ({} of {} finals with neighbours under 2 px), tilt \
-         {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5), {} finals with crossings.",
+         {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5), {} finals with crossings, {} with more than 1% of their ink off the canvas.",
         results.iter().map(|r| r.arrangement.spread).sum::<f32>() / n,
         results.iter().map(|r| r.arrangement.local_gain).sum::<f32>() / n,
         gaps.iter().sum::<f32>() / gaps.len().max(1) as f32,
@@ -214,6 +216,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         results.iter().map(|r| r.arrangement.final_aspect).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_aspect > 1.5).count(),
         results.iter().filter(|r| r.arrangement.final_crossings > 0).count(),
+        results.iter().filter(|r| r.arrangement.final_outside > 0.01).count(),
     );
     pieces_section(&mut md, results);
     let _ = writeln!(md, "\n## Cost\n");

@@ -3,12 +3,14 @@
 //! lattice and the glyph mesh built on them.
 
 mod cubic;
+mod fit;
 pub mod intersections;
 mod lattice;
 mod mesh;
 mod outline;
 
 pub use cubic::Cubic;
+pub use fit::{CanvasFit, onto_canvas};
 pub use intersections::Intersections;
 pub use lattice::{LATTICE_POINTS, Lattice, apply as lattice_apply};
 pub use mesh::{Mesh, winding};

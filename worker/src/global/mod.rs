@@ -127,6 +127,10 @@ impl GlobalSettings {
     }
 }
 
+/// Ink past the canvas's edge by more than this, pixels at 256², brings the
+/// finished word back onto the canvas ([`crate::geom::onto_canvas`]).
+pub const CANVAS_SLACK_PX: f32 = 0.5;
+
 /// The caller asked the run to stop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("the run was cancelled")]

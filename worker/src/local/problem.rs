@@ -406,6 +406,9 @@ impl Problem {
                 self.forward();
             }
         }
+        // As at the global level: nothing is left past the canvas's edge.
+        let side = self.mask.size as f32;
+        crate::geom::onto_canvas(&mut self.outlines, side, crate::global::CANVAS_SLACK_PX * side / 256.0);
         let hull_after = metric::hull_iou_of(self.outlines.iter(), &self.mask);
         let mut empty = vec![Vec::new(); self.outlines.len()];
         for (e, o) in empty.iter_mut().zip(&self.outlines) {

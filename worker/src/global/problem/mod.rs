@@ -1,11 +1,11 @@
 //! One global optimisation in progress: the bound glyphs, their meshes, the
 //! raster and the optimiser, stepped one iteration at a time.
 
-use super::GlobalSettings;
 use super::deform::{Bound, Deformation};
 use super::layout::{candidate_rows, placements};
 use super::pieces::{plan, report};
 use super::units::{group, shares, split_runs};
+use super::{CANVAS_SLACK_PX, GlobalSettings};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PiecesReport, PlacedGlyph, Timings};
 use crate::geom::{Mesh, Outline, Rect, Vec2};
 use crate::loss::{self, FaceRest};
@@ -676,6 +676,9 @@ impl<'a> Problem<'a> {
                 self.forward();
             }
         }
+        // Whatever the fill left past the canvas's edge comes back, the word scaled as one.
+        let side = self.mask.size as f32;
+        crate::geom::onto_canvas(&mut self.outlines, side, CANVAS_SLACK_PX * side / 256.0);
         let checks_ms = self.timings.cull_ms;
         self.renderer.draw(&self.outlines);
         let n = self.glyphs.len();
