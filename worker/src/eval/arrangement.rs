@@ -95,12 +95,6 @@ pub fn spread(candidates: &[Candidate]) -> f32 {
 mod tests {
     use super::*;
     use crate::candidate::{CandidateReport, PlacedGlyph};
-    use crate::geom::Contour;
-
-    fn square(x: f32, y: f32, s: f32) -> Outline {
-        let pts = [Vec2::new(x, y), Vec2::new(x + s, y), Vec2::new(x + s, y + s), Vec2::new(x, y + s)];
-        Outline { contours: vec![Contour::from_polygon(&pts)] }
-    }
 
     fn word(squares: &[(f32, f32)]) -> Candidate {
         Candidate {
@@ -108,7 +102,7 @@ mod tests {
             canvas: 256,
             glyphs: squares
                 .iter()
-                .map(|&(x, y)| PlacedGlyph { text: "a".into(), outline: square(x, y, 40.0) })
+                .map(|&(x, y)| PlacedGlyph { text: "a".into(), outline: Outline::square(x, y, 40.0) })
                 .collect(),
             report: CandidateReport::default(),
         }
@@ -132,14 +126,14 @@ mod tests {
 
     #[test]
     fn balance_finds_the_starved_and_the_flattened_glyph() {
-        let em = square(0.0, 0.0, 1.0);
+        let em = Outline::square(0.0, 0.0, 1.0);
         let ems = [&em, &em, &em];
         let even = word(&[(10.0, 10.0), (55.0, 10.0), (100.0, 10.0)]);
         let (smallest, widest) = balance(&even, &ems);
         assert!((smallest - 1.0).abs() < 1e-4 && (widest - 1.0).abs() < 1e-3, "{smallest} {widest}");
         // The middle glyph at a quarter of the others' side, the last twice as wide as tall.
         let mut c = even.clone();
-        c.glyphs[1].outline = square(55.0, 10.0, 10.0);
+        c.glyphs[1].outline = Outline::square(55.0, 10.0, 10.0);
         c.glyphs[2].outline = c.glyphs[2].outline.map(|p| Vec2::new(100.0 + 2.0 * (p.x - 100.0), p.y));
         let (smallest, widest) = balance(&c, &ems);
         // Log scales ln 40, ln 10, ln(40·√2): the mean is ln 40 − ln 4 / 3 + ln 2 / 6.

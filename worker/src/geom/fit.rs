@@ -59,10 +59,10 @@ impl CanvasFit {
 ///         Vec2::new(x, 10.0), Vec2::new(x + 20.0, 10.0), Vec2::new(x + 20.0, 30.0), Vec2::new(x, 30.0),
 ///     ])],
 /// };
-/// let mut inside = [square(50.0)];
+/// let mut inside = [Outline::square(50.0)];
 /// assert_eq!(onto_canvas(&mut inside, 100.0, 0.5), None);
 /// // Half past the left edge: moved in whole, not shrunk.
-/// let mut word = [square(-10.0)];
+/// let mut word = [Outline::square(-10.0)];
 /// assert_eq!(onto_canvas(&mut word, 100.0, 0.5), Some(1.0));
 /// assert!(word[0].bbox().min.x.abs() < 1e-4);
 /// ```
@@ -83,16 +83,14 @@ pub fn onto_canvas(outlines: &mut [Outline], side: f32, slack: f32) -> Option<f3
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::Contour;
-
-    fn square(x: f32, y: f32, s: f32) -> Outline {
-        let pts = [Vec2::new(x, y), Vec2::new(x + s, y), Vec2::new(x + s, y + s), Vec2::new(x, y + s)];
-        Outline { contours: vec![Contour::from_polygon(&pts)] }
-    }
 
     #[test]
     fn a_word_wider_than_the_canvas_is_scaled_into_it_keeping_its_shapes() {
-        let mut word = vec![square(-40.0, 100.0, 60.0), square(30.0, 110.0, 60.0), square(240.0, 90.0, 60.0)];
+        let mut word = vec![
+            Outline::square(-40.0, 100.0, 60.0),
+            Outline::square(30.0, 110.0, 60.0),
+            Outline::square(240.0, 90.0, 60.0),
+        ];
         let before: Vec<f32> = word.iter().map(Outline::area).collect();
         let scale = onto_canvas(&mut word, 256.0, 0.5).expect("off the canvas");
         let bbox = word.iter().fold(Rect::EMPTY, |r, o| r.union(o.bbox()));
@@ -108,7 +106,7 @@ mod tests {
     #[test]
     fn a_word_on_the_canvas_is_left_alone() {
         // The second square's edge is 0.4 px past the canvas's: within the slack.
-        let mut word = vec![square(0.0, 2.0, 100.0), square(150.0, 150.0, 106.4)];
+        let mut word = vec![Outline::square(0.0, 2.0, 100.0), Outline::square(150.0, 150.0, 106.4)];
         let before = word.clone();
         assert_eq!(onto_canvas(&mut word, 256.0, 0.5), None);
         assert_eq!(word, before);

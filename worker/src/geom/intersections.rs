@@ -221,16 +221,14 @@ mod tests {
     use super::*;
     use crate::geom::{Contour, Vec2};
 
-    fn square(x: f32, y: f32, s: f32) -> Outline {
-        let pts = [Vec2::new(x, y), Vec2::new(x + s, y), Vec2::new(x + s, y + s), Vec2::new(x, y + s)];
-        Outline { contours: vec![Contour::from_polygon(&pts)] }
-    }
-
     #[test]
     fn apart_overlapping_and_bowtie() {
-        assert_eq!(count(&[square(0.0, 0.0, 10.0), square(20.0, 0.0, 10.0)]), Intersections::default());
+        assert_eq!(
+            count(&[Outline::square(0.0, 0.0, 10.0), Outline::square(20.0, 0.0, 10.0)]),
+            Intersections::default()
+        );
         // Two squares overlapping at a corner: their boundaries cross twice.
-        let c = count(&[square(0.0, 0.0, 10.0), square(5.3, 5.7, 10.0)]);
+        let c = count(&[Outline::square(0.0, 0.0, 10.0), Outline::square(5.3, 5.7, 10.0)]);
         assert_eq!(c, Intersections { self_intersections: 0, glyph_crossings: 2 });
         // A bow tie crosses itself (once, or a few times where the crossing
         // falls on a vertex of the 1-pixel flattening).
@@ -244,14 +242,14 @@ mod tests {
         };
         assert!(count(&[bow]).self_intersections >= 1);
         // A square with a hole inside it: no crossing.
-        let mut o = square(0.0, 0.0, 10.0);
-        o.contours.push(square(3.0, 3.0, 4.0).contours.remove(0));
+        let mut o = Outline::square(0.0, 0.0, 10.0);
+        o.contours.push(Outline::square(3.0, 3.0, 4.0).contours.remove(0));
         assert_eq!(count(&[o]).self_intersections, 0);
     }
 
     #[test]
     fn crossings_say_where_on_the_segments() {
-        let (a, b) = (square(0.0, 0.0, 10.0), square(5.3, 5.7, 10.0));
+        let (a, b) = (Outline::square(0.0, 0.0, 10.0), Outline::square(5.3, 5.7, 10.0));
         let xs = crossings(&[a.clone(), b.clone()]);
         assert_eq!(xs.len(), 2);
         for x in xs {

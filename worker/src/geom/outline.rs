@@ -145,6 +145,13 @@ impl Outline {
         r
     }
 
+    /// The square of side `s` whose top-left corner is (`x`, `y`), one
+    /// contour of positive area: the shape tests and examples lay out.
+    pub fn square(x: f32, y: f32, s: f32) -> Outline {
+        let pts = [Vec2::new(x, y), Vec2::new(x + s, y), Vec2::new(x + s, y + s), Vec2::new(x, y + s)];
+        Outline { contours: vec![Contour::from_polygon(&pts)] }
+    }
+
     /// Signed area, holes subtracted.
     pub fn area(&self) -> f32 {
         self.contours.iter().map(Contour::area).sum()

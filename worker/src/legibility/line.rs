@@ -153,12 +153,6 @@ fn pad(img: &GrayImage, m: u32) -> GrayImage {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::Contour;
-
-    fn square(x: f32, y: f32, s: f32) -> Outline {
-        let pts = [Vec2::new(x, y), Vec2::new(x + s, y), Vec2::new(x + s, y + s), Vec2::new(x, y + s)];
-        Outline { contours: vec![Contour::from_polygon(&pts)] }
-    }
 
     fn ink_columns(img: &GrayImage) -> Vec<bool> {
         (0..img.width()).map(|x| (0..img.height()).any(|y| img.get_pixel(x, y).0[0] < 128)).collect()
@@ -167,8 +161,9 @@ mod tests {
     /// The layout puts each glyph where the image draws it.
     #[test]
     fn the_layout_places_glyphs_where_the_line_image_draws_them() {
-        let row = [square(0.0, 0.0, 10.0), square(20.0, 2.0, 10.0)];
-        let column = [square(10.0, 0.0, 10.0), square(12.0, 20.0, 6.0), square(10.0, 40.0, 10.0)];
+        let row = [Outline::square(0.0, 0.0, 10.0), Outline::square(20.0, 2.0, 10.0)];
+        let column =
+            [Outline::square(10.0, 0.0, 10.0), Outline::square(12.0, 20.0, 6.0), Outline::square(10.0, 40.0, 10.0)];
         for glyphs in [&row[..], &column[..]] {
             let refs: Vec<&Outline> = glyphs.iter().collect();
             let img = line_image(&refs, false);
@@ -184,7 +179,7 @@ mod tests {
     #[test]
     fn a_column_is_set_out_as_a_row_in_reading_order() {
         // Three glyphs top to bottom, the middle one small.
-        let g = [square(10.0, 0.0, 10.0), square(12.0, 20.0, 6.0), square(10.0, 40.0, 10.0)];
+        let g = [Outline::square(10.0, 0.0, 10.0), Outline::square(12.0, 20.0, 6.0), Outline::square(10.0, 40.0, 10.0)];
         let refs: Vec<&Outline> = g.iter().collect();
         let line = line_image(&refs, false);
         assert!(line.width() > 2 * line.height(), "{}×{}", line.width(), line.height());
@@ -204,7 +199,7 @@ mod tests {
         assert!(runs[1] < runs[0] && runs[1] < runs[2], "{runs:?}");
         // Right to left puts the first glyph last: the same here, by symmetry;
         // a row stays a row.
-        let row = [square(0.0, 0.0, 10.0), square(20.0, 2.0, 10.0)];
+        let row = [Outline::square(0.0, 0.0, 10.0), Outline::square(20.0, 2.0, 10.0)];
         let refs: Vec<&Outline> = row.iter().collect();
         let img = line_image(&refs, true);
         let expect_w = (30.0 * GLYPH_PX / 10.0) as u32 + 2 * (0.25 * GLYPH_PX) as u32;
@@ -213,7 +208,7 @@ mod tests {
 
     #[test]
     fn rtl_columns_put_the_first_glyph_on_the_right() {
-        let g = [square(0.0, 0.0, 10.0), square(2.0, 20.0, 4.0)];
+        let g = [Outline::square(0.0, 0.0, 10.0), Outline::square(2.0, 20.0, 4.0)];
         let refs: Vec<&Outline> = g.iter().collect();
         let line = line_image(&refs, true);
         let cols = ink_columns(&line);

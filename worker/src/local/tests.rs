@@ -5,17 +5,12 @@ use crate::candidate::{Candidate, CandidateReport, OcrStatus, PlacedGlyph};
 use crate::geom::{Contour, Intersections, Outline, Vec2, intersections};
 use crate::text::{FontRequest, shape_word};
 
-fn square(x: f32, y: f32, s: f32) -> Outline {
-    let pts = [Vec2::new(x, y), Vec2::new(x + s, y), Vec2::new(x + s, y + s), Vec2::new(x, y + s)];
-    Outline { contours: vec![Contour::from_polygon(&pts)] }
-}
-
 /// Two 24-pixel squares overlapping by 3 pixels, on a 64-pixel canvas, and
 /// a mask a little larger than both.
 fn overlapping_pair() -> (Candidate, Mask) {
     let glyphs = vec![
-        PlacedGlyph { text: "a".into(), outline: square(8.0, 20.0, 24.0) },
-        PlacedGlyph { text: "b".into(), outline: square(29.0, 21.3, 24.0) },
+        PlacedGlyph { text: "a".into(), outline: Outline::square(8.0, 20.0, 24.0) },
+        PlacedGlyph { text: "b".into(), outline: Outline::square(29.0, 21.3, 24.0) },
     ];
     let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
     (c, mask_of(|x, y| (4..60).contains(&x) && (16..48).contains(&y)))
@@ -99,7 +94,7 @@ fn folds_from_the_global_level_are_cut_before_refining() {
     let pts = [(8.0, 20.0), (30.0, 20.0), (28.0, 18.0), (28.0, 44.0), (8.0, 44.0)];
     let pts: Vec<Vec2> = pts.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
     c.glyphs[0].outline = Outline { contours: vec![Contour::from_polygon(&pts)] };
-    c.glyphs[1].outline = square(34.0, 21.3, 24.0);
+    c.glyphs[1].outline = Outline::square(34.0, 21.3, 24.0);
     let before = intersections::count(&c.outlines().cloned().collect::<Vec<_>>());
     assert!(before.self_intersections > 0, "{before:?}");
     let r = refine(&word(), &mask, &c, &quick(), 0, &mut |_| ControlFlow::Continue(())).unwrap();
@@ -336,8 +331,8 @@ fn the_tone_term_holds_a_glyph_pulled_into_a_part() {
 #[test]
 fn hull_guided_fill_leaves_the_gap_between_glyphs() {
     let glyphs = vec![
-        PlacedGlyph { text: "a".into(), outline: square(8.0, 20.0, 22.0) },
-        PlacedGlyph { text: "b".into(), outline: square(36.0, 20.0, 22.0) },
+        PlacedGlyph { text: "a".into(), outline: Outline::square(8.0, 20.0, 22.0) },
+        PlacedGlyph { text: "b".into(), outline: Outline::square(36.0, 20.0, 22.0) },
     ];
     let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
     let mask = mask_of(|x, y| (2..62).contains(&x) && (12..52).contains(&y));
