@@ -53,16 +53,11 @@ impl CanvasFit {
 /// nothing moved, when no ink is more than `slack` past the edge.
 ///
 /// ```
-/// use mst::geom::{Contour, Outline, Vec2, onto_canvas};
-/// let square = |x: f32| Outline {
-///     contours: vec![Contour::from_polygon(&[
-///         Vec2::new(x, 10.0), Vec2::new(x + 20.0, 10.0), Vec2::new(x + 20.0, 30.0), Vec2::new(x, 30.0),
-///     ])],
-/// };
-/// let mut inside = [Outline::square(50.0)];
+/// use mst::geom::{Outline, onto_canvas};
+/// let mut inside = [Outline::square(50.0, 10.0, 20.0)];
 /// assert_eq!(onto_canvas(&mut inside, 100.0, 0.5), None);
 /// // Half past the left edge: moved in whole, not shrunk.
-/// let mut word = [Outline::square(-10.0)];
+/// let mut word = [Outline::square(-10.0, 10.0, 20.0)];
 /// assert_eq!(onto_canvas(&mut word, 100.0, 0.5), Some(1.0));
 /// assert!(word[0].bbox().min.x.abs() < 1e-4);
 /// ```
