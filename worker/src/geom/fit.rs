@@ -9,8 +9,8 @@
 //! under Adam's per-parameter steps it bent the letters near the edge and
 //! tesseract read less; instead the finished word (of each level) is scaled
 //! and moved as a whole, which changes no glyph's shape. (Doing so at every
-//! global checkpoint, so the fill went on inside the canvas, changed most
-//! entries' runs, not only those that left the canvas, and read less.)
+//! global checkpoint, so the fill went on inside the canvas, read about the
+//! same but changed the runs of words that never left the canvas.)
 
 use super::{Outline, Rect, Vec2};
 
@@ -22,16 +22,16 @@ const BOX_SAMPLES: usize = 16;
 /// inside a `side`² canvas: the box keeps its centre where it fits, else
 /// moves the least it must.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CanvasFit {
-    pub centre: Vec2,
-    pub to: Vec2,
-    pub scale: f32,
+struct CanvasFit {
+    centre: Vec2,
+    to: Vec2,
+    scale: f32,
 }
 
 impl CanvasFit {
     /// None when the box is inside the canvas grown by `slack` on each side
     /// (or empty): ink past the edge by less is not worth moving the word.
-    pub fn of(bbox: Rect, side: f32, slack: f32) -> Option<CanvasFit> {
+    fn of(bbox: Rect, side: f32, slack: f32) -> Option<CanvasFit> {
         let inside = bbox.min.cmpge(Vec2::splat(-slack)).all() && bbox.max.cmple(Vec2::splat(side + slack)).all();
         if bbox.is_empty() || inside {
             return None;
@@ -43,7 +43,7 @@ impl CanvasFit {
         Some(CanvasFit { centre, to: centre.clamp(half, Vec2::splat(side) - half), scale })
     }
 
-    pub fn apply(&self, p: Vec2) -> Vec2 {
+    fn apply(&self, p: Vec2) -> Vec2 {
         self.to + (p - self.centre) * self.scale
     }
 }
