@@ -18,7 +18,7 @@ mod suite;
 
 pub use ablation::{AblationRow, SeedResult, VARIANTS, VariantResult, ablate, ablation_markdown};
 pub use arrangement::{balance, max_tilt, min_gap, outside, spread};
-pub use readers::{Read, Readers, Tesseract, char_accuracy, cosine_distance, normalise};
+pub use readers::{Read, Readers, SCALES, ScaledRead, Tesseract, char_accuracy, cosine_distance, normalise};
 pub use report::{LanguageSummary, Summary, markdown, summarise};
 pub use sheet::{finals_sheet, language_sheet};
 pub use suite::{Entry, Language, SuiteError, default_suite, engine_words, load_suite, with_masks_from};
@@ -76,6 +76,10 @@ pub struct Scores {
     /// None where PP-OCR does not read the script (Korean, Arabic).
     pub ppocr: Option<Read>,
     pub tesseract: Read,
+    /// Tesseract's reads of the same line at each of [`SCALES`] (empty in
+    /// reports made before they were taken).
+    #[serde(default)]
+    pub tesseract_scaled: ScaledRead,
     /// Mean cosine distance of each glyph's recognizer features to the
     /// undeformed glyph's (0 for the baseline itself).
     pub feature_distance: f32,
@@ -213,7 +217,8 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
     let mut score = |c: &Candidate| -> Result<Scores, EvalError> {
         let glyphs: Vec<_> = c.outlines().collect();
         let line = line_image(&glyphs, word.rtl);
-        let (ppocr, tesseract) = readers.read(&line, entry.language, &word.word).map_err(&fail)?;
+        let (ppocr, tesseract, tesseract_scaled) =
+            readers.read_scaled(&line, entry.language, &word.word).map_err(&fail)?;
         lines.push(line);
         let feature_distance =
             readers.feature_distance(&glyphs, &undeformed_glyphs).map_err(|e| EvalError::Readers(e.to_string()))?;
@@ -223,6 +228,7 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
             pixel_iou: pixel_iou(c, &mask),
             ppocr,
             tesseract,
+            tesseract_scaled,
         })
     };
     let (b, g, r) = (score(&baseline)?, score(&best_global)?, score(&best_refined)?);

@@ -62,6 +62,55 @@ impl Tesseract {
         }
         Ok(String::from_utf8_lossy(&out.stdout).into_owned())
     }
+
+    /// Reads `line` at each of [`SCALES`] (Lanczos-resampled; at 1 as it is),
+    /// one answer per scale.
+    pub fn read_scaled(&self, line: &GrayImage, lang: Language) -> Result<Vec<String>, String> {
+        SCALES
+            .iter()
+            .map(|&s| {
+                if s == 1.0 {
+                    return self.read(line, lang);
+                }
+                let (w, h) = ((line.width() as f32 * s).round() as u32, (line.height() as f32 * s).round() as u32);
+                let scaled = image::imageops::resize(line, w.max(8), h.max(8), image::imageops::FilterType::Lanczos3);
+                self.read(&scaled, lang)
+            })
+            .collect()
+    }
+}
+
+/// The sizes a line is read at besides its own, as factors: tesseract's
+/// answer flips between crops a pixel apart (one read of a final 1.00, of the
+/// same picture moved a few pixels 0), so the mean over sizes is the steadier
+/// figure to compare runs by.
+pub const SCALES: [f32; 5] = [0.6, 0.8, 1.0, 1.2, 1.4];
+
+/// One reader's answers for one result at each of [`SCALES`].
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ScaledRead {
+    pub texts: Vec<String>,
+    /// Share of the sizes read exactly.
+    pub exact: f32,
+    /// Mean character accuracy over the sizes.
+    pub char_accuracy: f32,
+}
+
+impl ScaledRead {
+    /// ```
+    /// use mst::eval::ScaledRead;
+    /// let r = ScaledRead::of(&["SHARK".into(), "SHARX".into()], "SHARK");
+    /// assert_eq!((r.exact, r.char_accuracy), (0.5, 0.9));
+    /// ```
+    pub fn of(reads: &[String], truth: &str) -> ScaledRead {
+        let each: Vec<Read> = reads.iter().map(|r| Read::of(r, truth)).collect();
+        let n = each.len().max(1) as f32;
+        ScaledRead {
+            texts: each.iter().map(|r| r.text.clone()).collect(),
+            exact: each.iter().filter(|r| r.exact).count() as f32 / n,
+            char_accuracy: each.iter().map(|r| r.char_accuracy).sum::<f32>() / n,
+        }
+    }
 }
 
 /// What one recognizer made of one result.
@@ -120,12 +169,27 @@ impl Readers {
 
     /// PP-OCR's reading (None where it cannot read the script) and tesseract's.
     pub fn read(&mut self, line: &GrayImage, lang: Language, truth: &str) -> Result<(Option<Read>, Read), String> {
-        let pp = if lang.ppocr_reads() {
-            Some(Read::of(&self.ppocr.read(line).map_err(|e| e.to_string())?.text, truth))
-        } else {
-            None
-        };
-        Ok((pp, Read::of(&self.tesseract.read(line, lang)?, truth)))
+        Ok((self.ppocr_read(line, lang, truth)?, Read::of(&self.tesseract.read(line, lang)?, truth)))
+    }
+
+    /// As [`Readers::read`], and tesseract's reads at each of [`SCALES`] too
+    /// (the line as drawn is one of them, read once).
+    pub fn read_scaled(
+        &mut self,
+        line: &GrayImage,
+        lang: Language,
+        truth: &str,
+    ) -> Result<(Option<Read>, Read, ScaledRead), String> {
+        let texts = self.tesseract.read_scaled(line, lang)?;
+        let as_drawn = SCALES.iter().position(|&s| s == 1.0).expect("1 is a scale");
+        Ok((self.ppocr_read(line, lang, truth)?, Read::of(&texts[as_drawn], truth), ScaledRead::of(&texts, truth)))
+    }
+
+    fn ppocr_read(&mut self, line: &GrayImage, lang: Language, truth: &str) -> Result<Option<Read>, String> {
+        if !lang.ppocr_reads() {
+            return Ok(None);
+        }
+        Ok(Some(Read::of(&self.ppocr.read(line).map_err(|e| e.to_string())?.text, truth)))
     }
 
     /// Mean over glyphs of the cosine distance between the recognizer's

@@ -14,6 +14,10 @@ pub struct StageSummary {
     pub ppocr_char_accuracy: Option<f32>,
     pub tesseract_exact: f32,
     pub tesseract_char_accuracy: f32,
+    /// Mean over entries of tesseract's character accuracy at each of
+    /// [`super::SCALES`].
+    #[serde(default)]
+    pub tesseract_scaled_char_accuracy: f32,
     pub feature_distance: f32,
 }
 
@@ -49,6 +53,7 @@ fn stage(rs: &[&EntryResult], pick: impl Fn(&EntryResult) -> &Scores) -> StageSu
         ppocr_char_accuracy: pp(&|r| r.char_accuracy),
         tesseract_exact: m(&|s| s.tesseract.exact as u8 as f32),
         tesseract_char_accuracy: m(&|s| s.tesseract.char_accuracy),
+        tesseract_scaled_char_accuracy: m(&|s| s.tesseract_scaled.char_accuracy),
         feature_distance: m(&|s| s.feature_distance),
     }
 }
@@ -114,26 +119,29 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
          best refined candidate by the same ranking. \
          *read* is the share of words read exactly (after removing spaces and case), *char* is 1 − edit distance / \
          length; PP-OCRv6 does not read Korean or Arabic (—). *feature dist* is the mean cosine distance of each \
-         glyph's PP-OCR encoder features to the undeformed glyph's.\n"
+         glyph's PP-OCR encoder features to the undeformed glyph's. *×5* is tesseract's character accuracy \
+         averaged over the line read at 0.6, 0.8, 1, 1.2 and 1.4 times its size: one read flips between crops a \
+         pixel apart, the mean over sizes is steadier.\n"
     );
     let _ = writeln!(md, "## Means per language\n");
     let _ = writeln!(
         md,
-        "| language | result | hull IoU | pixel IoU | PP-OCR read | PP-OCR char | tesseract read | tesseract char | feature dist |"
+        "| language | result | hull IoU | pixel IoU | PP-OCR read | PP-OCR char | tesseract read | tesseract char | tesseract char ×5 | feature dist |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for l in sum.languages.iter().chain([&sum.all]) {
         let name = l.language.map_or("**all**", Language::name);
         for (kind, st) in [("baseline", &l.baseline), ("global", &l.global), ("final", &l.refined)] {
             let _ = writeln!(
                 md,
-                "| {name} | {kind} | {:.3} | {:.3} | {} | {} | {:.2} | {:.2} | {:.3} |",
+                "| {name} | {kind} | {:.3} | {:.3} | {} | {} | {:.2} | {:.2} | {:.2} | {:.3} |",
                 st.hull_iou,
                 st.pixel_iou,
                 opt(st.ppocr_exact),
                 opt(st.ppocr_char_accuracy),
                 st.tesseract_exact,
                 st.tesseract_char_accuracy,
+                st.tesseract_scaled_char_accuracy,
                 st.feature_distance
             );
         }
@@ -142,14 +150,14 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     let _ = writeln!(md, "What each reader read, ✓ when exact, and its character accuracy.\n");
     let _ = writeln!(
         md,
-        "| language | word | concept | font | result | hull IoU | pixel IoU | PP-OCR | tesseract | feature dist |"
+        "| language | word | concept | font | result | hull IoU | pixel IoU | PP-OCR | tesseract | tesseract ×5 | feature dist |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         for (kind, sc) in [("baseline", &r.baseline), ("global", &r.global), ("final", &r.refined)] {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {kind} | {:.3} | {:.3} | {} | {} | {:.3} |",
+                "| {} | {} | {} | {} | {kind} | {:.3} | {:.3} | {} | {} | {:.2} | {:.3} |",
                 r.entry.language.name(),
                 r.entry.word,
                 r.entry.concept,
@@ -158,6 +166,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
                 sc.pixel_iou,
                 sc.ppocr.as_ref().map_or("—".into(), read_cell),
                 read_cell(&sc.tesseract),
+                sc.tesseract_scaled.char_accuracy,
                 sc.feature_distance
             );
         }
