@@ -64,19 +64,27 @@ impl Tesseract {
     }
 
     /// Reads `line` at each of [`SCALES`] (Lanczos-resampled; at 1 as it is),
-    /// one answer per scale.
+    /// one answer per scale. The reads run side by side: each is its own
+    /// single-threaded tesseract process.
     pub fn read_scaled(&self, line: &GrayImage, lang: Language) -> Result<Vec<String>, String> {
-        SCALES
-            .iter()
-            .map(|&s| {
-                if s == 1.0 {
-                    return self.read(line, lang);
-                }
-                let (w, h) = ((line.width() as f32 * s).round() as u32, (line.height() as f32 * s).round() as u32);
-                let scaled = image::imageops::resize(line, w.max(8), h.max(8), image::imageops::FilterType::Lanczos3);
-                self.read(&scaled, lang)
-            })
-            .collect()
+        std::thread::scope(|scope| {
+            let reads: Vec<_> = SCALES
+                .iter()
+                .map(|&s| {
+                    scope.spawn(move || {
+                        if s == 1.0 {
+                            return self.read(line, lang);
+                        }
+                        let (w, h) =
+                            ((line.width() as f32 * s).round() as u32, (line.height() as f32 * s).round() as u32);
+                        let scaled =
+                            image::imageops::resize(line, w.max(8), h.max(8), image::imageops::FilterType::Lanczos3);
+                        self.read(&scaled, lang)
+                    })
+                })
+                .collect();
+            reads.into_iter().map(|r| r.join().map_err(|_| "a tesseract read panicked".to_owned())?).collect()
+        })
     }
 }
 

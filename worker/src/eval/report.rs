@@ -99,7 +99,8 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     let _ = writeln!(
         md,
         "Settings: {} global candidates × {} iterations at {}², the best {} refined for {} iterations at {}² \
-         (OCR term every {} iterations), first seed {}. Readers: {readers}. {} entries, {:.1} s per entry.\n",
+         (OCR term every {} iterations), first seed {}. Readers: {readers}. {} entries, {:.1} s per entry, of \
+         which {:.1} s reading the results back.\n",
         s.candidates,
         s.global.iterations,
         s.global.resolution,
@@ -109,7 +110,8 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         s.local.ocr_every,
         s.seed,
         results.len(),
-        sum.all.seconds_per_entry
+        sum.all.seconds_per_entry,
+        results.iter().map(|r| r.times.read_ms).sum::<f64>() / results.len().max(1) as f64 / 1e3
     );
     let _ = writeln!(
         md,
