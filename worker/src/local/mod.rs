@@ -14,8 +14,9 @@
 //! mean over thousands of faces let the fill term blow glyphs into blobs);
 //! OCR is the mean feature MSE over glyph crops. The control-point gradient
 //! is smoothed along each contour before Adam (edge sampling is noisy from
-//! one point to the next), and the result is the best crossing-free
-//! checkpoint by the ranking key (see [`LocalSettings::check_every`]).
+//! one point to the next), per-point steps after it, and the result is the
+//! best crossing-free checkpoint by the ranking key (see
+//! [`LocalSettings::check_every`]).
 //!
 //! Not in the paper: a reach term pulls the parts of the silhouette no edge
 //! is near, and (hull-guided) the fill and reach pull only where the word's
@@ -193,6 +194,12 @@ pub struct LocalSettings {
     /// Rounds of gradient smoothing along each contour (see
     /// [`ControlPoints::smooth`]); 0 is the raw gradient.
     pub smooth_passes: u32,
+    /// Rounds of the same smoothing applied to each step after Adam, where
+    /// steps are normalised per point (0: none). Adam divides each coordinate
+    /// by its own second moment, so a smoothed gradient still gives a ragged
+    /// step there; normalised over a glyph or the word, the step is already
+    /// in proportion to the smoothed gradient.
+    pub step_smooth_passes: u32,
     /// `L_reach`'s dead zone, local pixels: mask farther than this from the
     /// word pulls it.
     pub reach_px: f32,
@@ -236,6 +243,7 @@ impl Default for LocalSettings {
             max_segment_px: 12.0,
             samples_per_segment: 3,
             smooth_passes: 4,
+            step_smooth_passes: 16,
             reach_px: 4.0,
             reach_stride: 4,
             reach_spread_px: 24.0,

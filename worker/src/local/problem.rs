@@ -70,6 +70,9 @@ pub struct Problem {
     param_grad: Vec<Vec2>,
     flat_grad: Vec<f32>,
     smooth_scratch: Vec<Vec2>,
+    /// The control points before the step, and the step, when steps are smoothed.
+    x_before: Vec<f32>,
+    step: Vec<Vec2>,
     hull_before: f32,
     before: Intersections,
     loops_cut: u32,
@@ -189,6 +192,8 @@ impl Problem {
             groups: (0..n).map(|g| points.glyph_params(g)).map(|r| 2 * r.start..2 * r.end).collect(),
             flat_grad: vec![0.0; x.len()],
             smooth_scratch: Vec::new(),
+            x_before: Vec::new(),
+            step: Vec::new(),
             x,
             ocr_grads: seg_grads.clone(),
             tone_grads: if tone.is_some() { seg_grads.clone() } else { Vec::new() },
@@ -328,12 +333,30 @@ impl Problem {
         }
         let progress = it as f32 / self.s.iterations.max(1) as f32;
         let lr_scale = crate::optim::cosine_schedule(progress);
+        let smooth_step = self.step_norm == StepNorm::Point && self.s.step_smooth_passes > 0;
+        if smooth_step {
+            self.x_before.clone_from(&self.x);
+        }
         match self.step_norm {
             StepNorm::Point => self.adam.step(&mut self.x, &self.flat_grad, &self.lr, lr_scale),
             StepNorm::Glyph => self.adam.step_grouped(&mut self.x, &self.flat_grad, &self.lr, lr_scale, &self.groups),
             StepNorm::Word => {
                 let all = 0..self.x.len();
                 self.adam.step_grouped(&mut self.x, &self.flat_grad, &self.lr, lr_scale, std::slice::from_ref(&all))
+            }
+        }
+        if smooth_step {
+            self.step.clear();
+            self.step.extend(
+                self.x
+                    .chunks_exact(2)
+                    .zip(self.x_before.chunks_exact(2))
+                    .map(|(a, b)| Vec2::new(a[0] - b[0], a[1] - b[1])),
+            );
+            self.points.smooth(&mut self.step, self.s.step_smooth_passes, &mut self.smooth_scratch);
+            for ((x, b), d) in self.x.chunks_exact_mut(2).zip(self.x_before.chunks_exact(2)).zip(&self.step) {
+                x[0] = b[0] + d.x;
+                x[1] = b[1] + d.y;
             }
         }
         let t5 = Instant::now();

@@ -178,23 +178,44 @@ fn turning(o: &Outline) -> f32 {
         .sum()
 }
 
+/// The total turn along the edges at the start and after the fill alone
+/// refines the overlapping pair (no reach: it would pull the edges towards the
+/// mask as well) with steps normalised by `norm` and smoothed `passes` times.
+fn turn_after_the_fill(norm: StepNorm, passes: u32) -> (f32, f32) {
+    let (c, mask) = overlapping_pair();
+    let weights = LocalWeights { reach: Some(0.0), ..LocalWeights::default() };
+    let s = LocalSettings {
+        step_norm: Some(norm),
+        step_smooth_passes: passes,
+        weights,
+        ocr: false,
+        check_every: 0,
+        ..quick()
+    };
+    let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
+    (c.outlines().map(turning).sum(), r.outlines().map(turning).sum())
+}
+
 /// Adam's per-point moment moves a point with a small, noisy gradient as far
 /// as one the guidance pulls, and the edges turn ragged; the word's shared
-/// moment moves points by their gradients.
+/// moment moves points by their gradients. (Raw steps: smoothed after Adam,
+/// the per-point steps turn less than the word's, 14.13 against 14.21.)
 #[test]
 fn word_normalised_steps_keep_edges_smoother() {
-    let (c, mask) = overlapping_pair();
-    let ragged = |norm: StepNorm| {
-        // The fill alone pulls (no reach: it would pull the edges towards the mask as well).
-        let weights = LocalWeights { reach: Some(0.0), ..LocalWeights::default() };
-        let s = LocalSettings { step_norm: Some(norm), weights, ocr: false, check_every: 0, ..quick() };
-        let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
-        r.outlines().map(turning).sum::<f32>()
-    };
-    let (point, word) = (ragged(StepNorm::Point), ragged(StepNorm::Word));
-    let start: f32 = c.outlines().map(turning).sum();
+    let ((start, point), (_, word)) = (turn_after_the_fill(StepNorm::Point, 0), turn_after_the_fill(StepNorm::Word, 0));
     println!("turn along the edges: start {start:.2}, per point {point:.2}, per word {word:.2}");
     assert!(word < point, "turn along the edges: per point {point:.2}, per word {word:.2} (start {start:.2})");
+}
+
+/// Per point, Adam's step is ragged even where the gradient was smoothed;
+/// smoothing the step itself along each contour (the default's 16 passes)
+/// keeps the edges straighter.
+#[test]
+fn smoothed_steps_keep_per_point_edges_smoother() {
+    let ((start, raw), (_, smoothed)) =
+        (turn_after_the_fill(StepNorm::Point, 0), turn_after_the_fill(StepNorm::Point, 16));
+    println!("turn along the edges: start {start:.2}, raw steps {raw:.2}, smoothed steps {smoothed:.2}");
+    assert!(smoothed < raw, "turn along the edges: raw {raw:.2}, smoothed {smoothed:.2} (start {start:.2})");
 }
 
 #[test]
