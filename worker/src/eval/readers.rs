@@ -88,7 +88,7 @@ impl Tesseract {
     }
 }
 
-/// The sizes a line is read at besides its own, as factors: tesseract's
+/// The sizes a line is read at, as factors of its own (1: as drawn): tesseract's
 /// answer flips between crops a pixel apart (one read of a final 1.00, of the
 /// same picture moved a few pixels 0), so the mean over sizes is the steadier
 /// figure to compare runs by.
