@@ -113,6 +113,11 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         sum.all.seconds_per_entry,
         results.iter().map(|r| r.times.read_ms).sum::<f64>() / results.len().max(1) as f64 / 1e3
     );
+    let sizes = {
+        let each: Vec<String> = super::SCALES.iter().map(|s| s.to_string()).collect();
+        let (last, rest) = each.split_last().expect("scales");
+        format!("{} and {last}", rest.join(", "))
+    };
     let _ = writeln!(
         md,
         "Each entry scores three results: **baseline**, the undeformed word scaled into the mask (legible, not \
@@ -122,8 +127,8 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
          *read* is the share of words read exactly (after removing spaces and case), *char* is 1 − edit distance / \
          length; PP-OCRv6 does not read Korean or Arabic (—). *feature dist* is the mean cosine distance of each \
          glyph's PP-OCR encoder features to the undeformed glyph's. *×5* is tesseract's character accuracy \
-         averaged over the line read at 0.6, 0.8, 1, 1.2 and 1.4 times its size: one read flips between crops a \
-         pixel apart, the mean over sizes is steadier.\n"
+         averaged over the line read at {sizes} times its size: one read flips between crops a pixel apart, the \
+         mean over sizes is steadier.\n"
     );
     let _ = writeln!(md, "## Means per language\n");
     let _ = writeln!(
