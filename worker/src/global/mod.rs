@@ -8,12 +8,14 @@
 mod deform;
 mod layout;
 mod pieces;
+mod placement;
 mod problem;
 mod units;
 
 pub use deform::{Bound, Deformation, LearningRates};
 pub use layout::{LayoutSettings, Placement, Row, candidate_rows, placements};
 pub use pieces::{MIN_SHARE_OF_A_GLYPH, PiecePlan, plan};
+pub use placement::{PlacementLimits, place_on_hull};
 pub use problem::Problem;
 
 use crate::candidate::{Candidate, Progress};
@@ -59,6 +61,8 @@ pub struct GlobalSettings {
     /// and the best state is the candidate, so the fill's last pulls cannot
     /// trade the word away where an earlier state read (0: the last iterate).
     pub check_every: u32,
+    /// The finished word's move and scale to where its hull fits the mask best.
+    pub placement: PlacementLimits,
     /// The renderer this process runs on: the worker's choice, never a
     /// job's, so it does not travel with the settings.
     #[serde(skip)]
@@ -81,6 +85,7 @@ impl Default for GlobalSettings {
             gentle_stretch: 1.25,
             gentle_aspect: 3.0,
             lattice_noise: 4.0,
+            placement: PlacementLimits::default(),
             backend: Backend::Cpu,
         }
     }

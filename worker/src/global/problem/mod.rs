@@ -679,6 +679,10 @@ impl<'a> Problem<'a> {
         // Whatever the fill left past the canvas's edge comes back, the word scaled as one.
         let side = self.mask.size as f32;
         crate::geom::onto_canvas(&mut self.outlines, side, CANVAS_SLACK_PX * side / 256.0);
+        // Then the word, as one, where its hull meets the mask best.
+        let t = std::time::Instant::now();
+        super::place_on_hull(&mut self.outlines, self.mask, CANVAS_SLACK_PX * side / 256.0, self.settings.placement);
+        self.timings.cull_ms += t.elapsed().as_secs_f64() * 1e3;
         let checks_ms = self.timings.cull_ms;
         self.renderer.draw(&self.outlines);
         let n = self.glyphs.len();

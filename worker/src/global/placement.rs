@@ -1,0 +1,193 @@
+//! Placing the finished word where its hull covers the silhouette best.
+//!
+//! The fill moves and scales each unit by the gradient of a pixel loss,
+//! which sees ink, not the hull the cull scores: the space between letters
+//! counts in the hull and not in the fill. A few hull evaluations over the
+//! whole word's scale and position (no glyph's shape changes) find where the
+//! word's hull meets the mask best.
+
+use crate::geom::{Outline, Rect, Vec2};
+use crate::mask::Mask;
+use crate::metric;
+use serde::{Deserialize, Serialize};
+
+/// Samples per segment for the ink's box (as `geom::onto_canvas`).
+const BOX_SAMPLES: usize = 16;
+
+/// How far the search may take the word.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PlacementLimits {
+    /// Largest change of the word's scale, either way (ln).
+    pub scale: f32,
+    /// Largest change of its width against its height (ln); 0 keeps the
+    /// proportions.
+    pub aspect: f32,
+    /// Most hull evaluations.
+    pub evaluations: usize,
+}
+
+impl Default for PlacementLimits {
+    fn default() -> Self {
+        PlacementLimits { scale: 0.2, aspect: 0.0, evaluations: 0 }
+    }
+}
+
+/// The similarity (and, within `aspect`, stretch) about the ink box's centre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct WordMove {
+    log_sx: f32,
+    log_sy: f32,
+    shift: Vec2,
+}
+
+impl WordMove {
+    const NONE: WordMove = WordMove { log_sx: 0.0, log_sy: 0.0, shift: Vec2::ZERO };
+
+    fn apply(&self, centre: Vec2, p: Vec2) -> Vec2 {
+        centre + self.shift + (p - centre) * Vec2::new(self.log_sx.exp(), self.log_sy.exp())
+    }
+
+    fn box_of(&self, centre: Vec2, b: Rect) -> Rect {
+        let mut r = Rect::EMPTY;
+        r.include(self.apply(centre, b.min));
+        r.include(self.apply(centre, b.max));
+        r
+    }
+}
+
+/// Moves and scales `outlines` as one, in place, to the placement whose
+/// concave hull has the highest IoU with `mask`, keeping the ink on the
+/// canvas (grown by `slack`); returns the IoU before and after.
+pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: PlacementLimits) -> (f32, f32) {
+    let mut bbox = Rect::EMPTY;
+    for c in outlines.iter().flat_map(|o| &o.contours) {
+        for p in c.sample(BOX_SAMPLES) {
+            bbox.include(p);
+        }
+    }
+    let start = metric::hull_iou_of(outlines.iter(), mask);
+    if bbox.is_empty() || limits.evaluations == 0 {
+        return (start, start);
+    }
+    let side = mask.size as f32;
+    let centre = bbox.center();
+    let feasible = |m: &WordMove| {
+        let r = m.box_of(centre, bbox);
+        let mean = 0.5 * (m.log_sx + m.log_sy);
+        r.min.cmpge(Vec2::splat(-slack)).all()
+            && r.max.cmple(Vec2::splat(side + slack)).all()
+            && mean.abs() <= limits.scale
+            && (m.log_sx - m.log_sy).abs() <= limits.aspect
+    };
+    let mut moved = outlines.to_vec();
+    let mut score = |m: &WordMove| {
+        for (to, from) in moved.iter_mut().zip(outlines.iter()) {
+            *to = from.map(|p| m.apply(centre, p));
+        }
+        metric::hull_iou_of(moved.iter(), mask)
+    };
+    let (mut best, mut best_iou) = (WordMove::NONE, start);
+    let (mut step_scale, mut step_shift) = (0.04f32, 0.02 * side);
+    let mut evaluations = 0;
+    while evaluations < limits.evaluations && step_shift > 0.002 * side {
+        let mut improved = false;
+        let mut tries = vec![
+            WordMove { shift: best.shift + Vec2::new(step_shift, 0.0), ..best },
+            WordMove { shift: best.shift - Vec2::new(step_shift, 0.0), ..best },
+            WordMove { shift: best.shift + Vec2::new(0.0, step_shift), ..best },
+            WordMove { shift: best.shift - Vec2::new(0.0, step_shift), ..best },
+            WordMove { log_sx: best.log_sx + step_scale, log_sy: best.log_sy + step_scale, ..best },
+            WordMove { log_sx: best.log_sx - step_scale, log_sy: best.log_sy - step_scale, ..best },
+        ];
+        if limits.aspect > 0.0 {
+            tries.push(WordMove {
+                log_sx: best.log_sx + 0.5 * step_scale,
+                log_sy: best.log_sy - 0.5 * step_scale,
+                ..best
+            });
+            tries.push(WordMove {
+                log_sx: best.log_sx - 0.5 * step_scale,
+                log_sy: best.log_sy + 0.5 * step_scale,
+                ..best
+            });
+        }
+        let mut round_best = (best, best_iou);
+        for m in tries.iter().filter(|m| feasible(m)) {
+            if evaluations >= limits.evaluations {
+                break;
+            }
+            evaluations += 1;
+            let iou = score(m);
+            if iou > round_best.1 + 1e-4 {
+                round_best = (*m, iou);
+                improved = true;
+            }
+        }
+        if improved {
+            (best, best_iou) = round_best;
+        } else {
+            step_scale *= 0.5;
+            step_shift *= 0.5;
+        }
+    }
+    if best != WordMove::NONE {
+        for o in outlines.iter_mut() {
+            *o = o.map(|p| best.apply(centre, p));
+        }
+    }
+    (start, best_iou)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ink_box(outlines: &[Outline]) -> Rect {
+        let mut r = Rect::EMPTY;
+        for p in outlines.iter().flat_map(|o| &o.contours).flat_map(|c| c.sample(BOX_SAMPLES)) {
+            r.include(p);
+        }
+        r
+    }
+
+    #[test]
+    fn a_word_beside_its_silhouette_moves_onto_it_as_one() {
+        let mask = Mask::builtin("bird", 256).unwrap();
+        let mut word = vec![Outline::square(20.0, 20.0, 50.0), Outline::square(80.0, 20.0, 50.0)];
+        let before = word.clone();
+        let limits = PlacementLimits { scale: 0.3, aspect: 0.0, evaluations: 200 };
+        let (start, end) = place_on_hull(&mut word, &mask, 0.5, limits);
+        assert!(end > start + 0.05, "hull IoU {start} -> {end}");
+        assert!((metric::hull_iou_of(word.iter(), &mask) - end).abs() < 1e-6);
+        // One similarity for the word: the squares keep their sizes' ratio and their gap's.
+        let ratio = word[0].area() / before[0].area();
+        assert!((word[1].area() / before[1].area() - ratio).abs() < 1e-3 * ratio);
+        assert!(ratio <= 0.3f32.exp().powi(2) * 1.001 && ratio >= (-0.3f32).exp().powi(2) * 0.999, "{ratio}");
+        let gap = word[1].bbox().min.x - word[0].bbox().max.x;
+        assert!((gap - 10.0 * ratio.sqrt()).abs() < 1e-2, "{gap}");
+    }
+
+    #[test]
+    fn the_ink_stays_on_the_canvas() {
+        // A silhouette wider than the word's room on the canvas: the word grows towards
+        // the edges and stops at them.
+        let mask = Mask::builtin("shark", 256).unwrap();
+        let mut word = vec![Outline::square(10.0, 100.0, 110.0), Outline::square(130.0, 100.0, 110.0)];
+        let limits = PlacementLimits { scale: 0.5, aspect: 0.2, evaluations: 300 };
+        place_on_hull(&mut word, &mask, 0.5, limits);
+        let b = ink_box(&word);
+        assert!(b.min.cmpge(Vec2::splat(-0.5)).all() && b.max.cmple(Vec2::splat(256.5)).all(), "{b:?}");
+    }
+
+    #[test]
+    fn no_evaluations_leave_the_word_alone() {
+        let mask = Mask::builtin("bird", 256).unwrap();
+        let mut word = vec![Outline::square(20.0, 20.0, 50.0)];
+        let before = word.clone();
+        let (a, b) =
+            place_on_hull(&mut word, &mask, 0.5, PlacementLimits { evaluations: 0, ..PlacementLimits::default() });
+        assert_eq!(a, b);
+        assert_eq!(word, before);
+    }
+}
