@@ -63,14 +63,15 @@ fn quick_eval_keeps_its_floors() {
     let f = |stage: &str, metric: &str| num(all, &[stage, metric]);
     println!("summary: {all:#}");
     // The floors of README.md's "Evaluation" section.
-    // Measured 0.690 (0.685 before the hull-guided reach, 0.691 before the tone term on
+    // Measured 0.690 with the placement on the hull (0.679 before it; 0.685 before the hull-guided reach, 0.691 before the tone term on
     // Korean and Arabic, 0.705 before the cell term, both of which trade hull for legible glyphs).
     assert!(f("refined", "hull_iou") >= 0.67, "final hull IoU {}", f("refined", "hull_iou"));
     assert!(f("refined", "hull_iou") >= f("baseline", "hull_iou") + 0.25, "shaping moves toward the object");
     assert!(f("refined", "hull_iou") >= f("global", "hull_iou") - 0.03, "refinement keeps the shape");
     // The local level brings in the silhouette's parts: its gain over the same candidate
     // before refining, averaged over the entries (measured +0.013 with the hull-guided
-    // reach at these 150 iterations, +0.004 before).
+    // reach at these 150 iterations, +0.004 before; +0.012 with the placement on the hull,
+    // +0.009 before it).
     let entries = r["entries"].as_array().unwrap();
     let gain = entries.iter().map(|e| num(e, &["arrangement", "local_gain"])).sum::<f64>() / entries.len() as f64;
     assert!(gain >= 0.006, "local gain {gain:+.3}");
@@ -86,8 +87,9 @@ fn quick_eval_keeps_its_floors() {
         "tesseract char {}",
         f("refined", "tesseract_char_accuracy")
     );
-    // The same read at five sizes, the steadier figure (measured 0.55; うさぎ read 'ラ<さぎぎ'
-    // at 0.8×, 'レイニー ゴ' at 0.6×).
+    // The same read at five sizes, the steadier figure (measured 0.51 with the placement on
+    // the hull, 0.55 before it: 鲨鱼 0.50 -> 0.30; うさぎ read 'ラ<さぎぎ' at 0.8×,
+    // 'レイニー ゴ' at 0.6×).
     assert!(
         f("refined", "tesseract_scaled_char_accuracy") >= 0.45,
         "tesseract char at five sizes {}",
@@ -106,7 +108,8 @@ fn quick_eval_keeps_its_floors() {
         // with the part balance holding the run's letters at one zoom (tesseract reads it
         // better: 0.33 -> 0.67), 0.544 with the tone term (read exactly), 0.511 with the word
         // kept on its canvas, 0.498 with the per-point steps smoothed (at these 150
-        // iterations no refinement beat its global candidate, 0.498; 0.543 in the full eval).
+        // iterations no refinement beat its global candidate, 0.498; 0.543 in the full eval),
+        // 0.502 with the placement on the hull.
         assert!(num(e, &["refined", "hull_iou"]) >= 0.48, "{word}: {}", e["refined"]);
         assert!(num(e, &["times", "total_ms"]) > 0.0);
         // Letters stay upright (measured at most 6°) and apart (at least 1.4 px at 256²).

@@ -265,7 +265,7 @@ pub fn undeformed(word: &crate::text::ShapedWord, mask: &Mask, s: &GlobalSetting
         },
         lattice_noise: 0.0,
         // Where the layout puts it, so the reference does not move with the placement's search.
-        placement: global::PlacementLimits { evaluations: 0, ..s.placement },
+        placement: global::PlacementLimits { evaluations: Some(0), ..s.placement },
         ..s.clone()
     };
     let mut c =

@@ -15,7 +15,7 @@ mod units;
 pub use deform::{Bound, Deformation, LearningRates};
 pub use layout::{LayoutSettings, Placement, Row, candidate_rows, placements};
 pub use pieces::{MIN_SHARE_OF_A_GLYPH, PiecePlan, plan};
-pub use placement::{PlacementLimits, place_on_hull};
+pub use placement::{PlacementLimits, place_on_hull, placement_evaluations};
 pub use problem::Problem;
 
 use crate::candidate::{Candidate, Progress};
@@ -118,6 +118,7 @@ impl GlobalSettings {
         let (upright, upright_free_deg) = crate::loss::upright_weight(script);
         s.weights.upright = Some(s.weights.upright.unwrap_or(upright));
         s.weights.upright_free_deg = Some(s.weights.upright_free_deg.unwrap_or(upright_free_deg));
+        s.placement.evaluations = Some(s.placement.evaluations.unwrap_or_else(|| placement_evaluations(script)));
         if self.starts_gently(script, seed) {
             s.layout.max_stretch = s.layout.max_stretch.min(s.gentle_stretch.max(1.0));
             s.weights.aspect = s.weights.aspect.max(s.gentle_aspect);

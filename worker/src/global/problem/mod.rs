@@ -3,7 +3,7 @@
 
 use super::deform::{Bound, Deformation};
 use super::layout::{candidate_rows, placements};
-use super::pieces::{plan, report};
+use super::pieces::{PiecePlan, plan, report};
 use super::units::{group, shares, split_runs};
 use super::{CANVAS_SLACK_PX, GlobalSettings};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PiecesReport, PlacedGlyph, Timings};
@@ -88,6 +88,8 @@ pub struct Problem<'a> {
     gentle_start: bool,
     /// The tone term, where it has a weight.
     tone: Option<loss::Tone>,
+    /// The mask's pieces and the glyphs laid in each (None: one piece).
+    piece_plan: Option<PiecePlan>,
 }
 
 /// A state of the run kept for [`Problem::finish`]: its iteration, ranking
@@ -253,6 +255,7 @@ impl<'a> Problem<'a> {
             best: None,
             gentle_start,
             tone,
+            piece_plan: plan,
         }
     }
 
@@ -679,9 +682,20 @@ impl<'a> Problem<'a> {
         // Whatever the fill left past the canvas's edge comes back, the word scaled as one.
         let side = self.mask.size as f32;
         crate::geom::onto_canvas(&mut self.outlines, side, CANVAS_SLACK_PX * side / 256.0);
-        // Then the word, as one, where its hull meets the mask best.
+        // Then the word, as one, where its hull meets the mask best; on a mask in
+        // pieces each piece's run, in its piece.
         let t = std::time::Instant::now();
-        super::place_on_hull(&mut self.outlines, self.mask, CANVAS_SLACK_PX * side / 256.0, self.settings.placement);
+        let (slack, limits) = (CANVAS_SLACK_PX * side / 256.0, self.settings.placement);
+        match &self.piece_plan {
+            None => {
+                super::place_on_hull(&mut self.outlines, self.mask, slack, limits);
+            }
+            Some(plan) => {
+                for (piece, run) in &plan.runs {
+                    super::place_on_hull(&mut self.outlines[run.clone()], piece, slack, limits);
+                }
+            }
+        }
         self.timings.cull_ms += t.elapsed().as_secs_f64() * 1e3;
         let checks_ms = self.timings.cull_ms;
         self.renderer.draw(&self.outlines);
