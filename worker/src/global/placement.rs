@@ -36,12 +36,11 @@ impl Default for PlacementLimits {
 }
 
 /// How many hull evaluations the placement takes by script: 60 (where the
-/// search has converged on the suite), none for Korean. Korean's refinement
-/// reaches with per-point steps, and from a word the placement had moved in
-/// from the silhouette's edge (mostly shrunk, by up to 13%) it pulled the
-/// syllables out again and tesseract read 5 of 12 Korean words less, none
-/// more (suite and held out, five sizes 0.61 -> 0.47); the other scripts
-/// read as before or better.
+/// search has converged on the suite), none for Korean. Refined from a placed
+/// word, 5 of 12 Korean words (suite and held out) read less by tesseract,
+/// none more (five sizes 0.61 -> 0.47), and as much less with the scale held
+/// (moves only), for 0.01 hull at most; the other scripts read as before or
+/// better.
 pub fn placement_evaluations(script: Script) -> usize {
     match script {
         Script::Korean => 0,
