@@ -24,8 +24,9 @@ pub struct PlacementLimits {
     /// Largest change of its width against its height (ln); 0 keeps the
     /// proportions.
     pub aspect: f32,
-    /// Most hull evaluations; None takes the script's default,
-    /// [`placement_evaluations`].
+    /// Most hull evaluations. None takes the script's default in a global
+    /// run ([`placement_evaluations`], see `GlobalSettings::for_candidate`);
+    /// [`place_on_hull`] itself reads it as none.
     pub evaluations: Option<usize>,
 }
 
@@ -82,8 +83,8 @@ pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: 
         }
     }
     let start = metric::hull_iou_of(outlines.iter(), mask);
-    let evaluations_left = limits.evaluations.unwrap_or(0);
-    if bbox.is_empty() || evaluations_left == 0 {
+    let budget = limits.evaluations.unwrap_or(0);
+    if bbox.is_empty() || budget == 0 {
         return (start, start);
     }
     let side = mask.size as f32;
@@ -106,7 +107,7 @@ pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: 
     let (mut best, mut best_iou) = (WordMove::NONE, start);
     let (mut step_scale, mut step_shift) = (0.04f32, 0.02 * side);
     let mut evaluations = 0;
-    while evaluations < evaluations_left && step_shift > 0.002 * side {
+    while evaluations < budget && step_shift > 0.002 * side {
         let mut improved = false;
         let mut tries = vec![
             WordMove { shift: best.shift + Vec2::new(step_shift, 0.0), ..best },
@@ -130,7 +131,7 @@ pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: 
         }
         let mut round_best = (best, best_iou);
         for m in tries.iter().filter(|m| feasible(m)) {
-            if evaluations >= evaluations_left {
+            if evaluations >= budget {
                 break;
             }
             evaluations += 1;
