@@ -48,6 +48,16 @@ impl CanvasFit {
     }
 }
 
+/// The box of the ink the outlines draw (their curves sampled, not their
+/// control points, which can lie well outside).
+pub fn ink_box(outlines: &[Outline]) -> Rect {
+    let mut bbox = Rect::EMPTY;
+    for p in outlines.iter().flat_map(|o| &o.contours).flat_map(|c| c.sample(BOX_SAMPLES)) {
+        bbox.include(p);
+    }
+    bbox
+}
+
 /// Scales and moves `outlines` as one, in place, so that their ink lies on
 /// the `side`² canvas ([`CanvasFit`]), and returns the scale; None, and
 /// nothing moved, when no ink is more than `slack` past the edge.
@@ -62,13 +72,7 @@ impl CanvasFit {
 /// assert!(word[0].bbox().min.x.abs() < 1e-4);
 /// ```
 pub fn onto_canvas(outlines: &mut [Outline], side: f32, slack: f32) -> Option<f32> {
-    let mut bbox = Rect::EMPTY;
-    for c in outlines.iter().flat_map(|o| &o.contours) {
-        for p in c.sample(BOX_SAMPLES) {
-            bbox.include(p);
-        }
-    }
-    let fit = CanvasFit::of(bbox, side, slack)?;
+    let fit = CanvasFit::of(ink_box(outlines), side, slack)?;
     for o in outlines.iter_mut() {
         *o = o.map(|p| fit.apply(p));
     }

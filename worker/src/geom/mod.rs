@@ -10,7 +10,7 @@ mod mesh;
 mod outline;
 
 pub use cubic::Cubic;
-pub use fit::onto_canvas;
+pub use fit::{ink_box, onto_canvas};
 pub use intersections::Intersections;
 pub use lattice::{LATTICE_POINTS, Lattice, apply as lattice_apply};
 pub use mesh::{Mesh, winding};

@@ -6,14 +6,11 @@
 //! whole word's scale and position (no glyph's shape changes) find where the
 //! word's hull meets the mask best.
 
-use crate::geom::{Outline, Rect, Vec2};
+use crate::geom::{Outline, Rect, Vec2, ink_box};
 use crate::mask::Mask;
 use crate::metric;
 use crate::text::Script;
 use serde::{Deserialize, Serialize};
-
-/// Samples per segment for the ink's box (as `geom::onto_canvas`).
-const BOX_SAMPLES: usize = 16;
 
 /// How far the search may take the word.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
@@ -76,12 +73,7 @@ impl WordMove {
 /// concave hull has the highest IoU with `mask`, keeping the ink on the
 /// canvas (grown by `slack`); returns the IoU before and after.
 pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: PlacementLimits) -> (f32, f32) {
-    let mut bbox = Rect::EMPTY;
-    for c in outlines.iter().flat_map(|o| &o.contours) {
-        for p in c.sample(BOX_SAMPLES) {
-            bbox.include(p);
-        }
-    }
+    let bbox = ink_box(outlines);
     let start = metric::hull_iou_of(outlines.iter(), mask);
     let budget = limits.evaluations.unwrap_or(0);
     if bbox.is_empty() || budget == 0 {
@@ -159,14 +151,6 @@ pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn ink_box(outlines: &[Outline]) -> Rect {
-        let mut r = Rect::EMPTY;
-        for p in outlines.iter().flat_map(|o| &o.contours).flat_map(|c| c.sample(BOX_SAMPLES)) {
-            r.include(p);
-        }
-        r
-    }
 
     #[test]
     fn a_word_beside_its_silhouette_moves_onto_it_as_one() {

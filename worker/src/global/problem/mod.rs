@@ -681,11 +681,12 @@ impl<'a> Problem<'a> {
         }
         // Whatever the fill left past the canvas's edge comes back, the word scaled as one.
         let side = self.mask.size as f32;
-        crate::geom::onto_canvas(&mut self.outlines, side, CANVAS_SLACK_PX * side / 256.0);
+        let slack = CANVAS_SLACK_PX * side / 256.0;
+        crate::geom::onto_canvas(&mut self.outlines, side, slack);
         // Then the word, as one, where its hull meets the mask best; on a mask in
         // pieces each piece's run, in its piece.
         let t = std::time::Instant::now();
-        let (slack, limits) = (CANVAS_SLACK_PX * side / 256.0, self.settings.placement);
+        let limits = self.settings.placement;
         match &self.piece_plan {
             None => {
                 super::place_on_hull(&mut self.outlines, self.mask, slack, limits);
