@@ -12,6 +12,12 @@ use crate::geom::intersections::Intersections;
 /// lifted PP-OCR exact reads from 0.50 to 0.78 on 18 quick entries.
 pub const LEGIBLE: f32 = 0.9;
 
+/// A glyph may grow up to this much wider or narrower for its height than
+/// the font's (as the initial layout's stretch may) before the ranking key
+/// loses the log of the excess: a flattened N reads as a Z and 青 squeezed
+/// flat as stripes, though the recognizer may read the line.
+pub const WIDEST_FREE: f32 = 2.0;
+
 /// What a flaw of the outlines costs in the ranking key. Shape and
 /// legibility ([`score_of`]) span less than 2, so neighbours that touch rank
 /// a result below every one whose neighbours are apart, and each crossing (a
@@ -27,7 +33,7 @@ pub const CROSSING: f32 = 4.0;
 /// global level's touching neighbours and small crossings are the local
 /// level's to undo, so they do not cost a global candidate its refinement).
 pub fn score(c: &Candidate) -> f32 {
-    let base = score_of(c.report.hull_iou, c.report.legibility);
+    let base = score_of(c.report.hull_iou, c.report.legibility, c.report.widest);
     match &c.report.local {
         Some(l) => {
             let kept = l.checkpoints.iter().rev().find(|k| k.iteration == l.kept_iteration);
@@ -39,8 +45,10 @@ pub fn score(c: &Candidate) -> f32 {
 
 /// [`score`] from its two figures: what the global level's checkpoints are
 /// kept by.
-pub fn score_of(hull_iou: f32, legibility: Option<f32>) -> f32 {
-    hull_iou - legibility.map_or(0.0, |l| (LEGIBLE - l).max(0.0))
+pub fn score_of(hull_iou: f32, legibility: Option<f32>, widest: Option<f32>) -> f32 {
+    hull_iou
+        - legibility.map_or(0.0, |l| (LEGIBLE - l).max(0.0))
+        - widest.map_or(0.0, |w| (w.max(1e-6).ln() - WIDEST_FREE.ln()).max(0.0))
 }
 
 /// `base` less the flaws' cost: [`CROSSING`] per crossing and [`TOUCHING`]
@@ -53,8 +61,8 @@ pub fn score_of(hull_iou: f32, legibility: Option<f32>) -> f32 {
 /// use mst::geom::intersections::Intersections;
 /// let clean = Intersections::default();
 /// let crossed = Intersections { self_intersections: 0, glyph_crossings: 2 };
-/// let fits = score_of(0.80, Some(0.95));
-/// let reads_less = score_of(0.70, Some(0.50));
+/// let fits = score_of(0.80, Some(0.95), None);
+/// let reads_less = score_of(0.70, Some(0.50), None);
 /// // Apart beats touching, whatever the shape; no crossing beats any.
 /// assert!(flawed(reads_less, clean, Some(3.0)) > flawed(fits, clean, Some(0.5)));
 /// assert!(flawed(reads_less, clean, Some(0.0)) > flawed(fits, crossed, Some(4.0)));
@@ -104,11 +112,29 @@ mod tests {
         assert_eq!(rank(&plain), vec![2, 1, 0]);
     }
 
+    #[test]
+    fn a_glyph_flattened_past_the_free_factor_costs_the_log_of_the_excess() {
+        // Within the free factor, wider or narrower: shape alone.
+        assert_eq!(score_of(0.8, None, Some(1.9)), 0.8);
+        assert_eq!(score_of(0.8, Some(0.95), Some(1.0)), 0.8);
+        let flat = score_of(0.9, None, Some(3.0 * WIDEST_FREE));
+        assert!((flat - (0.9 - 3f32.ln())).abs() < 1e-6, "{flat}");
+        // A column of slabs loses to the row whose letters keep their shape.
+        let mut column = scored(0, 0.89, None);
+        column.report.widest = Some(3.9);
+        column.report.score = score(&column);
+        let mut row = scored(1, 0.61, None);
+        row.report.widest = Some(WIDEST_FREE);
+        row.report.score = score(&row);
+        assert_eq!(rank(&[column, row]), vec![1, 0]);
+    }
+
     fn refined(seed: u64, hull_iou: f32, crossings: u32, min_gap: Option<f32>) -> Candidate {
         use crate::candidate::{Checkpoint, LocalReport};
         let mut c = scored(seed, hull_iou, Some(0.95));
         let intersections = Intersections { self_intersections: 0, glyph_crossings: crossings };
-        let kept = Checkpoint { iteration: 100, hull_iou, legibility: Some(0.95), intersections, min_gap };
+        let kept =
+            Checkpoint { iteration: 100, hull_iou, legibility: Some(0.95), widest: None, intersections, min_gap };
         let start = Checkpoint { iteration: 0, ..Default::default() };
         c.report.local = Some(LocalReport {
             intersections_after: intersections,
@@ -131,7 +157,7 @@ mod tests {
         ];
         assert_eq!(rank(&cs), vec![1, 3, 2, 4, 0]);
         // The key is the one the checkpoints are kept by, read off the kept one.
-        assert!((cs[2].report.score - (score_of(0.60, Some(0.95)) - TOUCHING)).abs() < 1e-6);
-        assert!((cs[4].report.score - (score_of(0.70, Some(0.95)) - CROSSING)).abs() < 1e-6);
+        assert!((cs[2].report.score - (score_of(0.60, Some(0.95), None) - TOUCHING)).abs() < 1e-6);
+        assert!((cs[4].report.score - (score_of(0.70, Some(0.95), None) - CROSSING)).abs() < 1e-6);
     }
 }

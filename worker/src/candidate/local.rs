@@ -174,6 +174,10 @@ pub struct Checkpoint {
     /// None where the recognizer does not read the script.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<f32>,
+    /// The largest factor by which a glyph grew wider or narrower for its
+    /// height than the font's (see `legibility::widest`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub widest: Option<f32>,
     /// Crossings of the outlines (one with any is kept only where every
     /// checkpoint has some: see `cull::flawed`).
     pub intersections: Intersections,

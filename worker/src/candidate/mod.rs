@@ -92,6 +92,11 @@ pub struct CandidateReport {
     /// not read the script or is not installed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<f32>,
+    /// The largest factor by which a glyph grew wider or narrower for its
+    /// height than the font's (see `legibility::widest`); None where not
+    /// measured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub widest: Option<f32>,
     /// Whether `legibility` was measured already (the global level reads its
     /// kept checkpoint), so the pipeline need not read it again.
     #[serde(skip)]

@@ -5,9 +5,6 @@
 use crate::candidate::Candidate;
 use crate::geom::{Outline, Vec2};
 
-/// Outline samples per glyph (about) for its aspect.
-const ASPECT_SAMPLES: f32 = 400.0;
-
 /// The smallest gap between neighbouring glyphs (in reading order), in
 /// pixels of a 256² canvas: 0 where their ink overlaps or touches; None for
 /// a single glyph (a joined Arabic word).
@@ -53,14 +50,8 @@ pub fn balance(c: &Candidate, em: &[&Outline]) -> (f32, f32) {
     }
     let mean = scales.iter().sum::<f32>() / scales.len() as f32;
     let smallest = scales.iter().fold(f32::INFINITY, |m, &l| m.min(l)) - mean;
-    let aspect = |o: &Outline| {
-        let side = o.bbox().size();
-        let pts: Vec<Vec2> =
-            o.contours.iter().flat_map(|k| k.sample_spaced((side.x + side.y) / ASPECT_SAMPLES)).collect();
-        crate::loss::log_aspect(&pts)
-    };
-    let widest = c.glyphs.iter().zip(em).map(|(g, e)| (aspect(&g.outline) - aspect(e)).abs()).fold(0.0, f32::max);
-    (smallest.exp(), widest.exp())
+    let glyphs: Vec<&Outline> = c.outlines().collect();
+    (smallest.exp(), crate::legibility::widest(&glyphs, em))
 }
 
 /// The largest turn from upright of any glyph, degrees (after the global

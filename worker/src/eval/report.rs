@@ -122,7 +122,8 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         md,
         "Each entry scores three results: **baseline**, the undeformed word scaled into the mask (legible, not \
          shaped); **global**, the best global candidate by the ranking the service uses (`cull::score`: hull IoU, less \
-         the shortfall of the word's PP-OCR likelihood below 0.9 where PP-OCR reads the script); **final**, the \
+         the shortfall of the word's PP-OCR likelihood below 0.9 where PP-OCR reads the script, less the log of \
+         the most stretched glyph's excess over 2× its font proportions); **final**, the \
          best refined candidate by the same ranking. \
          *read* is the share of words read exactly (after removing spaces and case), *char* is 1 − edit distance / \
          length; PP-OCRv6 does not read Korean or Arabic (—). *feature dist* is the mean cosine distance of each \
@@ -219,7 +220,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     let _ = writeln!(
         md,
         "\nMeans: spread {:.3}, local gain {:+.3}, gap {:.1} px ({} of {} finals with neighbours under 2 px), tilt \
-         {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5), {} finals with crossings, {} with more than 1% of their ink off the canvas.",
+         {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5, {} over 2), {} finals with crossings, {} with more than 1% of their ink off the canvas.",
         results.iter().map(|r| r.arrangement.spread).sum::<f32>() / n,
         results.iter().map(|r| r.arrangement.local_gain).sum::<f32>() / n,
         gaps.iter().sum::<f32>() / gaps.len().max(1) as f32,
@@ -231,6 +232,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         results.iter().filter(|r| r.arrangement.final_smallest < 0.7).count(),
         results.iter().map(|r| r.arrangement.final_aspect).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_aspect > 1.5).count(),
+        results.iter().filter(|r| r.arrangement.final_aspect > 2.0).count(),
         results.iter().filter(|r| r.arrangement.final_crossings > 0).count(),
         results.iter().filter(|r| r.arrangement.final_outside > 0.01).count(),
     );

@@ -1,9 +1,13 @@
 //! How legible a candidate is: the word as a text line a recognizer can
-//! take ([`line_image`]), read by the recognizer the pipeline ranks with.
+//! take ([`line_image`]), read by the recognizer the pipeline ranks with,
+//! and its glyphs' proportions against the font's ([`widest`]), which no
+//! recognizer is needed for.
 
 mod line;
+mod proportion;
 
 pub use line::{GLYPH_PX, LineLayout, line_image, line_layout};
+pub use proportion::widest;
 
 use crate::candidate::Candidate;
 use crate::geom::Outline;

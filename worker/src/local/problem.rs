@@ -85,6 +85,9 @@ pub struct Problem {
     /// The word as read, for the checkpoints' legibility.
     text: String,
     rtl: bool,
+    /// The font's glyphs, for the checkpoints' proportions (None when the
+    /// candidate is not this word's glyph for glyph).
+    em: Option<Vec<Outline>>,
 }
 
 impl Problem {
@@ -225,6 +228,7 @@ impl Problem {
             best: None,
             text: word.word.clone(),
             rtl: word.rtl,
+            em: same_word.then(|| word.glyphs.iter().map(|g| g.outline.clone()).collect()),
         })
     }
 
@@ -390,7 +394,7 @@ impl Problem {
     /// Checks the current outlines and keeps them if they rank best so far
     /// ([`rank`]: fewest crossings, then neighbours at least
     /// `spacing::MIN_GAP_PX` apart, then hull IoU less the word's legibility
-    /// shortfall), so the refinement keeps the start where every later state
+    /// shortfall and its glyphs' distortion), so the refinement keeps the start where every later state
     /// reads worse or fits no better.
     fn checkpoint(&mut self, iteration: u32) {
         let t = Instant::now();
@@ -400,7 +404,11 @@ impl Problem {
         let intersections = intersections::count(&canvas);
         let legibility = crate::legibility::measure_glyphs(&canvas.iter().collect::<Vec<_>>(), &self.text, self.rtl);
         let min_gap = crate::spacing::min_gap(&canvas, self.source.canvas);
-        let cp = Checkpoint { iteration, hull_iou, legibility, intersections, min_gap };
+        let widest = self
+            .em
+            .as_ref()
+            .map(|em| crate::legibility::widest(&canvas.iter().collect::<Vec<_>>(), &em.iter().collect::<Vec<_>>()));
+        let cp = Checkpoint { iteration, hull_iou, legibility, widest, intersections, min_gap };
         let better = match &self.best {
             None => true,
             Some((i, _)) => {
@@ -527,5 +535,5 @@ fn mesh_faces(outlines: &[Outline], samples: &[Vec2], points: &ControlPoints, m:
 /// flaws (`cull::flawed`), so a crossing-free state wins over any with a
 /// crossing, and one whose neighbours are apart over any where they touch.
 pub(super) fn rank(c: &Checkpoint) -> f32 {
-    crate::cull::flawed(crate::cull::score_of(c.hull_iou, c.legibility), c.intersections, c.min_gap)
+    crate::cull::flawed(crate::cull::score_of(c.hull_iou, c.legibility, c.widest), c.intersections, c.min_gap)
 }

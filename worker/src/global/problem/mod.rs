@@ -83,6 +83,8 @@ pub struct Problem<'a> {
     /// The word as read, for the checkpoints' legibility.
     text: String,
     rtl: bool,
+    /// The font's glyphs, for the checkpoints' proportions.
+    em: Vec<Outline>,
     /// The best checkpoint so far by the ranking key.
     best: Option<Checkpoint>,
     gentle_start: bool,
@@ -252,6 +254,7 @@ impl<'a> Problem<'a> {
             timings: Timings::default(),
             text: word.word.clone(),
             rtl: word.rtl,
+            em: word.glyphs.iter().map(|g| g.outline.clone()).collect(),
             best: None,
             gentle_start,
             tone,
@@ -271,7 +274,8 @@ impl<'a> Problem<'a> {
         if self.best.as_ref().is_none_or(|b| hull_iou >= b.score) {
             let glyphs: Vec<&Outline> = self.outlines.iter().collect();
             let legibility = crate::legibility::measure_glyphs(&glyphs, &self.text, self.rtl);
-            let score = crate::cull::score_of(hull_iou, legibility);
+            let widest = crate::legibility::widest(&glyphs, &self.em.iter().collect::<Vec<_>>());
+            let score = crate::cull::score_of(hull_iou, legibility, Some(widest));
             if self.best.as_ref().is_none_or(|b| score >= b.score) {
                 self.best = Some(Checkpoint { iteration, score, legibility, params: self.deform.params.clone() });
             }
@@ -731,6 +735,7 @@ impl<'a> Problem<'a> {
                 hull_iou: 0.0,
                 score: 0.0,
                 legibility: read.flatten(),
+                widest: None,
                 read: read.is_some(),
                 pixel_iou,
                 area_ratios,
