@@ -199,6 +199,11 @@ pub struct CandidateSummary {
     /// script (the score is then shape alone) or the worker predates it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub legibility: Option<f32>,
+    /// The largest factor by which a glyph grew wider or narrower for its height than the
+    /// font's (1 when none did). The score falls below `hull_iou` by the log of its excess
+    /// over the engine's free factor (2). Absent where the worker predates it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub widest: Option<f32>,
     /// The last total loss of the stage that produced it, when known.
     #[serde(default)]
     pub loss: Option<f32>,

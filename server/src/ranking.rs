@@ -29,7 +29,16 @@ mod tests {
     use super::*;
 
     fn summary(seed: u64, hull_iou: f32, score: f32) -> CandidateSummary {
-        CandidateSummary { seed, hull_iou, score, legibility: None, loss: None, elapsed_ms: 0, pieces: None }
+        CandidateSummary {
+            seed,
+            hull_iou,
+            score,
+            legibility: None,
+            widest: None,
+            loss: None,
+            elapsed_ms: 0,
+            pieces: None,
+        }
     }
 
     /// Scores that disagree with hull IoU, and a tie broken by seed.

@@ -6,3 +6,9 @@ export const fmt = (x) => (typeof x === 'number' ? x.toFixed(3) : '–');
 // The word's legibility as the ranking read it, where a recognizer reads the script: why a
 // score falls below its hull IoU.
 export const readOf = (s, sep = ' ') => (typeof s.legibility === 'number' ? `${sep}read ${s.legibility.toFixed(2)}` : '');
+
+// A glyph stretched past the ranking's free factor (2×) costs its result score: the other
+// reason a score falls below its hull IoU. Nothing is shown within the factor.
+export const WIDEST_FREE = 2;
+export const stretchOf = (s, sep = ' ') =>
+  typeof s.widest === 'number' && s.widest > WIDEST_FREE ? `${sep}stretched ${s.widest.toFixed(1)}×` : '';

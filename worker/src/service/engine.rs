@@ -134,6 +134,7 @@ pub fn execute(
         hull_iou: candidate.report.hull_iou,
         score: candidate.report.score,
         legibility: candidate.report.legibility,
+        widest: candidate.report.widest,
         loss: candidate.report.losses.last().map(|l| l.total),
         elapsed_ms: t.elapsed().as_millis() as u64,
         pieces: candidate.report.pieces.map(|p| PiecesSummary {
