@@ -186,8 +186,11 @@ fn the_candidate_is_the_best_checkpoint_by_the_ranking_key() {
     assert_eq!(last.report.kept_iteration, 200);
     let at = kept.report.kept_iteration;
     assert!(at > 0 && at <= 200 && at.is_multiple_of(50), "kept iteration {at}");
-    let key =
-        |c: &Candidate| crate::cull::score_of(metric::hull_iou(c, &mask), crate::legibility::measure(c, &word), None);
+    let em: Vec<_> = word.glyphs.iter().map(|g| &g.outline).collect();
+    let key = |c: &Candidate| {
+        let widest = crate::legibility::widest(&c.outlines().collect::<Vec<_>>(), &em);
+        crate::cull::score_of(metric::hull_iou(c, &mask), crate::legibility::measure(c, &word), Some(widest))
+    };
     assert!(key(&kept) >= key(&last) - 1e-6, "kept {} < last {}", key(&kept), key(&last));
     let same = kept.glyphs.iter().zip(&last.glyphs).all(|(a, b)| a.outline == b.outline);
     assert_eq!(same, at == 200, "the last iterate's outlines exactly when it was kept");
