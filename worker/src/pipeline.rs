@@ -36,9 +36,7 @@ fn scored(mut c: Candidate, word: &ShapedWord) -> Candidate {
     if !std::mem::take(&mut c.report.read) {
         c.report.legibility = crate::legibility::measure(&c, word);
     }
-    let glyphs: Vec<&crate::geom::Outline> = c.outlines().collect();
-    let em: Vec<&crate::geom::Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
-    c.report.widest = Some(crate::legibility::widest(&glyphs, &em));
+    c.report.widest = Some(crate::legibility::widest(c.outlines(), word.glyphs.iter().map(|g| &g.outline)));
     c.report.score = cull::score(&c);
     c
 }

@@ -50,8 +50,7 @@ pub fn balance(c: &Candidate, em: &[&Outline]) -> (f32, f32) {
     }
     let mean = scales.iter().sum::<f32>() / scales.len() as f32;
     let smallest = scales.iter().fold(f32::INFINITY, |m, &l| m.min(l)) - mean;
-    let glyphs: Vec<&Outline> = c.outlines().collect();
-    (smallest.exp(), crate::legibility::widest(&glyphs, em))
+    (smallest.exp(), crate::legibility::widest(c.outlines(), em.iter().copied()))
 }
 
 /// The largest turn from upright of any glyph, degrees (after the global

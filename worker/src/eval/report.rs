@@ -232,7 +232,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         results.iter().filter(|r| r.arrangement.final_smallest < 0.7).count(),
         results.iter().map(|r| r.arrangement.final_aspect).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_aspect > 1.5).count(),
-        results.iter().filter(|r| r.arrangement.final_aspect > 2.0).count(),
+        results.iter().filter(|r| r.arrangement.final_aspect > crate::cull::WIDEST_FREE).count(),
         results.iter().filter(|r| r.arrangement.final_crossings > 0).count(),
         results.iter().filter(|r| r.arrangement.final_outside > 0.01).count(),
     );

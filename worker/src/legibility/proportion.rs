@@ -26,9 +26,9 @@ fn log_aspect(outline: &Outline) -> f32 {
 /// use mst::legibility::widest;
 /// let em = Outline::square(0.0, 0.0, 1.0);
 /// let wide = Outline::square(0.0, 0.0, 10.0).map(|p| Vec2::new(3.0 * p.x, p.y));
-/// assert!((widest(&[&em], &[&em]) - 1.0).abs() < 1e-3);
-/// assert!((widest(&[&em, &wide], &[&em, &em]) - 3.0).abs() < 0.05);
+/// assert!((widest([&em], [&em]) - 1.0).abs() < 1e-3);
+/// assert!((widest([&em, &wide], [&em, &em]) - 3.0).abs() < 0.05);
 /// ```
-pub fn widest(glyphs: &[&Outline], em: &[&Outline]) -> f32 {
-    glyphs.iter().zip(em).map(|(g, e)| (log_aspect(g) - log_aspect(e)).abs()).fold(0.0, f32::max).exp()
+pub fn widest<'o>(glyphs: impl IntoIterator<Item = &'o Outline>, em: impl IntoIterator<Item = &'o Outline>) -> f32 {
+    glyphs.into_iter().zip(em).map(|(g, e)| (log_aspect(g) - log_aspect(e)).abs()).fold(0.0, f32::max).exp()
 }

@@ -394,8 +394,8 @@ impl Problem {
     /// Checks the current outlines and keeps them if they rank best so far
     /// ([`rank`]: fewest crossings, then neighbours at least
     /// `spacing::MIN_GAP_PX` apart, then hull IoU less the word's legibility
-    /// shortfall and its glyphs' distortion), so the refinement keeps the start where every later state
-    /// reads worse or fits no better.
+    /// shortfall and its glyphs' distortion), so the refinement keeps the
+    /// start where every later state reads worse or fits no better.
     fn checkpoint(&mut self, iteration: u32) {
         let t = Instant::now();
         let hull_iou = metric::hull_iou_of(self.outlines.iter(), &self.mask);
@@ -404,10 +404,7 @@ impl Problem {
         let intersections = intersections::count(&canvas);
         let legibility = crate::legibility::measure_glyphs(&canvas.iter().collect::<Vec<_>>(), &self.text, self.rtl);
         let min_gap = crate::spacing::min_gap(&canvas, self.source.canvas);
-        let widest = self
-            .em
-            .as_ref()
-            .map(|em| crate::legibility::widest(&canvas.iter().collect::<Vec<_>>(), &em.iter().collect::<Vec<_>>()));
+        let widest = self.em.as_ref().map(|em| crate::legibility::widest(&canvas, em));
         let cp = Checkpoint { iteration, hull_iou, legibility, widest, intersections, min_gap };
         let better = match &self.best {
             None => true,

@@ -274,7 +274,7 @@ impl<'a> Problem<'a> {
         if self.best.as_ref().is_none_or(|b| hull_iou >= b.score) {
             let glyphs: Vec<&Outline> = self.outlines.iter().collect();
             let legibility = crate::legibility::measure_glyphs(&glyphs, &self.text, self.rtl);
-            let widest = crate::legibility::widest(&glyphs, &self.em.iter().collect::<Vec<_>>());
+            let widest = crate::legibility::widest(&self.outlines, &self.em);
             let score = crate::cull::score_of(hull_iou, legibility, Some(widest));
             if self.best.as_ref().is_none_or(|b| score >= b.score) {
                 self.best = Some(Checkpoint { iteration, score, legibility, params: self.deform.params.clone() });

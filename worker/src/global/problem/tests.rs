@@ -188,7 +188,7 @@ fn the_candidate_is_the_best_checkpoint_by_the_ranking_key() {
     assert!(at > 0 && at <= 200 && at.is_multiple_of(50), "kept iteration {at}");
     let em: Vec<_> = word.glyphs.iter().map(|g| &g.outline).collect();
     let key = |c: &Candidate| {
-        let widest = crate::legibility::widest(&c.outlines().collect::<Vec<_>>(), &em);
+        let widest = crate::legibility::widest(c.outlines(), em.iter().copied());
         crate::cull::score_of(metric::hull_iou(c, &mask), crate::legibility::measure(c, &word), Some(widest))
     };
     assert!(key(&kept) >= key(&last) - 1e-6, "kept {} < last {}", key(&kept), key(&last));
