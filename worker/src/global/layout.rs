@@ -24,6 +24,13 @@ pub struct LayoutSettings {
     /// than a row; None takes the per-script default (see
     /// [`column_margin`]).
     pub column_margin: Option<f32>,
+    /// How much better (initial hull IoU) the word broken over lines must
+    /// fit than on one row or column; None takes
+    /// [`super::lines::LINES_MARGIN`]. Above 1: never broken.
+    pub lines_margin: Option<f32>,
+    /// The fewest glyphs a line of a broken word holds; None takes the
+    /// script's ([`super::lines::min_per_line`]).
+    pub min_per_line: Option<usize>,
 }
 
 impl Default for LayoutSettings {
@@ -36,6 +43,8 @@ impl Default for LayoutSettings {
             jitter_across: 0.3,
             jitter_scale: 0.15,
             column_margin: None,
+            lines_margin: None,
+            min_per_line: None,
         }
     }
 }
@@ -89,6 +98,14 @@ pub fn candidate_rows(mask: &Mask, rtl: bool) -> Vec<Row> {
         rows.push(Row { dir: d, along, across });
     }
     rows
+}
+
+/// The horizontal row across `mask`, read left to right (right to left for
+/// RTL scripts): a line of a word broken over lines.
+pub fn horizontal_row(mask: &Mask, rtl: bool) -> Row {
+    let dir = if rtl { -Vec2::X } else { Vec2::X };
+    let (_, along, across) = extents(mask, dir);
+    Row { dir, along, across }
 }
 
 /// Length of the object along `d`, and its extents along and across `d`.

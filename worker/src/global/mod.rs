@@ -7,13 +7,15 @@
 
 mod deform;
 mod layout;
+mod lines;
 mod pieces;
 mod placement;
 mod problem;
 mod units;
 
 pub use deform::{Bound, Deformation, LearningRates};
-pub use layout::{LayoutSettings, Placement, Row, candidate_rows, placements};
+pub use layout::{LayoutSettings, Placement, Row, candidate_rows, horizontal_row, placements};
+pub use lines::{LINES_MARGIN, MAX_LINES, line_breaks, min_per_line};
 pub use pieces::{MIN_SHARE_OF_A_GLYPH, PiecePlan, plan};
 pub use placement::{PlacementLimits, place_on_hull, placement_evaluations};
 pub use problem::Problem;

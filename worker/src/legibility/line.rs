@@ -1,12 +1,15 @@
 //! A result as a text line a recognizer can take: black on white, a set
-//! line height, vertical words set out left to right.
+//! line height, vertical words and words over several lines set out left to
+//! right.
 //!
 //! A word laid along a row is read as drawn. Glyphs stay upright in every
 //! layout, so a word laid top to bottom is a column of upright characters;
 //! line recognizers read rows, so the column's glyphs are set side by side
-//! in reading order — what a reader's eye does. (Straight cuts between
-//! glyph centres were tried first: deformed glyphs reach past their
-//! neighbours' centres and were cut apart.)
+//! in reading order — what a reader's eye does. A word broken over lines
+//! (the next glyph below the last one's box and back against the reading
+//! direction) is read the same way: each line as drawn, the lines side by
+//! side. (Straight cuts between glyph centres were tried first: deformed
+//! glyphs reach past their neighbours' centres and were cut apart.)
 
 use crate::geom::{Outline, Rect, Vec2};
 use image::{GrayImage, Luma};
@@ -27,16 +30,14 @@ pub fn line_image(glyphs: &[&Outline], rtl: bool) -> GrayImage {
     let all = boxes.iter().fold(Rect::EMPTY, |a, b| a.union(*b));
     let to_image = |p: Vec2| (p - all.min) * k + Vec2::splat(margin);
     let word = render(glyphs, to_image, (all.size() * k + Vec2::splat(2.0 * margin)).ceil());
-    let (first, last) = (boxes[0].center(), boxes[boxes.len() - 1].center());
-    let vertical = (last.y - first.y).abs() > (last.x - first.x).abs();
-    if !vertical {
+    let Some(groups) = groups(&glyphs.iter().map(|o| o.bbox()).collect::<Vec<_>>(), rtl) else {
         return pad(&crop_to_ink(&word, 0, word.height()), margin as u32);
-    }
-    // Each glyph alone, in reading order (top to bottom), left to right.
+    };
+    // Each line (a column: each glyph) alone, in reading order, left to right.
     let size = (all.size() * k + Vec2::splat(2.0 * margin)).ceil();
-    let mut parts: Vec<GrayImage> = glyphs
+    let mut parts: Vec<GrayImage> = groups
         .iter()
-        .map(|g| render(std::slice::from_ref(g), to_image, size))
+        .map(|r| render(&glyphs[r.clone()], to_image, size))
         .map(|img| {
             let h = img.height();
             crop_to_ink(&img, 0, h)
@@ -46,6 +47,40 @@ pub fn line_image(glyphs: &[&Outline], rtl: bool) -> GrayImage {
         parts.reverse();
     }
     pad(&side_by_side(&parts, (0.2 * GLYPH_PX) as u32), margin as u32)
+}
+
+/// How the word is set out for reading: `None` when it reads as drawn (one
+/// row), else its groups in reading order, each set as drawn and the groups
+/// side by side: one glyph each for a column (its first and last glyph
+/// farther apart down than across), one line each for a word broken over
+/// lines (a break where the next glyph's centre lies below the last one's
+/// box and behind its centre in the reading direction: the next line starts
+/// back at the margin). Glyphs without ink join the group
+/// before them.
+fn groups(boxes: &[Rect], rtl: bool) -> Option<Vec<std::ops::Range<usize>>> {
+    let inked: Vec<usize> = (0..boxes.len()).filter(|&i| !boxes[i].is_empty()).collect();
+    let (&first, &last) = (inked.first()?, inked.last()?);
+    let (a, z) = (boxes[first].center(), boxes[last].center());
+    if (z.y - a.y).abs() > (z.x - a.x).abs() {
+        return Some((0..boxes.len()).map(|i| i..i + 1).collect());
+    }
+    // Rows: a break goes back across the page (LTR: to the left; RTL: to the right)
+    // and down past the last glyph.
+    let mut out = Vec::new();
+    let mut start = 0;
+    for w in inked.windows(2) {
+        let (p, q) = (boxes[w[0]], boxes[w[1]]);
+        let back = if rtl { q.center().x > p.center().x } else { q.center().x < p.center().x };
+        if back && q.center().y > p.max.y {
+            out.push(start..w[1]);
+            start = w[1];
+        }
+    }
+    if out.is_empty() {
+        return None;
+    }
+    out.push(start..boxes.len());
+    Some(out)
 }
 
 /// Where [`line_image`] sets each glyph, by the glyphs' boxes (the image
@@ -70,31 +105,35 @@ pub fn line_layout(boxes: &[Rect], rtl: bool) -> LineLayout {
     let k = GLYPH_PX / mean_h.max(1e-3);
     let margin = Vec2::splat(0.25 * GLYPH_PX);
     let all = inked.iter().fold(Rect::EMPTY, |a, b| a.union(*b));
-    let (first, last) = (inked[0].center(), inked[inked.len() - 1].center());
-    if (last.y - first.y).abs() <= (last.x - first.x).abs() {
+    let Some(groups) = groups(boxes, rtl) else {
         return LineLayout {
             origin: vec![all.min; n],
             offset: vec![margin; n],
             scale: k,
             size: all.size() * k + 2.0 * margin,
         };
-    }
-    // A column: side by side in reading order, centred on one row.
-    let height = inked.iter().map(|b| b.size().y * k).fold(0.0, f32::max);
+    };
+    // Side by side in reading order, centred on one row.
+    let group_box = |r: &std::ops::Range<usize>| {
+        boxes[r.clone()].iter().filter(|b| !b.is_empty()).fold(Rect::EMPTY, |a, b| a.union(*b))
+    };
+    let height = groups.iter().map(|r| group_box(r).size().y * k).fold(0.0, f32::max);
     let gap = 0.2 * GLYPH_PX;
-    let mut order: Vec<usize> = (0..n).collect();
+    let mut order = groups;
     if rtl {
         order.reverse();
     }
     let (mut origin, mut offset) = (vec![Vec2::ZERO; n], vec![Vec2::ZERO; n]);
     let mut x = 0.0;
-    for i in order {
-        let b = boxes[i];
+    for r in order {
+        let b = group_box(&r);
         if b.is_empty() {
             continue;
         }
-        origin[i] = b.min;
-        offset[i] = margin + Vec2::new(x, (height - b.size().y * k) / 2.0);
+        for i in r {
+            origin[i] = b.min;
+            offset[i] = margin + Vec2::new(x, (height - b.size().y * k) / 2.0);
+        }
         x += b.size().x * k + gap;
     }
     LineLayout { origin, offset, scale: k, size: Vec2::new(x - gap, height) + 2.0 * margin }
@@ -204,6 +243,44 @@ mod tests {
         let img = line_image(&refs, true);
         let expect_w = (30.0 * GLYPH_PX / 10.0) as u32 + 2 * (0.25 * GLYPH_PX) as u32;
         assert!(img.width().abs_diff(expect_w) <= 2, "{} vs {expect_w}", img.width());
+    }
+
+    /// A word over two lines (three glyphs, then two below and back at the
+    /// left) reads as one line: the first line, then the second to its right.
+    #[test]
+    fn a_word_over_lines_is_set_out_line_after_line() {
+        let g = [
+            Outline::square(0.0, 0.0, 10.0),
+            Outline::square(12.0, 0.0, 10.0),
+            Outline::square(24.0, 0.0, 10.0),
+            Outline::square(2.0, 14.0, 10.0),
+            Outline::square(14.0, 14.0, 4.0),
+        ];
+        let refs: Vec<&Outline> = g.iter().collect();
+        let boxes: Vec<Rect> = g.iter().map(|o| o.bbox()).collect();
+        assert_eq!(groups(&boxes, false), Some(vec![0..3, 3..5]));
+        let line = line_image(&refs, false);
+        let l = line_layout(&boxes, false);
+        assert!((l.size.x - line.width() as f32).abs() <= 2.0 && (l.size.y - line.height() as f32).abs() <= 2.0);
+        // One row of glyphs: every centre on the image's middle row, in reading order.
+        let centres: Vec<Vec2> = (0..5).map(|i| (boxes[i].center() - l.origin[i]) * l.scale + l.offset[i]).collect();
+        for (i, c) in centres.iter().enumerate() {
+            assert!(line.get_pixel(c.x as u32, c.y as u32).0[0] < 128, "glyph {i}'s centre is ink");
+        }
+        assert!(centres.windows(2).all(|w| w[1].x > w[0].x), "{centres:?}");
+        assert!(line.width() > 3 * line.height(), "{}×{}", line.width(), line.height());
+        // Right to left (the same word mirrored), the first line goes right.
+        let mirrored: Vec<Rect> = boxes
+            .iter()
+            .map(|b| Rect { min: Vec2::new(34.0 - b.max.x, b.min.y), max: Vec2::new(34.0 - b.min.x, b.max.y) })
+            .collect();
+        assert_eq!(groups(&mirrored, true), Some(vec![0..3, 3..5]));
+        let rtl = line_layout(&mirrored, true);
+        assert!(rtl.offset[0].x > rtl.offset[3].x);
+        // A row, however it waves, stays as drawn.
+        let wave: Vec<Rect> =
+            (0..5).map(|i| Outline::square(12.0 * i as f32, 6.0 * (i % 2) as f32, 10.0).bbox()).collect();
+        assert_eq!(groups(&wave, false), None);
     }
 
     #[test]

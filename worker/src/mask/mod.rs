@@ -217,6 +217,39 @@ impl Mask {
         self.area as f32 / (self.size as f32 * self.size as f32)
     }
 
+    /// The object cut top to bottom into bands holding `shares` of its area
+    /// (in order, normalised), each a mask of its own on the same canvas
+    /// (its own area and PCA frame): the rows a word broken over lines is
+    /// laid in. A band whose share the rows cannot hold is empty.
+    ///
+    /// ```
+    /// let cat = mst::mask::Mask::builtin("cat", 64).unwrap();
+    /// let bands = cat.bands(&[1.0, 1.0]);
+    /// assert_eq!(bands[0].area + bands[1].area, cat.area);
+    /// assert!(bands[0].frame.centre.y < bands[1].frame.centre.y);
+    /// ```
+    pub fn bands(&self, shares: &[f32]) -> Vec<Mask> {
+        let total: f32 = shares.iter().map(|s| s.max(0.0)).sum::<f32>().max(1e-9);
+        let per_row: Vec<u32> =
+            (0..self.size).map(|y| (0..self.size).filter(|&x| self.get(x, y)).count() as u32).collect();
+        let (mut out, mut y, mut done, mut want) = (Vec::with_capacity(shares.len()), 0u32, 0u32, 0.0f32);
+        for (k, s) in shares.iter().enumerate() {
+            want += s.max(0.0) / total * self.area as f32;
+            let start = y;
+            // A row goes to this band while it brings the band nearer its share.
+            while y < self.size && (k + 1 == shares.len() || (done as f32 + 0.5 * per_row[y as usize] as f32) < want) {
+                done += per_row[y as usize];
+                y += 1;
+            }
+            let mut data = vec![0u8; self.data.len()];
+            let rows = (start * self.size) as usize..(y * self.size) as usize;
+            data[rows.clone()].copy_from_slice(&self.data[rows]);
+            let b = Bitmap { w: self.size, h: self.size, data };
+            out.push(Mask { size: self.size, area: b.count(), frame: pca::frame(&b), data: b.data, dropped_specks: 0 });
+        }
+        out
+    }
+
     /// Black object on white, 8-bit grey PNG (the `mask.png` artifact).
     pub fn to_png(&self) -> Vec<u8> {
         let px: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();

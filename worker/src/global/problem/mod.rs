@@ -2,7 +2,8 @@
 //! raster and the optimiser, stepped one iteration at a time.
 
 use super::deform::{Bound, Deformation};
-use super::layout::{candidate_rows, placements};
+use super::layout::{candidate_rows, horizontal_row, placements};
+use super::lines::{LINES_MARGIN, bands_for, line_breaks, min_per_line};
 use super::pieces::{PiecePlan, plan, report};
 use super::units::{group, shares, split_runs};
 use super::{CANVAS_SLACK_PX, GlobalSettings};
@@ -59,6 +60,9 @@ pub struct Problem<'a> {
     /// The reading direction of each run of glyphs (one run, the whole word,
     /// unless the mask is in several pieces: then one per piece).
     order_runs: Vec<(std::ops::Range<usize>, Vec2)>,
+    /// The runs whose glyphs' sizes are balanced together: each piece's run,
+    /// or the whole word when it is broken over lines (one word, one size).
+    balance_runs: Vec<std::ops::Range<usize>>,
     /// Neighbouring pairs within a run, for the cell term.
     cell_pairs: Vec<loss::CellPair>,
     /// The cell term's scratch, reused every iteration: each glyph's control
@@ -130,12 +134,50 @@ impl<'a> Problem<'a> {
                 .max_by(|a, b| a.0.total_cmp(&b.0))
                 .expect("at least one row")
         };
+        // A long word over lines, one per band of the object: the hull of all
+        // its lines, less the margin a broken word must win by.
+        let lines_margin = settings.layout.lines_margin.unwrap_or(LINES_MARGIN);
+        let lengths: Vec<f32> = em.iter().map(|g| g.bbox().size().x + settings.layout.gap_em).collect();
+        let lay_lines = |lines: &[std::ops::Range<usize>]| {
+            let bands = bands_for(mask, lines, &lengths)?;
+            let (mut runs, mut placed, mut maps, mut line_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            for (k, (band, r)) in bands.iter().enumerate() {
+                let row = horizontal_row(band, word.rtl);
+                let m = placements(
+                    &em[r.clone()],
+                    band,
+                    &row,
+                    &settings.layout,
+                    &jitter[r.clone()],
+                    scale_jitter,
+                    word.rtl,
+                );
+                placed.extend(m.iter().zip(&em[r.clone()]).map(|(m, g)| m.outline(g)));
+                maps.extend(m);
+                runs.push((r.clone(), row.dir));
+                line_of.extend(std::iter::repeat_n(k, r.len()));
+            }
+            Some((metric::hull_iou_of(placed.iter(), mask) - lines_margin, runs, placed, maps, line_of))
+        };
+        let broken = || {
+            let min = min_per_line(word.script)
+                .map(|m| settings.layout.min_per_line.unwrap_or(m))
+                .filter(|_| lines_margin <= 1.0)?;
+            line_breaks(&lengths, min).iter().filter_map(|l| lay_lines(l)).max_by(|a, b| a.0.total_cmp(&b.0))
+        };
         // A mask in several pieces: each piece lays out its run of the word.
         let plan = plan(mask, n, word.rtl);
+        let mut lines = false;
         let (order_runs, placed, maps, piece_of) = match &plan {
             None => {
-                let (_, dir, placed, maps) = lay(&em, mask, &jitter);
-                (vec![(0..n, dir)], placed, maps, vec![0; n])
+                let (score, dir, placed, maps) = lay(&em, mask, &jitter);
+                match broken() {
+                    Some((s, runs, placed, maps, line_of)) if s > score => {
+                        lines = true;
+                        (runs, placed, maps, line_of)
+                    }
+                    _ => (vec![(0..n, dir)], placed, maps, vec![0; n]),
+                }
             }
             Some(plan) => {
                 let (mut runs, mut placed, mut maps, mut piece_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -164,9 +206,23 @@ impl<'a> Problem<'a> {
                 }
             })
             .collect();
-        let units = group(pieces.len(), settings.group_above, &mut rng, seed);
-        // A unit never spans two of the mask's pieces.
-        let units = split_runs(units, |k| piece_of[pieces[k].0]);
+        // A unit never spans two of the mask's pieces, nor two lines; a line
+        // groups its own glyphs as a word of its length would.
+        let units = if lines {
+            order_runs
+                .iter()
+                .flat_map(|(r, _)| {
+                    let first = pieces.iter().position(|(i, _)| r.contains(i)).unwrap_or(0);
+                    let count = pieces.iter().filter(|(i, _)| r.contains(i)).count();
+                    group(count, settings.group_above, &mut rng, seed)
+                        .into_iter()
+                        .map(move |u| u.start + first..u.end + first)
+                })
+                .collect()
+        } else {
+            let units = group(pieces.len(), settings.group_above, &mut rng, seed);
+            split_runs(units, |k| piece_of[pieces[k].0])
+        };
 
         let boxes: Vec<Rect> = units
             .iter()
@@ -225,6 +281,8 @@ impl<'a> Problem<'a> {
             }
         }
         let cell_pairs = cell_pairs(word, &glyphs, &order_runs);
+        let balance_runs =
+            if lines { std::iter::once(0..n).collect() } else { order_runs.iter().map(|(r, _)| r.clone()).collect() };
         let w_tone = settings.weights.tone.unwrap_or(0.0);
         let tone = (w_tone > 0.0).then(|| loss::Tone::new(glyphs.iter().map(|g| &g.rest)));
         let params = deform.params.len();
@@ -236,6 +294,7 @@ impl<'a> Problem<'a> {
             mask,
             seed,
             order_runs,
+            balance_runs,
             cell_pairs,
             cell_points: Vec::new(),
             cell_grads: Vec::new(),
@@ -462,9 +521,9 @@ impl<'a> Problem<'a> {
         // Per run, like the order term: each of a mask's pieces scales its own run.
         let mut d_scale = vec![0.0; scales.len()];
         let size_free = w.size_free.max(1.0).ln();
-        let k_runs = 1.0 / self.order_runs.len().max(1) as f32;
+        let k_runs = 1.0 / self.balance_runs.len().max(1) as f32;
         let mut size_balance = 0.0;
-        for (r, _) in &self.order_runs {
+        for r in &self.balance_runs {
             let mut g = vec![0.0; r.len()];
             size_balance += k_runs * loss::size_balance(&scales[r.clone()], size_free, &mut g);
             for (d, g) in d_scale[r.clone()].iter_mut().zip(g) {

@@ -285,3 +285,42 @@ fn the_tone_term_keeps_each_glyphs_ink_where_its_start_put_it() {
     println!("tone error: off {off:.4}, Arabic's default {held:.4}");
     assert!(held < 0.7 * off, "tone error off {off:.4}, held {held:.4}");
 }
+
+/// A word broken over lines: its sizes balanced over the whole word, the
+/// order term per line, no unit across a line.
+#[test]
+fn global_gradient_matches_finite_differences_over_lines() {
+    check_problem("PENGUIN", "penguin", 3, GlobalSettings::default(), 1e-2, |p| {
+        assert_eq!(p.order_runs.len(), 2, "PEN | GUIN on the penguin");
+        assert_eq!(p.balance_runs, std::iter::once(0..7).collect::<Vec<_>>());
+    });
+}
+
+/// The glyphs' centres of the candidate's start, top to bottom in rows: how
+/// many rows (a row starts where a centre lies below the last one's box and
+/// left of its centre).
+fn start_rows(text: &str, shape: &str, settings: &GlobalSettings) -> usize {
+    let word = shape_word(text, None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin(shape, 256).unwrap();
+    let p = Problem::new(&word, &mask, settings, 0);
+    let boxes: Vec<Rect> = p.outlines.iter().map(Outline::bbox).collect();
+    1 + boxes.windows(2).filter(|w| w[1].center().x < w[0].center().x && w[1].center().y > w[0].max.y).count()
+}
+
+/// ELEPHANT on the elephant starts on two lines, PENGUIN on the penguin too
+/// (on one row their end letters shrink into the mask's thin edges, or down
+/// one column of seven); a word too short to break (SHARK) and Arabic never
+/// are, nor any word when the margin is above 1.
+#[test]
+fn long_words_in_compact_objects_start_over_lines() {
+    let defaults = GlobalSettings::default();
+    assert_eq!(start_rows("ELEPHANT", "elephant", &defaults), 2);
+    assert_eq!(start_rows("PENGUIN", "penguin", &defaults), 2);
+    assert_eq!(start_rows("SHARK", "shark", &defaults), 1);
+    let mut never = GlobalSettings::default();
+    never.layout.lines_margin = Some(2.0);
+    assert_eq!(start_rows("ELEPHANT", "elephant", &never), 1);
+    let word = shape_word("سلحفاة", None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin("turtle", 256).unwrap();
+    assert_eq!(Problem::new(&word, &mask, &defaults, 0).order_runs.len(), 1);
+}
