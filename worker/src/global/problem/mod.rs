@@ -58,7 +58,8 @@ pub struct Problem<'a> {
     mask: &'a Mask,
     seed: u64,
     /// The reading direction of each run of glyphs (one run, the whole word,
-    /// unless the mask is in several pieces: then one per piece).
+    /// unless the mask is in several pieces or the word over lines: then one
+    /// per piece or line).
     order_runs: Vec<(std::ops::Range<usize>, Vec2)>,
     /// The runs whose glyphs' sizes are balanced together: each piece's run,
     /// or the whole word when it is broken over lines (one word, one size).
