@@ -129,6 +129,18 @@ fn extents(mask: &Mask, d: Vec2) -> (f32, (f32, f32), (f32, f32)) {
     (a.1 - a.0, a, b)
 }
 
+/// The space kept between two words of a text laid along a row, in em (a
+/// font's word space is about a quarter of an em).
+pub const WORD_SPACE_EM: f32 = 0.25;
+
+/// How one candidate's start differs from the plain layout: per glyph, in
+/// [-1, 1]², along the row and across it; and the word's scale, in [-1, 1].
+#[derive(Clone, Copy, Debug)]
+pub struct Jitter<'a> {
+    pub glyphs: &'a [[f32; 2]],
+    pub scale: f32,
+}
+
 /// Where [`placements`] puts one glyph: its em box centre `from` goes to
 /// `to`, scaled by `scale` along the row and `scale · stretch` across it.
 #[derive(Clone, Copy, Debug)]
@@ -163,7 +175,8 @@ impl Placement {
 /// length; each glyph is then stretched across the row towards the object's
 /// local thickness in its own cell (anisotropy bounded by [`LayoutSettings::max_stretch`]),
 /// so the start already follows the silhouette without any collision.
-/// `jitter` (per glyph, in [-1, 1]²) and `scale_jitter` vary it per candidate.
+/// `jitter` varies it per candidate. A glyph that begins a new word of the
+/// text (`word_starts`) keeps a word space ([`WORD_SPACE_EM`]) before it.
 ///
 /// With `typeset` (cursive right-to-left scripts) the glyphs keep the places
 /// the shaper gave them, along the row and across it (a common baseline, the
@@ -172,13 +185,15 @@ impl Placement {
 /// script puts them, not box to box nor each centred on its own cell.
 pub fn placements(
     glyphs: &[&Outline],
+    word_starts: &[bool],
     mask: &Mask,
     row: &Row,
     ls: &LayoutSettings,
-    jitter: &[[f32; 2]],
-    scale_jitter: f32,
+    jitter: Jitter,
     typeset: bool,
 ) -> Vec<Placement> {
+    let Jitter { glyphs: jitter, scale: scale_jitter } = jitter;
+    let space = |i: usize| if i > 0 && word_starts.get(i).copied().unwrap_or(false) { WORD_SPACE_EM } else { 0.0 };
     let n = glyphs.len();
     let dir = row.dir;
     let normal = Vec2::new(-dir.y, dir.x);
@@ -196,7 +211,7 @@ pub fn placements(
     let length_em = if typeset {
         word_along.1 - word_along.0
     } else {
-        boxes.iter().map(along).sum::<f32>() + ls.gap_em * (n.saturating_sub(1)) as f32
+        boxes.iter().map(along).sum::<f32>() + ls.gap_em * (n.saturating_sub(1)) as f32 + (0..n).map(space).sum::<f32>()
     };
     let (lo, hi) = row.along;
     let (clo, chi) = row.across;
@@ -209,12 +224,14 @@ pub fn placements(
     // Each glyph's cell along the row and its half-length.
     let cells: Vec<(f32, f32, f32)> = boxes
         .iter()
-        .map(|b| {
+        .enumerate()
+        .map(|(i, b)| {
             if typeset {
                 let (a, z) = project(b, dir);
                 let cell = (start + (a - word_along.0) * scale, start + (z - word_along.0) * scale);
                 (cell.0, cell.1, 0.5 * (cell.1 - cell.0))
             } else {
+                pos += space(i) * scale;
                 let half = 0.5 * along(b) * scale;
                 let cell = (pos, pos + 2.0 * half, half);
                 pos += 2.0 * half + ls.gap_em * scale;

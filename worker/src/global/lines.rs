@@ -38,16 +38,23 @@ pub fn min_per_line(script: Script) -> Option<usize> {
 /// The ways to break a word whose glyphs are `lengths` long (in reading
 /// order, gaps included) over two to [`MAX_LINES`] lines of at least `min`
 /// glyphs: for each number of lines, the breaks whose longest line is
-/// shortest (ties: the longer first line).
+/// shortest (ties: the longer first line). A text of several words
+/// (`word_starts`, see [`crate::text::ShapedWord::word_starts`]) breaks
+/// only between its words, however short.
 ///
 /// ```
 /// use mst::global::line_breaks;
 /// // ELEPHANT, every letter alike, at least three a line: ELEP | HANT.
-/// assert_eq!(line_breaks(&[1.0; 8], 3), vec![vec![0..4, 4..8]]);
+/// assert_eq!(line_breaks(&[1.0; 8], &[false; 8], 3), vec![vec![0..4, 4..8]]);
+/// // SEA TURTLE: SEA | TURTLE, not SEAT | URTLE.
+/// let starts = [false, false, false, true, false, false, false, false, false];
+/// assert_eq!(line_breaks(&[1.0; 9], &starts, 3), vec![vec![0..3, 3..9]]);
 /// ```
-pub fn line_breaks(lengths: &[f32], min: usize) -> Vec<Vec<Range<usize>>> {
+pub fn line_breaks(lengths: &[f32], word_starts: &[bool], min: usize) -> Vec<Vec<Range<usize>>> {
     let n = lengths.len();
-    let min = min.max(1);
+    let words = word_starts.iter().any(|s| *s);
+    let min = if words { 1 } else { min.max(1) };
+    let may_cut = |i: usize| !words || word_starts.get(i).copied().unwrap_or(false);
     let len = |r: &Range<usize>| lengths[r.clone()].iter().sum::<f32>();
     let mut out = Vec::new();
     for lines in 2..=MAX_LINES {
@@ -58,7 +65,7 @@ pub fn line_breaks(lengths: &[f32], min: usize) -> Vec<Vec<Range<usize>>> {
         let mut consider = |cuts: &[usize]| {
             let bounds: Vec<usize> = std::iter::once(0).chain(cuts.iter().copied()).chain([n]).collect();
             let runs: Vec<Range<usize>> = bounds.windows(2).map(|w| w[0]..w[1]).collect();
-            if runs.iter().any(|r| r.len() < min) {
+            if runs.iter().any(|r| r.len() < min) || !cuts.iter().all(|&c| may_cut(c)) {
                 return;
             }
             let longest = runs.iter().map(len).fold(0.0, f32::max);
@@ -98,13 +105,16 @@ mod tests {
     #[test]
     fn breaks_balance_the_lines_and_keep_the_fewest_glyphs_a_line() {
         // Too short to break at three a line.
-        assert!(line_breaks(&[1.0; 5], 3).is_empty());
+        assert!(line_breaks(&[1.0; 5], &[false; 5], 3).is_empty());
         // Six: two lines of three; three lines need nine.
-        assert_eq!(line_breaks(&[1.0; 6], 3), vec![vec![0..3, 3..6]]);
+        assert_eq!(line_breaks(&[1.0; 6], &[false; 6], 3), vec![vec![0..3, 3..6]]);
         // A wide first glyph: the first line holds fewer.
-        assert_eq!(line_breaks(&[3.0, 1.0, 1.0, 1.0, 1.0, 1.0], 2)[0], vec![0..2, 2..6]);
+        assert_eq!(line_breaks(&[3.0, 1.0, 1.0, 1.0, 1.0, 1.0], &[false; 6], 2)[0], vec![0..2, 2..6]);
         // Seven at two a line: 4 | 3, and 3 | 2 | 2 (the longer first line on ties).
-        assert_eq!(line_breaks(&[1.0; 7], 2), vec![vec![0..4, 4..7], vec![0..3, 3..5, 5..7]]);
+        assert_eq!(line_breaks(&[1.0; 7], &[false; 7], 2), vec![vec![0..4, 4..7], vec![0..3, 3..5, 5..7]]);
+        // Words: A CAT ON (1, 3, 2 glyphs) breaks at its spaces only, lines of one allowed.
+        let starts = [false, true, false, false, true, false];
+        assert_eq!(line_breaks(&[1.0; 6], &starts, 3), vec![vec![0..4, 4..6], vec![0..1, 1..4, 4..6]]);
     }
 
     #[test]

@@ -55,6 +55,34 @@ pub struct ShapedWord {
     pub font: FontRef,
 }
 
+impl ShapedWord {
+    /// Per glyph, whether it begins a new word of the text: a space (or
+    /// other blank) comes between it and the glyph before. All false for a
+    /// single word.
+    ///
+    /// ```
+    /// use mst::text::{FontRequest, shape_word};
+    /// let w = shape_word("SEA TURTLE", None, &FontRequest::Default).unwrap();
+    /// let starts = w.word_starts();
+    /// assert_eq!(starts.iter().filter(|s| **s).count(), 1);
+    /// assert!(starts[3] && w.glyphs[3].text == "T");
+    /// ```
+    pub fn word_starts(&self) -> Vec<bool> {
+        let mut rest = self.word.as_str();
+        self.glyphs
+            .iter()
+            .map(|g| match rest.find(g.text.as_str()) {
+                Some(at) => {
+                    let blank = rest[..at].chars().any(char::is_whitespace);
+                    rest = &rest[at + g.text.len()..];
+                    blank
+                }
+                None => false,
+            })
+            .collect()
+    }
+}
+
 /// Why a word cannot be typeset.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TextError {

@@ -2,7 +2,7 @@
 //! raster and the optimiser, stepped one iteration at a time.
 
 use super::deform::{Bound, Deformation};
-use super::layout::{candidate_rows, horizontal_row, placements};
+use super::layout::{Jitter, candidate_rows, horizontal_row, placements};
 use super::lines::{LINES_MARGIN, bands_for, line_breaks, min_per_line};
 use super::pieces::{PiecePlan, plan, report};
 use super::units::{group, shares, split_runs};
@@ -123,11 +123,13 @@ impl<'a> Problem<'a> {
         // only by a clear margin where the script is not written in columns.
         let column_handicap =
             settings.layout.column_margin.unwrap_or(if word.script.reads_in_columns() { 0.0 } else { COLUMN_MARGIN });
-        let lay = |em: &[&Outline], mask: &Mask, jitter: &[[f32; 2]]| {
+        let word_starts = word.word_starts();
+        let lay = |em: &[&Outline], starts: &[bool], mask: &Mask, jitter: &[[f32; 2]]| {
             candidate_rows(mask, word.rtl)
                 .iter()
                 .map(|row| {
-                    let maps = placements(em, mask, row, &settings.layout, jitter, scale_jitter, word.rtl);
+                    let jitter = Jitter { glyphs: jitter, scale: scale_jitter };
+                    let maps = placements(em, starts, mask, row, &settings.layout, jitter, word.rtl);
                     let placed: Vec<Outline> = maps.iter().zip(em).map(|(m, g)| m.outline(g)).collect();
                     let handicap = if row.is_column() { column_handicap } else { 0.0 };
                     (metric::hull_iou_of(placed.iter(), mask) - handicap, row.dir, placed, maps)
@@ -144,15 +146,9 @@ impl<'a> Problem<'a> {
             let (mut runs, mut placed, mut maps, mut line_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for (k, (band, r)) in bands.iter().enumerate() {
                 let row = horizontal_row(band, word.rtl);
-                let m = placements(
-                    &em[r.clone()],
-                    band,
-                    &row,
-                    &settings.layout,
-                    &jitter[r.clone()],
-                    scale_jitter,
-                    word.rtl,
-                );
+                let jitter = Jitter { glyphs: &jitter[r.clone()], scale: scale_jitter };
+                let m =
+                    placements(&em[r.clone()], &word_starts[r.clone()], band, &row, &settings.layout, jitter, word.rtl);
                 placed.extend(m.iter().zip(&em[r.clone()]).map(|(m, g)| m.outline(g)));
                 maps.extend(m);
                 runs.push((r.clone(), row.dir));
@@ -164,14 +160,17 @@ impl<'a> Problem<'a> {
             let min = min_per_line(word.script)
                 .map(|m| settings.layout.min_per_line.unwrap_or(m))
                 .filter(|_| lines_margin <= 1.0)?;
-            line_breaks(&lengths, min).iter().filter_map(|l| lay_lines(l)).max_by(|a, b| a.0.total_cmp(&b.0))
+            line_breaks(&lengths, &word_starts, min)
+                .iter()
+                .filter_map(|l| lay_lines(l))
+                .max_by(|a, b| a.0.total_cmp(&b.0))
         };
         // A mask in several pieces: each piece lays out its run of the word.
         let plan = plan(mask, n, word.rtl);
         let mut lines = false;
         let (order_runs, placed, maps, piece_of) = match &plan {
             None => {
-                let (score, dir, placed, maps) = lay(&em, mask, &jitter);
+                let (score, dir, placed, maps) = lay(&em, &word_starts, mask, &jitter);
                 match broken() {
                     Some((s, runs, placed, maps, line_of)) if s > score => {
                         lines = true;
@@ -183,7 +182,7 @@ impl<'a> Problem<'a> {
             Some(plan) => {
                 let (mut runs, mut placed, mut maps, mut piece_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
                 for (k, (piece, r)) in plan.runs.iter().enumerate() {
-                    let (_, dir, p, m) = lay(&em[r.clone()], piece, &jitter[r.clone()]);
+                    let (_, dir, p, m) = lay(&em[r.clone()], &word_starts[r.clone()], piece, &jitter[r.clone()]);
                     runs.push((r.clone(), dir));
                     placed.extend(p);
                     maps.extend(m);

@@ -324,3 +324,22 @@ fn long_words_in_compact_objects_start_over_lines() {
     let mask = Mask::builtin("turtle", 256).unwrap();
     assert_eq!(Problem::new(&word, &mask, &defaults, 0).order_runs.len(), 1);
 }
+
+/// A text of two words breaks between them (SEA | TURTLE, not SEAT | URTLE),
+/// and on one row keeps a word space: the gap before TURTLE's T is wider
+/// than any between letters of a word.
+#[test]
+fn a_text_of_words_breaks_and_spaces_between_its_words() {
+    let word = shape_word("SEA TURTLE", None, &FontRequest::Default).unwrap();
+    let mask = Mask::builtin("turtle", 256).unwrap();
+    let p = Problem::new(&word, &mask, &GlobalSettings::default(), 0);
+    assert_eq!(p.order_runs.iter().map(|(r, _)| r.clone()).collect::<Vec<_>>(), vec![0..3, 3..9]);
+    let mut one_row = GlobalSettings::default();
+    one_row.layout.lines_margin = Some(2.0);
+    let shark = Mask::builtin("shark", 256).unwrap();
+    let p = Problem::new(&word, &shark, &one_row, 0);
+    let boxes: Vec<Rect> = p.outlines.iter().map(Outline::bbox).collect();
+    let gaps: Vec<f32> = boxes.windows(2).map(|w| w[1].min.x - w[0].max.x).collect();
+    let widest_within = gaps.iter().enumerate().filter(|(i, _)| *i != 2).map(|(_, g)| *g).fold(f32::MIN, f32::max);
+    assert!(gaps[2] > widest_within + 2.0, "gap before T {:.1} px, widest between letters {widest_within:.1}", gaps[2]);
+}
