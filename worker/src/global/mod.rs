@@ -11,6 +11,7 @@ mod lines;
 mod pieces;
 mod placement;
 mod problem;
+mod start;
 mod units;
 
 pub use deform::{Bound, Deformation, LearningRates};

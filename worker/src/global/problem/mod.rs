@@ -2,9 +2,9 @@
 //! raster and the optimiser, stepped one iteration at a time.
 
 use super::deform::{Bound, Deformation};
-use super::layout::{Jitter, candidate_rows, horizontal_row, placements};
-use super::lines::{LINES_MARGIN, bands_for, line_breaks, min_per_line};
+use super::layout::Jitter;
 use super::pieces::{PiecePlan, plan, report};
+use super::start::{Start, start};
 use super::units::{group, shares, split_runs};
 use super::{CANVAS_SLACK_PX, GlobalSettings};
 use crate::candidate::{Candidate, CandidateReport, LossSample, PiecesReport, PlacedGlyph, Timings};
@@ -34,10 +34,6 @@ const EDGE_SPACING: f32 = 1.0;
 /// Outline samples per segment of the gap term (segments are at most
 /// `MAX_SEGMENT_PX` long at binding: about 2 px apart).
 const GAP_SAMPLES: usize = 8;
-/// How much better (initial hull IoU) a top-to-bottom column must fit than
-/// a row for a word in a script that is not written in columns: a stacked
-/// Latin word reads letter by letter, not as a word.
-const COLUMN_MARGIN: f32 = 0.1;
 
 struct GlyphState {
     text: String,
@@ -118,79 +114,10 @@ impl<'a> Problem<'a> {
         let jitter: Vec<[f32; 2]> =
             (0..n).map(|_| [amp * rng.random_range(-1.0..1.0), amp * rng.random_range(-1.0..1.0)]).collect();
         let scale_jitter = amp * rng.random_range(-1.0..1.0);
-        let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
-        // The row whose plain layout's hull fits the object best; a column
-        // only by a clear margin where the script is not written in columns.
-        let column_handicap =
-            settings.layout.column_margin.unwrap_or(if word.script.reads_in_columns() { 0.0 } else { COLUMN_MARGIN });
-        let word_starts = word.word_starts();
-        let lay = |em: &[&Outline], starts: &[bool], mask: &Mask, jitter: &[[f32; 2]]| {
-            candidate_rows(mask, word.rtl)
-                .iter()
-                .map(|row| {
-                    let jitter = Jitter { glyphs: jitter, scale: scale_jitter };
-                    let maps = placements(em, starts, mask, row, &settings.layout, jitter, word.rtl);
-                    let placed: Vec<Outline> = maps.iter().zip(em).map(|(m, g)| m.outline(g)).collect();
-                    let handicap = if row.is_column() { column_handicap } else { 0.0 };
-                    (metric::hull_iou_of(placed.iter(), mask) - handicap, row.dir, placed, maps)
-                })
-                .max_by(|a, b| a.0.total_cmp(&b.0))
-                .expect("at least one row")
-        };
-        // A long word over lines, one per band of the object: the hull of all
-        // its lines, less the margin a broken word must win by.
-        let lines_margin = settings.layout.lines_margin.unwrap_or(LINES_MARGIN);
-        let lengths: Vec<f32> = em.iter().map(|g| g.bbox().size().x + settings.layout.gap_em).collect();
-        let lay_lines = |lines: &[std::ops::Range<usize>]| {
-            let bands = bands_for(mask, lines, &lengths)?;
-            let (mut runs, mut placed, mut maps, mut line_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-            for (k, (band, r)) in bands.iter().enumerate() {
-                let row = horizontal_row(band, word.rtl);
-                let jitter = Jitter { glyphs: &jitter[r.clone()], scale: scale_jitter };
-                let m =
-                    placements(&em[r.clone()], &word_starts[r.clone()], band, &row, &settings.layout, jitter, word.rtl);
-                placed.extend(m.iter().zip(&em[r.clone()]).map(|(m, g)| m.outline(g)));
-                maps.extend(m);
-                runs.push((r.clone(), row.dir));
-                line_of.extend(std::iter::repeat_n(k, r.len()));
-            }
-            Some((metric::hull_iou_of(placed.iter(), mask) - lines_margin, runs, placed, maps, line_of))
-        };
-        let broken = || {
-            let min = min_per_line(word.script)
-                .map(|m| settings.layout.min_per_line.unwrap_or(m))
-                .filter(|_| lines_margin <= 1.0)?;
-            line_breaks(&lengths, &word_starts, min)
-                .iter()
-                .filter_map(|l| lay_lines(l))
-                .max_by(|a, b| a.0.total_cmp(&b.0))
-        };
         // A mask in several pieces: each piece lays out its run of the word.
         let plan = plan(mask, n, word.rtl);
-        let mut lines = false;
-        let (order_runs, placed, maps, piece_of) = match &plan {
-            None => {
-                let (score, dir, placed, maps) = lay(&em, &word_starts, mask, &jitter);
-                match broken() {
-                    Some((s, runs, placed, maps, line_of)) if s > score => {
-                        lines = true;
-                        (runs, placed, maps, line_of)
-                    }
-                    _ => (vec![(0..n, dir)], placed, maps, vec![0; n]),
-                }
-            }
-            Some(plan) => {
-                let (mut runs, mut placed, mut maps, mut piece_of) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-                for (k, (piece, r)) in plan.runs.iter().enumerate() {
-                    let (_, dir, p, m) = lay(&em[r.clone()], &word_starts[r.clone()], piece, &jitter[r.clone()]);
-                    runs.push((r.clone(), dir));
-                    placed.extend(p);
-                    maps.extend(m);
-                    piece_of.extend(std::iter::repeat_n(k, r.len()));
-                }
-                (runs, placed, maps, piece_of)
-            }
-        };
+        let Start { runs: order_runs, placed, maps, run_of: piece_of, lines } =
+            start(word, mask, plan.as_ref(), &settings.layout, Jitter { glyphs: &jitter, scale: scale_jitter });
         let pieces_report = report(mask, plan.as_ref());
         // Pieces: the letters of a joined run (each gets its own unit, blended
         // at the joins), or the glyph itself.
