@@ -131,6 +131,35 @@ fn quick_eval_keeps_its_floors() {
     assert!(spread >= 0.04, "candidate spread {spread}");
 }
 
+/// Long words in compact objects (eval/long-suite.toml) start over lines and read:
+/// `mst eval --quick` measured final hull 0.850 / 0.835 / 0.799 / 0.817 (0.599 / 0.561 /
+/// 0.756 / 0.577 on one row), ELEPHANT and PENGUIN read exactly by PP-OCR (PENGUIN read
+/// RENGUN on one row), tesseract at five sizes 0.63 on average (0.08 on one row).
+#[test]
+fn long_words_read_over_lines() {
+    if !readers_installed() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eval");
+    let suite = repo().join("eval/long-suite.toml");
+    let o = mst(&["eval", "--quick", "--suite", suite.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "mst eval failed: {}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let entries = r["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), 4);
+    for e in entries {
+        let word = e["entry"]["word"].as_str().unwrap();
+        assert!(num(e, &["refined", "hull_iou"]) >= 0.72, "{word}: {}", e["refined"]);
+        if e["entry"]["language"] == "english" {
+            assert_eq!(e["refined"]["ppocr"]["exact"], Value::Bool(true), "{word}: {}", e["refined"]["ppocr"]);
+        }
+    }
+    let scaled = entries.iter().map(|e| num(e, &["refined", "tesseract_scaled", "char_accuracy"])).sum::<f64>()
+        / entries.len() as f64;
+    assert!(scaled >= 0.45, "tesseract char at five sizes {scaled:.2}");
+}
+
 /// Runs a command that must fail before anything is written.
 fn refused(args: &[&str], out: &Path) -> String {
     let o = mst(args);
