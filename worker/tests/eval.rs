@@ -33,14 +33,16 @@ fn num(v: &Value, path: &[&str]) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("{path:?} is not a number: {v}"))
 }
 
-#[test]
-fn quick_eval_keeps_its_floors() {
+/// `mst eval --quick` on the repository's suite file `suite`, written in a
+/// temporary folder: the folder (kept while it is held), where the report went,
+/// and its report.json. `None` where the readers are not installed.
+fn quick_eval(suite: &str) -> Option<(tempfile::TempDir, PathBuf, Value)> {
     if !readers_installed() {
-        return;
+        return None;
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("eval");
-    let suite = repo().join("eval/ci-suite.toml");
+    let suite = repo().join(suite);
     let o = mst(&["eval", "--quick", "--suite", suite.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -48,6 +50,13 @@ fn quick_eval_keeps_its_floors() {
         "mst eval failed (models from deploy/models.sh, tesseract from deploy/setup.sh?): {stderr}"
     );
     println!("{stderr}");
+    let report = serde_json::from_slice(&std::fs::read(out.join("report.json")).expect("report.json written")).unwrap();
+    Some((dir, out, report))
+}
+
+#[test]
+fn quick_eval_keeps_its_floors() {
+    let Some((_dir, out, r)) = quick_eval("eval/ci-suite.toml") else { return };
     for f in ["report.md", "report.json"] {
         assert!(out.join(f).is_file(), "{f} written");
     }
@@ -58,7 +67,6 @@ fn quick_eval_keeps_its_floors() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("| **all** | baseline |") && md.contains("| Korean | 고양이 |"), "{md}");
 
-    let r: Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
     let all = &r["summary"]["all"];
     let f = |stage: &str, metric: &str| num(all, &[stage, metric]);
     println!("summary: {all:#}");
@@ -137,15 +145,7 @@ fn quick_eval_keeps_its_floors() {
 /// RENGUN on one row), tesseract at five sizes 0.63 on average (0.08 on one row).
 #[test]
 fn long_words_read_over_lines() {
-    if !readers_installed() {
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("eval");
-    let suite = repo().join("eval/long-suite.toml");
-    let o = mst(&["eval", "--quick", "--suite", suite.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "mst eval failed: {}", String::from_utf8_lossy(&o.stderr));
-    let r: Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let Some((_dir, _, r)) = quick_eval("eval/long-suite.toml") else { return };
     let entries = r["entries"].as_array().unwrap();
     assert_eq!(entries.len(), 4);
     for e in entries {
