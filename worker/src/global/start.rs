@@ -30,6 +30,20 @@ pub(super) struct Start {
     pub lines: bool,
 }
 
+impl Start {
+    fn empty(lines: bool) -> Start {
+        Start { runs: Vec::new(), placed: Vec::new(), maps: Vec::new(), run_of: Vec::new(), lines }
+    }
+
+    /// The next run: glyphs `r`, read along `dir`, placed by `maps` as `placed`.
+    fn push(&mut self, r: Range<usize>, dir: Vec2, placed: Vec<Outline>, maps: Vec<Placement>) {
+        self.run_of.extend(std::iter::repeat_n(self.runs.len(), r.len()));
+        self.runs.push((r, dir));
+        self.placed.extend(placed);
+        self.maps.extend(maps);
+    }
+}
+
 /// The start of `word` in `mask` (its pieces as `plan` deals them), jittered by `jitter`.
 pub(super) fn start(
     word: &ShapedWord,
@@ -68,14 +82,10 @@ pub(super) fn start(
             }
         }
         Some(plan) => {
-            let mut start =
-                Start { runs: Vec::new(), placed: Vec::new(), maps: Vec::new(), run_of: Vec::new(), lines: false };
-            for (k, (piece, r)) in plan.runs.iter().enumerate() {
-                let (_, dir, p, m) = lay(r.clone(), piece);
-                start.runs.push((r.clone(), dir));
-                start.placed.extend(p);
-                start.maps.extend(m);
-                start.run_of.extend(std::iter::repeat_n(k, r.len()));
+            let mut start = Start::empty(false);
+            for (piece, r) in &plan.runs {
+                let (_, dir, placed, maps) = lay(r.clone(), piece);
+                start.push(r.clone(), dir, placed, maps);
             }
             start
         }
@@ -98,16 +108,13 @@ fn over_lines(
     let lengths: Vec<f32> = em.iter().map(|g| g.bbox().size().x + layout.gap_em).collect();
     let lay_lines = |lines: &[Range<usize>]| {
         let bands = bands_for(mask, lines, &lengths)?;
-        let mut start =
-            Start { runs: Vec::new(), placed: Vec::new(), maps: Vec::new(), run_of: Vec::new(), lines: true };
-        for (k, (band, r)) in bands.iter().enumerate() {
-            let row = horizontal_row(band, word.rtl);
+        let mut start = Start::empty(true);
+        for (band, r) in bands {
+            let row = horizontal_row(&band, word.rtl);
             let jitter = Jitter { glyphs: &jitter.glyphs[r.clone()], scale: jitter.scale };
-            let m = placements(&em[r.clone()], &word_starts[r.clone()], band, &row, layout, jitter, word.rtl);
-            start.placed.extend(m.iter().zip(&em[r.clone()]).map(|(m, g)| m.outline(g)));
-            start.maps.extend(m);
-            start.runs.push((r.clone(), row.dir));
-            start.run_of.extend(std::iter::repeat_n(k, r.len()));
+            let maps = placements(&em[r.clone()], &word_starts[r.clone()], &band, &row, layout, jitter, word.rtl);
+            let placed = maps.iter().zip(&em[r.clone()]).map(|(m, g)| m.outline(g)).collect();
+            start.push(r, row.dir, placed, maps);
         }
         Some((metric::hull_iou_of(start.placed.iter(), mask) - margin, start))
     };

@@ -20,7 +20,8 @@ pub const GLYPH_PX: f32 = 64.0;
 
 /// The glyphs (in reading order) as one text line.
 pub fn line_image(glyphs: &[&Outline], rtl: bool) -> GrayImage {
-    let boxes: Vec<Rect> = glyphs.iter().map(|o| o.bbox()).filter(|b| !b.is_empty()).collect();
+    let all_boxes: Vec<Rect> = glyphs.iter().map(|o| o.bbox()).collect();
+    let boxes: Vec<Rect> = all_boxes.iter().copied().filter(|b| !b.is_empty()).collect();
     if boxes.is_empty() {
         return GrayImage::from_pixel(1, 1, Luma([255]));
     }
@@ -30,7 +31,7 @@ pub fn line_image(glyphs: &[&Outline], rtl: bool) -> GrayImage {
     let all = boxes.iter().fold(Rect::EMPTY, |a, b| a.union(*b));
     let to_image = |p: Vec2| (p - all.min) * k + Vec2::splat(margin);
     let word = render(glyphs, to_image, (all.size() * k + Vec2::splat(2.0 * margin)).ceil());
-    let Some(groups) = groups(&glyphs.iter().map(|o| o.bbox()).collect::<Vec<_>>(), rtl) else {
+    let Some(groups) = groups(&all_boxes, rtl) else {
         return pad(&crop_to_ink(&word, 0, word.height()), margin as u32);
     };
     // Each line (a column: each glyph) alone, in reading order, left to right.
