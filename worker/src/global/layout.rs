@@ -29,7 +29,8 @@ pub struct LayoutSettings {
     /// [`super::lines::LINES_MARGIN`]. Above 1: never broken.
     pub lines_margin: Option<f32>,
     /// The fewest glyphs a line of a broken word holds; None takes the
-    /// script's ([`super::lines::min_per_line`]).
+    /// script's ([`super::lines::min_per_line`]), and a script without one
+    /// (Arabic) is then never broken. Set, it applies to every script.
     pub min_per_line: Option<usize>,
 }
 

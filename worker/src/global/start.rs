@@ -104,7 +104,7 @@ fn over_lines(
     jitter: Jitter,
 ) -> Option<(f32, Start)> {
     let margin = layout.lines_margin.unwrap_or(LINES_MARGIN);
-    let min = min_per_line(word.script).map(|m| layout.min_per_line.unwrap_or(m)).filter(|_| margin <= 1.0)?;
+    let min = layout.min_per_line.or(min_per_line(word.script)).filter(|_| margin <= 1.0)?;
     let lengths: Vec<f32> = em.iter().map(|g| g.bbox().size().x + layout.gap_em).collect();
     let lay_lines = |lines: &[Range<usize>]| {
         let bands = bands_for(mask, lines, &lengths)?;

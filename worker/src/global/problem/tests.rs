@@ -310,7 +310,7 @@ fn start_rows(text: &str, shape: &str, settings: &GlobalSettings) -> usize {
 /// ELEPHANT on the elephant starts on two lines, PENGUIN on the penguin too
 /// (on one row their end letters shrink into the mask's thin edges, or down
 /// one column of seven); a word too short to break (SHARK) and Arabic never
-/// are, nor any word when the margin is above 1.
+/// are unless asked, nor any word when the margin is above 1.
 #[test]
 fn long_words_in_compact_objects_start_over_lines() {
     let defaults = GlobalSettings::default();
@@ -323,6 +323,15 @@ fn long_words_in_compact_objects_start_over_lines() {
     let word = shape_word("سلحفاة", None, &FontRequest::Default).unwrap();
     let mask = Mask::builtin("turtle", 256).unwrap();
     assert_eq!(Problem::new(&word, &mask, &defaults, 0).order_runs.len(), 1);
+    // Asked for (and made to win), Arabic breaks too, between its joined
+    // runs (أ / ر / نب).
+    let mut asked = GlobalSettings::default();
+    asked.layout.min_per_line = Some(1);
+    asked.layout.lines_margin = Some(-1.0);
+    let word = shape_word("أرنب", None, &FontRequest::Default).unwrap();
+    let rabbit = Mask::builtin("rabbit", 256).unwrap();
+    assert_eq!(Problem::new(&word, &rabbit, &defaults, 0).order_runs.len(), 1);
+    assert!(Problem::new(&word, &rabbit, &asked, 0).order_runs.len() > 1);
 }
 
 /// A text of two words breaks between them (SEA | TURTLE, not SEAT | URTLE),
