@@ -32,6 +32,13 @@ pub struct LayoutSettings {
     /// script's ([`super::lines::min_per_line`]), and a script without one
     /// (Arabic) is then never broken. Set, it applies to every script.
     pub min_per_line: Option<usize>,
+    /// Each glyph is stretched across the row by the factor that would bring
+    /// the word's tallest glyph to the object's thickness at that glyph, and
+    /// set off the middle as it is off the word's middle in the font: a
+    /// lowercase o stays shorter than its l and on its baseline. Off, each
+    /// glyph is stretched to the thickness itself (an l in a column swells
+    /// into a block as wide as the o).
+    pub relative_stretch: bool,
 }
 
 impl Default for LayoutSettings {
@@ -46,6 +53,7 @@ impl Default for LayoutSettings {
             column_margin: None,
             lines_margin: None,
             min_per_line: None,
+            relative_stretch: true,
         }
     }
 }
@@ -263,6 +271,7 @@ pub fn placements(
     let word_section = if typeset { section(&cells) } else { (0.0, 0.0) };
     let word_stretch = stretch_for(word_section.0, tallest * scale);
     let word_mid = 0.5 * (word_across.0 + word_across.1);
+    let word_mid_y = 0.5 * (word_box.min.y + word_box.max.y);
     let mut out = Vec::with_capacity(n);
     for (i, b) in boxes.iter().enumerate() {
         let (cell_lo, cell_hi, half) = cells[i];
@@ -270,6 +279,13 @@ pub fn placements(
         let c = b.center();
         let (stretch, middle) = if typeset {
             (word_stretch, word_section.1 + (c.dot(normal) - word_mid) * scale * word_stretch)
+        } else if ls.relative_stretch {
+            let (thickness, middle) = section(&cells[i..i + 1]);
+            let stretch = stretch_for(thickness, tallest * scale);
+            // Along a row, off the middle as the font sets it off the word's
+            // middle line; down a column, each centred.
+            let off = if row.is_column() { 0.0 } else { (c.y - word_mid_y) * normal.y };
+            (stretch, middle + off * scale * stretch)
         } else {
             let (thickness, middle) = section(&cells[i..i + 1]);
             (stretch_for(thickness, height), middle)
@@ -325,5 +341,52 @@ mod tests {
         for p in [Vec2::ZERO, Vec2::new(0.7, 0.2), Vec2::new(-0.5, 1.1)] {
             assert!(m.inverse_point(m.point(p)).distance(p) < 1e-5);
         }
+    }
+
+    /// A filled `w`×`h` rectangle in the middle of a 256² canvas.
+    fn rectangle(w: f32, h: f32) -> Mask {
+        let img = image::GrayImage::from_fn(256, 256, |x, y| {
+            let inside = (x as f32 - 128.0).abs() < w / 2.0 && (y as f32 - 128.0).abs() < h / 2.0;
+            image::Luma([if inside { 0 } else { 255 }])
+        });
+        let mut png = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut png, image::ImageFormat::Png).unwrap();
+        Mask::from_bytes(png.get_ref(), 256).unwrap()
+    }
+
+    /// The placed boxes of `word` along `mask`'s horizontal row, or down its column.
+    fn placed(word: &str, mask: &Mask, column: bool, ls: &LayoutSettings) -> Vec<Rect> {
+        use crate::text::{FontRequest, shape_word};
+        let w = shape_word(word, None, &FontRequest::Default).unwrap();
+        let em: Vec<&Outline> = w.glyphs.iter().map(|g| &g.outline).collect();
+        let row = if column {
+            candidate_rows(mask, false).into_iter().find(Row::is_column).expect("a column")
+        } else {
+            horizontal_row(mask, false)
+        };
+        let still = vec![[0.0, 0.0]; em.len()];
+        let maps = placements(&em, &w.word_starts(), mask, &row, ls, Jitter { glyphs: &still, scale: 0.0 }, false);
+        maps.iter().zip(&em).map(|(m, g)| m.outline(g).bbox()).collect()
+    }
+
+    /// Lowercase keeps its proportions: along a band o and w stay shorter
+    /// than the l and on its baseline; down a tall one the l stays as thin
+    /// against the o as the font draws it (each stretched to the object's
+    /// thickness, the l doubled its width, and the fill swelled it on).
+    #[test]
+    fn stretched_glyphs_keep_their_relative_sizes() {
+        let ls = LayoutSettings::default();
+        let (band, tower) = (rectangle(220.0, 90.0), rectangle(90.0, 220.0));
+        let b = placed("owl", &band, false, &ls);
+        let (o, l) = (b[0], b[2]);
+        assert!(o.size().y < 0.85 * l.size().y, "o {:.1} px tall, l {:.1}", o.size().y, l.size().y);
+        assert!((o.max.y - l.max.y).abs() < 0.1 * l.size().y, "baselines {:.1} / {:.1}", o.max.y, l.max.y);
+        let b = placed("owl", &tower, true, &ls);
+        let (o, l) = (b[0].size().x, b[2].size().x);
+        assert!(l < 0.45 * o, "l {l:.1} px wide, o {o:.1}");
+        let each = LayoutSettings { relative_stretch: false, ..ls };
+        let b = placed("owl", &tower, true, &each);
+        let (o_each, l_each) = (b[0].size().x, b[2].size().x);
+        assert!(l_each / o_each > 1.2 * l / o, "each to the object: l {l_each:.1} px wide, o {o_each:.1}");
     }
 }
