@@ -4,6 +4,7 @@
 
 use crate::geom::{Outline, Rect, Vec2};
 use crate::mask::Mask;
+use crate::text::Script;
 
 /// How the initial layout fills the row.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
@@ -37,8 +38,9 @@ pub struct LayoutSettings {
     /// set off the middle as it is off the word's middle in the font: a
     /// lowercase o stays shorter than its l and on its baseline. Off, each
     /// glyph is stretched to the thickness itself (an l in a column swells
-    /// into a block as wide as the o).
-    pub relative_stretch: bool,
+    /// into a block as wide as the o). `None` takes the script's
+    /// ([`relative_stretch_for`]).
+    pub relative_stretch: Option<bool>,
 }
 
 impl Default for LayoutSettings {
@@ -53,9 +55,21 @@ impl Default for LayoutSettings {
             column_margin: None,
             lines_margin: None,
             min_per_line: None,
-            relative_stretch: true,
+            relative_stretch: None,
         }
     }
+}
+
+/// Whether a `script` word starts with the relative stretch
+/// ([`LayoutSettings::relative_stretch`]): yes where letters of different
+/// heights share a baseline (Latin, and the scripts without defaults of
+/// their own, Cyrillic and Greek among them); no for Chinese, Japanese and
+/// Korean, whose glyphs each fill an em square that the stretch to the
+/// object evens out (relative to the tallest, う of うさぎ and 고 of 고양이
+/// started small, and the quick CI eval's hull fell 0.690 → 0.641, うさぎ
+/// read さぎ). Arabic is typeset as a whole either way.
+pub fn relative_stretch_for(script: Script) -> bool {
+    matches!(script, Script::Latin | Script::Other)
 }
 
 /// The row the word is laid along: its reading direction and the object's
@@ -279,7 +293,7 @@ pub fn placements(
         let c = b.center();
         let (stretch, middle) = if typeset {
             (word_stretch, word_section.1 + (c.dot(normal) - word_mid) * scale * word_stretch)
-        } else if ls.relative_stretch {
+        } else if ls.relative_stretch == Some(true) {
             let (thickness, middle) = section(&cells[i..i + 1]);
             let stretch = stretch_for(thickness, tallest * scale);
             // Along a row, off the middle as the font sets it off the word's
@@ -375,7 +389,7 @@ mod tests {
     /// thickness, the l doubled its width, and the fill swelled it on).
     #[test]
     fn stretched_glyphs_keep_their_relative_sizes() {
-        let ls = LayoutSettings::default();
+        let ls = LayoutSettings { relative_stretch: Some(true), ..LayoutSettings::default() };
         let (band, tower) = (rectangle(220.0, 90.0), rectangle(90.0, 220.0));
         let b = placed("owl", &band, false, &ls);
         let (o, l) = (b[0], b[2]);
@@ -384,7 +398,7 @@ mod tests {
         let b = placed("owl", &tower, true, &ls);
         let (o, l) = (b[0].size().x, b[2].size().x);
         assert!(l < 0.45 * o, "l {l:.1} px wide, o {o:.1}");
-        let each = LayoutSettings { relative_stretch: false, ..ls };
+        let each = LayoutSettings { relative_stretch: Some(false), ..ls };
         let b = placed("owl", &tower, true, &each);
         let (o_each, l_each) = (b[0].size().x, b[2].size().x);
         assert!(l_each / o_each > 1.2 * l / o, "each to the object: l {l_each:.1} px wide, o {o_each:.1}");

@@ -15,7 +15,10 @@ mod start;
 mod units;
 
 pub use deform::{Bound, Deformation, LearningRates};
-pub use layout::{Jitter, LayoutSettings, Placement, Row, WORD_SPACE_EM, candidate_rows, horizontal_row, placements};
+pub use layout::{
+    Jitter, LayoutSettings, Placement, Row, WORD_SPACE_EM, candidate_rows, horizontal_row, placements,
+    relative_stretch_for,
+};
 pub use lines::{LINES_MARGIN, MAX_LINES, line_breaks, min_per_line};
 pub use pieces::{MIN_SHARE_OF_A_GLYPH, PiecePlan, plan};
 pub use placement::{PlacementLimits, place_on_hull, placement_evaluations};

@@ -2,7 +2,9 @@
 //! layout's hull fits the object best, its run in each of a mask's pieces,
 //! or broken over lines stacked in the object ([`super::lines`]).
 
-use super::layout::{Jitter, LayoutSettings, Placement, candidate_rows, horizontal_row, placements};
+use super::layout::{
+    Jitter, LayoutSettings, Placement, candidate_rows, horizontal_row, placements, relative_stretch_for,
+};
 use super::lines::{LINES_MARGIN, bands_for, line_breaks, min_per_line};
 use super::pieces::PiecePlan;
 use crate::geom::{Outline, Vec2};
@@ -53,6 +55,10 @@ pub(super) fn start(
     jitter: Jitter,
 ) -> Start {
     let n = word.glyphs.len();
+    let layout = &LayoutSettings {
+        relative_stretch: Some(layout.relative_stretch.unwrap_or_else(|| relative_stretch_for(word.script))),
+        ..*layout
+    };
     let em: Vec<&Outline> = word.glyphs.iter().map(|g| &g.outline).collect();
     let word_starts = word.word_starts();
     // The row whose plain layout's hull fits the object best; a column
