@@ -71,12 +71,24 @@ fn two_discs_get_the_word_in_both() {
     assert_eq!((p.used, p.left_out, p.dropped_specks), (2, 0, 0));
     assert!(c.report.hull_iou >= 0.8, "hull IoU {} against the pair", c.report.hull_iou);
     // One hull over both discs would bridge the gap (the column between them)
-    // and score lower; the union of per-piece hulls does not.
+    // and score lower; the union of per-piece hulls does not. Shown on a
+    // square in each disc, by its inner edge (a candidate's glyphs may stick
+    // out past their disc's curve into the column).
     let n = mask.size;
     let gap = |m: &[u8]| (0..n).filter(|&y| m[(y * n + n / 2) as usize] == 1).count();
     assert!((0..n).all(|y| !mask.get(n / 2, y)), "the discs are apart");
-    assert!(gap(&mst::metric::hull_mask_of(c.outlines(), n)) > 0, "one hull bridges the gap");
-    assert_eq!(gap(&mst::metric::hull_mask_in(c.outlines(), &mask)), 0, "the union of per-piece hulls does not");
+    let squares: Vec<Outline> = pieces
+        .iter()
+        .map(|p| {
+            let c = p.frame.centre;
+            let toward_gap = if c.x < n as f32 / 2.0 { 0.0 } else { -30.0 };
+            Outline::square(c.x + toward_gap, c.y - 15.0, 30.0)
+        })
+        .collect();
+    let (one, union) =
+        (gap(&mst::metric::hull_mask_of(squares.iter(), n)), gap(&mst::metric::hull_mask_in(squares.iter(), &mask)));
+    assert!(one > 0, "one hull bridges the gap");
+    assert_eq!(union, 0, "the union of per-piece hulls does not");
 }
 
 #[test]

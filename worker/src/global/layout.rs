@@ -201,6 +201,9 @@ impl Placement {
 /// `jitter` varies it per candidate. A glyph that begins a new word of the
 /// text (`word_starts`) keeps a word space ([`WORD_SPACE_EM`]) before it.
 ///
+/// `ls.relative_stretch` is taken as given (`None`: each glyph by its own
+/// extent); the start resolves the script's default first.
+///
 /// With `typeset` (cursive right-to-left scripts) the glyphs keep the places
 /// the shaper gave them, along the row and across it (a common baseline, the
 /// spacing as typeset), and the word is stretched across the row as a whole
