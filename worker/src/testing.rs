@@ -10,7 +10,18 @@
 //! Not part of the engine's API (always compiled, so that the integration
 //! tests under `worker/tests/` can use it too).
 
+use crate::mask::Mask;
 use std::path::PathBuf;
+
+/// The pixels of a `w`×`h` image where `inside` holds, as a mask at `size`:
+/// drawn black on white and loaded through the PNG decoder, as a user's
+/// upload is.
+pub fn mask_where(w: u32, h: u32, size: u32, inside: impl Fn(u32, u32) -> bool) -> Mask {
+    let img = image::GrayImage::from_fn(w, h, |x, y| image::Luma([if inside(x, y) { 0 } else { 255 }]));
+    let mut png = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut png, image::ImageFormat::Png).expect("a PNG in memory");
+    Mask::from_bytes(png.get_ref(), size).expect("a drawn mask decodes")
+}
 
 /// Whether this process runs under CI: `CI` is set to anything but empty,
 /// `0` or `false`.

@@ -296,16 +296,17 @@ pub fn placements(
         let c = b.center();
         let (stretch, middle) = if typeset {
             (word_stretch, word_section.1 + (c.dot(normal) - word_mid) * scale * word_stretch)
-        } else if ls.relative_stretch == Some(true) {
-            let (thickness, middle) = section(&cells[i..i + 1]);
-            let stretch = stretch_for(thickness, tallest * scale);
-            // Along a row, off the middle as the font sets it off the word's
-            // middle line; down a column, each centred.
-            let off = if row.is_column() { 0.0 } else { (c.y - word_mid_y) * normal.y };
-            (stretch, middle + off * scale * stretch)
         } else {
             let (thickness, middle) = section(&cells[i..i + 1]);
-            (stretch_for(thickness, height), middle)
+            if ls.relative_stretch == Some(true) {
+                let stretch = stretch_for(thickness, tallest * scale);
+                // Along a row, off the middle as the font sets it off the
+                // word's middle line; down a column, each centred.
+                let off = if row.is_column() { 0.0 } else { (c.y - word_mid_y) * normal.y };
+                (stretch, middle + off * scale * stretch)
+            } else {
+                (stretch_for(thickness, height), middle)
+            }
         };
         let [ja, jc] = jitter.get(i).copied().unwrap_or([0.0, 0.0]);
         let at = centre
@@ -362,13 +363,9 @@ mod tests {
 
     /// A filled `w`×`h` rectangle in the middle of a 256² canvas.
     fn rectangle(w: f32, h: f32) -> Mask {
-        let img = image::GrayImage::from_fn(256, 256, |x, y| {
-            let inside = (x as f32 - 128.0).abs() < w / 2.0 && (y as f32 - 128.0).abs() < h / 2.0;
-            image::Luma([if inside { 0 } else { 255 }])
-        });
-        let mut png = std::io::Cursor::new(Vec::new());
-        img.write_to(&mut png, image::ImageFormat::Png).unwrap();
-        Mask::from_bytes(png.get_ref(), 256).unwrap()
+        crate::testing::mask_where(256, 256, 256, |x, y| {
+            (x as f32 - 128.0).abs() < w / 2.0 && (y as f32 - 128.0).abs() < h / 2.0
+        })
     }
 
     /// The placed boxes of `word` along `mask`'s horizontal row, or down its column.

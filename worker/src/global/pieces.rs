@@ -94,14 +94,10 @@ mod tests {
 
     /// Filled discs `(cx, cy, r)` on a `size`² canvas, as a mask.
     fn discs(size: u32, discs: &[(f32, f32, f32)]) -> Mask {
-        let img = image::GrayImage::from_fn(size * 2, size, |x, y| {
+        crate::testing::mask_where(size * 2, size, 128, |x, y| {
             let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
-            let inside = discs.iter().any(|&(cx, cy, r)| (x - cx).powi(2) + (y - cy).powi(2) < r * r);
-            image::Luma([if inside { 0 } else { 255 }])
-        });
-        let mut png = std::io::Cursor::new(Vec::new());
-        img.write_to(&mut png, image::ImageFormat::Png).unwrap();
-        Mask::from_bytes(png.get_ref(), 128).unwrap()
+            discs.iter().any(|&(cx, cy, r)| (x - cx).powi(2) + (y - cy).powi(2) < r * r)
+        })
     }
 
     #[test]

@@ -18,10 +18,7 @@ fn overlapping_pair() -> (Candidate, Mask) {
 
 /// A 64² mask of the pixels where `inside` holds, loaded as a user's PNG is.
 fn mask_of(inside: impl Fn(u32, u32) -> bool) -> Mask {
-    let png = image::GrayImage::from_fn(64, 64, |x, y| image::Luma([if inside(x, y) { 0 } else { 255 }]));
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    png.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
-    Mask::from_bytes(&bytes.into_inner(), 64).unwrap()
+    crate::testing::mask_where(64, 64, 64, inside)
 }
 
 fn word() -> ShapedWord {
