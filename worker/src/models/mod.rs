@@ -5,9 +5,11 @@
 //! run time; a missing model is reported with the script that installs it.
 
 mod ocr;
+mod pool;
 mod recognizer;
 
 pub use ocr::{FEATURE_CHANNELS as OCR_FEATURE_CHANNELS, HEIGHT as OCR_HEIGHT, OcrInput, OcrModel, PooledOcr};
+pub use pool::Pool;
 pub(crate) use recognizer::ctc_logit_gradient;
 pub use recognizer::{Reading, TextRecognizer};
 

@@ -255,12 +255,13 @@ impl<'a> Problem<'a> {
     fn checkpoint(&mut self, iteration: u32) {
         let t = Instant::now();
         let hull_iou = metric::hull_iou_of(self.outlines.iter(), self.mask);
-        // The key is at most the hull IoU: below the best so far, no reading
-        // can lift it.
-        if self.best.as_ref().is_none_or(|b| hull_iou >= b.score) {
+        let widest = crate::legibility::widest(&self.outlines, &self.em);
+        // The key is at most its value read perfectly: below the best so far,
+        // no reading can lift it, so the recognizer is not run.
+        let bound = crate::cull::score_of(hull_iou, None, Some(widest));
+        if self.best.as_ref().is_none_or(|b| bound >= b.score) {
             let glyphs: Vec<&Outline> = self.outlines.iter().collect();
             let legibility = crate::legibility::measure_glyphs(&glyphs, &self.text, self.rtl);
-            let widest = crate::legibility::widest(&self.outlines, &self.em);
             let score = crate::cull::score_of(hull_iou, legibility, Some(widest));
             if self.best.as_ref().is_none_or(|b| score >= b.score) {
                 self.best = Some(Checkpoint { iteration, score, legibility, params: self.deform.params.clone() });
