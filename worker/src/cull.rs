@@ -18,6 +18,26 @@ pub const LEGIBLE: f32 = 0.9;
 /// flat as stripes, though the recognizer may read the line.
 pub const WIDEST_FREE: f32 = 2.0;
 
+/// A glyph's strokes may lean this far from the page's axes (degrees; see
+/// `loss::mean_lean`) before the ranking key loses [`LEAN_COST`] per radian
+/// beyond it: the upright term lets the fill turn and shear a glyph where
+/// the shape pulls hard (鸟 of 小鸟 into the bird's head), and a leaning
+/// glyph that the recognizer still reads in its word reads worse by eye.
+pub const LEAN_FREE_DEG: f32 = 15.0;
+pub const LEAN_COST: f32 = 1.0;
+
+/// What the most leaning of `leans` (degrees, per glyph) costs in the ranking key.
+///
+/// ```
+/// use mst::cull::lean_cost;
+/// assert_eq!(lean_cost(&[3.0, -14.0]), 0.0);
+/// assert!((lean_cost(&[2.0, -25.0]) - 10f32.to_radians()).abs() < 1e-6);
+/// ```
+pub fn lean_cost(leans: &[f32]) -> f32 {
+    let most = leans.iter().fold(0.0f32, |m, t| m.max(t.abs()));
+    LEAN_COST * (most - LEAN_FREE_DEG).max(0.0).to_radians()
+}
+
 /// What a flaw of the outlines costs in the ranking key. Shape and
 /// legibility ([`score_of`]) span less than 2, so neighbours that touch rank
 /// a result below every one whose neighbours are apart, and each crossing (a
@@ -29,11 +49,11 @@ pub const CROSSING: f32 = 4.0;
 /// The ranking key of a measured candidate: its concave-hull IoU with the
 /// mask, less its legibility's shortfall below [`LEGIBLE`] where legibility
 /// was measured (the paper culls by IoU alone, which trades the word away),
-/// less its flaws where the local level checked them (see [`flawed`]; the
+/// less its most leaning glyph's excess ([`lean_cost`]), less its flaws where the local level checked them (see [`flawed`]; the
 /// global level's touching neighbours and small crossings are the local
 /// level's to undo, so they do not cost a global candidate its refinement).
 pub fn score(c: &Candidate) -> f32 {
-    let base = score_of(c.report.hull_iou, c.report.legibility, c.report.widest);
+    let base = score_of(c.report.hull_iou, c.report.legibility, c.report.widest) - lean_cost(&c.report.leans);
     match &c.report.local {
         Some(l) => {
             let kept = l.checkpoints.iter().rev().find(|k| k.iteration == l.kept_iteration);

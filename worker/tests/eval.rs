@@ -120,8 +120,10 @@ fn quick_eval_keeps_its_floors() {
         // 0.502 with the placement on the hull.
         assert!(num(e, &["refined", "hull_iou"]) >= 0.48, "{word}: {}", e["refined"]);
         assert!(num(e, &["times", "total_ms"]) > 0.0);
-        // Letters stay upright (measured at most 6°) and apart (at least 1.4 px at 256²).
+        // Letters stay upright (measured at most 6°), their strokes unsheared (leaning at
+        // most 7°), and apart (at least 1.4 px at 256²).
         assert!(num(e, &["arrangement", "final_max_tilt"]) <= 30.0, "{word}: {}", e["arrangement"]);
+        assert!(num(e, &["arrangement", "final_max_lean"]) <= 30.0, "{word}: {}", e["arrangement"]);
         if let Some(gap) = e["arrangement"]["final_min_gap"].as_f64() {
             assert!(gap >= 1.0, "{word}: neighbours {gap} px apart");
         }

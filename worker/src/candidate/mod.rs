@@ -111,6 +111,10 @@ pub struct CandidateReport {
     /// mesh faces' mean rotation; positive is clockwise on screen).
     #[serde(default)]
     pub tilts: Vec<f32>,
+    /// Each glyph's lean after the global level, degrees: the larger of its
+    /// horizontal's turn and its vertical's slant (see `loss::mean_lean`).
+    #[serde(default)]
+    pub leans: Vec<f32>,
     /// Loss terms every few iterations.
     pub losses: Vec<LossSample>,
     /// Iterations the global run made.
@@ -148,6 +152,13 @@ pub struct PiecesReport {
     /// Specks of the source image dropped before fitting (for a service job, as the
     /// server counted them at submit: its stored canvases hold only what was kept).
     pub dropped_specks: u32,
+}
+
+impl CandidateReport {
+    /// The largest of [`CandidateReport::leans`], degrees; None when not recorded.
+    pub fn most_lean(&self) -> Option<f32> {
+        self.leans.iter().map(|l| l.abs()).reduce(f32::max)
+    }
 }
 
 impl Candidate {

@@ -59,6 +59,13 @@ pub fn max_tilt(c: &Candidate) -> f32 {
     c.report.tilts.iter().fold(0.0, |m, t| m.max(t.abs()))
 }
 
+/// The largest lean of any glyph's strokes from the page's axes, degrees
+/// (see `loss::mean_lean`; after the global level; 0 when not recorded).
+/// At least the tilt: a shear leans the verticals the tilt halves.
+pub fn max_lean(c: &Candidate) -> f32 {
+    c.report.most_lean().unwrap_or(0.0)
+}
+
 /// How much the candidates' arrangements differ: the root-mean-square
 /// distance of each glyph's centre from that glyph's mean centre over the
 /// candidates, averaged over the glyphs, as a share of the canvas side.

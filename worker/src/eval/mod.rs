@@ -17,7 +17,7 @@ mod sheet;
 mod suite;
 
 pub use ablation::{AblationRow, SeedResult, VARIANTS, VariantResult, ablate, ablation_markdown};
-pub use arrangement::{balance, max_tilt, min_gap, outside, spread};
+pub use arrangement::{balance, max_lean, max_tilt, min_gap, outside, spread};
 pub use readers::{Read, Readers, SCALES, ScaledRead, Tesseract, char_accuracy, cosine_distance, normalise};
 pub use report::{LanguageSummary, Summary, markdown, summarise};
 pub use sheet::{finals_sheet, language_sheet};
@@ -95,6 +95,9 @@ pub struct Arrangement {
     pub final_min_gap: Option<f32>,
     /// The final result's largest turn of a glyph from upright, degrees.
     pub final_max_tilt: f32,
+    /// The final result's largest lean of a glyph's strokes, degrees.
+    #[serde(default)]
+    pub final_max_lean: f32,
     /// Mean hull IoU change the local level made, over the refined candidates
     /// (each against the same candidate before refinement).
     pub local_gain: f32,
@@ -200,6 +203,7 @@ pub fn evaluate(entry: &Entry, s: &EvalSettings, readers: &mut Readers) -> Resul
         spread,
         final_min_gap: min_gap(&best_refined),
         final_max_tilt: max_tilt(&best_refined),
+        final_max_lean: max_lean(&best_refined),
         final_outside: outside(&best_refined),
         local_gain,
         final_legibility: best_refined.report.legibility,

@@ -160,7 +160,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         md,
         "| language | word | concept | font | result | hull IoU | pixel IoU | PP-OCR | tesseract | tesseract ×5 | feature dist |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         for (kind, sc) in [("baseline", &r.baseline), ("global", &r.global), ("final", &r.refined)] {
             let _ = writeln!(
@@ -186,6 +186,8 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
          near 0 when all candidates are the same picture. *local gain*: the hull IoU the local level added, mean \
          over the refined candidates. *gap*: the final result's smallest gap between neighbouring glyphs, pixels \
          at 256² (0: their ink touches). *tilt*: its largest turn of a glyph from upright, degrees. \
+         *lean*: its largest slant of a glyph's verticals or horizontals from the page's axes, degrees (a shear \
+         leans one of them; the ranking loses score beyond 15°). \
          *legibility*: the per-character likelihood of the word under PP-OCR that the ranking uses. \
          *smallest*: the final's smallest glyph, its linear scale over the word's geometric mean (1: all alike). \
          *aspect*: the largest factor by which a final glyph grew wider or narrower for its height than the \
@@ -194,20 +196,21 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     );
     let _ = writeln!(
         md,
-        "| language | word | spread | local gain | gap px | tilt ° | legibility | smallest | aspect | crossings | off canvas |"
+        "| language | word | spread | local gain | gap px | tilt ° | lean ° | legibility | smallest | aspect | crossings | off canvas |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         let a = &r.arrangement;
         let _ = writeln!(
             md,
-            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {} | {:.2} | {:.2} | {} | {:.1}% |",
+            "| {} | {} | {:.3} | {:+.3} | {} | {:.0} | {:.0} | {} | {:.2} | {:.2} | {} | {:.1}% |",
             r.entry.language.name(),
             r.entry.word,
             a.spread,
             a.local_gain,
             a.final_min_gap.map_or("—".into(), |g| format!("{g:.1}")),
             a.final_max_tilt,
+            a.final_max_lean,
             opt(a.final_legibility),
             a.final_smallest,
             a.final_aspect,
@@ -220,7 +223,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
     let _ = writeln!(
         md,
         "\nMeans: spread {:.3}, local gain {:+.3}, gap {:.1} px ({} of {} finals with neighbours under 2 px), tilt \
-         {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5, {} over 2), {} finals with crossings, {} with more than 1% of their ink off the canvas.",
+         {:.0}° ({} over 30°), lean {:.0}° ({} over 30°), smallest glyph {:.2} ({} under 0.7), aspect {:.2} ({} over 1.5, {} over 2), {} finals with crossings, {} with more than 1% of their ink off the canvas.",
         results.iter().map(|r| r.arrangement.spread).sum::<f32>() / n,
         results.iter().map(|r| r.arrangement.local_gain).sum::<f32>() / n,
         gaps.iter().sum::<f32>() / gaps.len().max(1) as f32,
@@ -228,6 +231,8 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         gaps.len(),
         results.iter().map(|r| r.arrangement.final_max_tilt).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_max_tilt > 30.0).count(),
+        results.iter().map(|r| r.arrangement.final_max_lean).sum::<f32>() / n,
+        results.iter().filter(|r| r.arrangement.final_max_lean > 30.0).count(),
         results.iter().map(|r| r.arrangement.final_smallest).sum::<f32>() / n,
         results.iter().filter(|r| r.arrangement.final_smallest < 0.7).count(),
         results.iter().map(|r| r.arrangement.final_aspect).sum::<f32>() / n,

@@ -24,7 +24,7 @@ pub use overlap::{PairOverlap, overlap};
 pub use parts::part_balance;
 pub use tone::Tone;
 pub use uniformity::{area_bounds, uniformity};
-pub use upright::{mean_rotation, rotation, upright};
+pub use upright::{mean_lean, mean_rotation, rotation, upright};
 
 /// `L_glob = L_fill + λ_ord L_ord + λ_pix L_pix + λ_Jac L_Jac`, with
 /// `L_pix = λ_uni · uniformity + λ_over · overlap` (the paper has λ_uni = 1).

@@ -28,6 +28,25 @@ pub fn mean_rotation(faces: &[FaceRest], pts: &[Vec2]) -> f32 {
     faces.iter().map(|f| rotation(f.jacobian(pts))).sum::<f32>() / faces.len() as f32
 }
 
+/// How far a glyph's strokes lean at `pts`, radians: the larger of its
+/// faces' mean turn of the horizontal axis and mean lean of the vertical
+/// axis off the page's vertical. A turn leans both by its angle; a shear
+/// leans one, which [`mean_rotation`] halves (the closest similarity splits
+/// it between the axes) though the eye sees its verticals slant.
+pub fn mean_lean(faces: &[FaceRest], pts: &[Vec2]) -> f32 {
+    if faces.is_empty() {
+        return 0.0;
+    }
+    let (mut across, mut down) = (0.0, 0.0);
+    for f in faces {
+        let j = f.jacobian(pts);
+        across += j.x_axis.y.atan2(j.x_axis.x);
+        down += (-j.y_axis.x).atan2(j.y_axis.y);
+    }
+    let n = faces.len() as f32;
+    (across / n).abs().max((down / n).abs())
+}
+
 /// Returns `L_up` for one glyph and adds `∂L_up/∂p` into `grad`.
 pub fn upright(faces: &[FaceRest], pts: &[Vec2], free: f32, grad: &mut [Vec2]) -> f32 {
     if faces.is_empty() {
@@ -71,6 +90,19 @@ mod tests {
         let mut g = vec![Vec2::ZERO; 4];
         assert_eq!(upright(&faces, &rest, 0.2, &mut g), 0.0, "upright costs nothing");
         assert!((upright(&faces, &pts, 0.2, &mut g) - 0.16).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_sheared_glyph_leans_by_its_shear() {
+        let (rest, faces) = square();
+        let turned = Mat2::from_angle(0.3) * Mat2::from_diagonal(Vec2::new(2.0, 0.7));
+        let pts: Vec<Vec2> = rest.iter().map(|&p| turned * p).collect();
+        assert!((mean_lean(&faces, &pts) - 0.3).abs() < 1e-5, "a turn leans both axes by its angle");
+        // The vertical goes to (0.5, 1): 26.6° off the page's vertical, twice its rotation.
+        let shear = Mat2::from_cols(Vec2::new(1.0, 0.0), Vec2::new(0.5, 1.0));
+        let pts: Vec<Vec2> = rest.iter().map(|&p| shear * p).collect();
+        assert!((mean_lean(&faces, &pts) - 0.5f32.atan()).abs() < 1e-5);
+        assert!(mean_rotation(&faces, &pts).abs() < 0.6 * 0.5f32.atan());
     }
 
     #[test]

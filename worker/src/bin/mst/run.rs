@@ -141,6 +141,7 @@ pub(crate) fn run(a: RunArgs) -> Result<()> {
             "area_ratios": c.report.area_ratios,
             "overlaps": c.report.overlaps,
             "tilts": c.report.tilts,
+            "leans": c.report.leans,
             "timings": c.report.timings,
             "losses": c.report.losses,
         }));

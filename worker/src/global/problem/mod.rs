@@ -256,18 +256,33 @@ impl<'a> Problem<'a> {
         let t = Instant::now();
         let hull_iou = metric::hull_iou_of(self.outlines.iter(), self.mask);
         let widest = crate::legibility::widest(&self.outlines, &self.em);
+        let lean_cost = crate::cull::lean_cost(&self.turns().1);
         // The key is at most its value read perfectly: below the best so far,
         // no reading can lift it, so the recognizer is not run.
-        let bound = crate::cull::score_of(hull_iou, None, Some(widest));
+        let bound = crate::cull::score_of(hull_iou, None, Some(widest)) - lean_cost;
         if self.best.as_ref().is_none_or(|b| bound >= b.score) {
             let glyphs: Vec<&Outline> = self.outlines.iter().collect();
             let legibility = crate::legibility::measure_glyphs(&glyphs, &self.text, self.rtl);
-            let score = crate::cull::score_of(hull_iou, legibility, Some(widest));
+            let score = crate::cull::score_of(hull_iou, legibility, Some(widest)) - lean_cost;
             if self.best.as_ref().is_none_or(|b| score >= b.score) {
                 self.best = Some(Checkpoint { iteration, score, legibility, params: self.deform.params.clone() });
             }
         }
         self.timings.cull_ms += t.elapsed().as_secs_f64() * 1e3;
+    }
+
+    /// Each glyph's turn from upright and lean at the current parameters,
+    /// degrees (its mesh faces' mean rotation, and [`loss::mean_lean`]).
+    fn turns(&mut self) -> (Vec<f32>, Vec<f32>) {
+        let n = self.glyphs.len();
+        let (mut tilts, mut leans) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for g in &self.glyphs {
+            self.deform.apply(&g.mesh_points, &mut self.positions);
+            tilts.push(loss::mean_rotation(&g.faces, &self.positions).to_degrees());
+            leans.push(loss::mean_lean(&g.faces, &self.positions).to_degrees());
+            self.positions.clear();
+        }
+        (tilts, leans)
     }
 
     /// [`Problem::checkpoint`] when iteration `it` is due one.
@@ -701,12 +716,7 @@ impl<'a> Problem<'a> {
             overlaps[p.j] = overlaps[p.j].max(p.iou);
         }
         let pixel_iou = metric::pixel_iou(self.renderer.raster().coverage(), &self.mask.data);
-        let mut tilts = Vec::with_capacity(n);
-        for g in &self.glyphs {
-            self.deform.apply(&g.mesh_points, &mut self.positions);
-            tilts.push(loss::mean_rotation(&g.faces, &self.positions).to_degrees());
-            self.positions.clear();
-        }
+        let (tilts, leans) = self.turns();
         self.timings.optimise_ms = self.timings.render_ms + self.timings.losses_ms + self.timings.backward_ms;
         let glyphs = self
             .glyphs
@@ -728,6 +738,7 @@ impl<'a> Problem<'a> {
                 area_ratios,
                 overlaps,
                 tilts,
+                leans,
                 losses: self.losses,
                 iterations: self.settings.iterations,
                 kept_iteration,

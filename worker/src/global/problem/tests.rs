@@ -190,6 +190,7 @@ fn the_candidate_is_the_best_checkpoint_by_the_ranking_key() {
     let key = |c: &Candidate| {
         let widest = crate::legibility::widest(c.outlines(), em.iter().copied());
         crate::cull::score_of(metric::hull_iou(c, &mask), crate::legibility::measure(c, &word), Some(widest))
+            - crate::cull::lean_cost(&c.report.leans)
     };
     assert!(key(&kept) >= key(&last) - 1e-6, "kept {} < last {}", key(&kept), key(&last));
     let same = kept.glyphs.iter().zip(&last.glyphs).all(|(a, b)| a.outline == b.outline);
