@@ -204,6 +204,12 @@ pub struct CandidateSummary {
     /// over the engine's free factor (2). Absent where the worker predates it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub widest: Option<f32>,
+    /// The largest slant, degrees, of a glyph's verticals or horizontals from the page's
+    /// axes (a turn leans both, a shear one). The score falls below `hull_iou` by its
+    /// excess over the engine's free lean (15°), in radians. Absent where the worker
+    /// predates it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lean: Option<f32>,
     /// The last total loss of the stage that produced it, when known.
     #[serde(default)]
     pub loss: Option<f32>,

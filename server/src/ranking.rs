@@ -35,6 +35,7 @@ mod tests {
             score,
             legibility: None,
             widest: None,
+            lean: None,
             loss: None,
             elapsed_ms: 0,
             pieces: None,

@@ -12,3 +12,8 @@ export const readOf = (s, sep = ' ') => (typeof s.legibility === 'number' ? `${s
 export const WIDEST_FREE = 2;
 export const stretchOf = (s, sep = ' ') =>
   typeof s.widest === 'number' && s.widest > WIDEST_FREE ? `${sep}stretched ${s.widest.toFixed(1)}×` : '';
+
+// A glyph leaning past the ranking's free lean (15°) costs its result score too.
+export const LEAN_FREE_DEG = 15;
+export const leanOf = (s, sep = ' ') =>
+  typeof s.lean === 'number' && s.lean > LEAN_FREE_DEG ? `${sep}leaning ${Math.round(s.lean)}°` : '';

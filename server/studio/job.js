@@ -7,7 +7,7 @@ import { ApiError } from './api.js';
 import { EventStreamParser, readEvents } from './events.js';
 import { Images } from './images.js';
 import { Results } from './results.js';
-import { cap, fmt, readOf, stretchOf } from './format.js';
+import { cap, fmt, leanOf, readOf, stretchOf } from './format.js';
 
 const STAGES = ['queued', 'global', 'culling', 'local', 'succeeded'];
 const TERMINAL = new Set(['succeeded', 'failed', 'cancelled']);
@@ -156,7 +156,7 @@ export class JobView {
     meta.className = 'meta';
     meta.innerHTML = '<span class="s"></span><span class="v"></span>';
     meta.querySelector('.s').textContent = `seed ${c.seed}`;
-    meta.querySelector('.v').textContent = `IoU ${fmt(c.hull_iou)}` + readOf(c) + stretchOf(c);
+    meta.querySelector('.v').textContent = `IoU ${fmt(c.hull_iou)}` + readOf(c) + stretchOf(c) + leanOf(c);
     li.append(img, meta);
     this.#cands.set(c.seed, li);
     // Keep the grid in seed order (they arrive in any order).

@@ -2,7 +2,7 @@
 // the "again" button.
 
 import { $, showError, clearErrors } from './dom.js';
-import { fmt, readOf, stretchOf } from './format.js';
+import { fmt, leanOf, readOf, stretchOf } from './format.js';
 
 const NOTE = {
   done: 'Ranked by score after local refinement.',
@@ -95,7 +95,7 @@ export class Results {
     if (!r) return;
     const big = $('big');
     $('big-caption').textContent =
-      `#${r.rank} of ${this.#list.length} · seed ${r.seed} · ${r.level} · score ${fmt(r.score)} · hull IoU ${fmt(r.hull_iou)}` + readOf(r, ' · ') + stretchOf(r, ' · ') +
+      `#${r.rank} of ${this.#list.length} · seed ${r.seed} · ${r.level} · score ${fmt(r.score)} · hull IoU ${fmt(r.hull_iou)}` + readOf(r, ' · ') + stretchOf(r, ' · ') + leanOf(r, ' · ') +
       (r.elapsed_ms ? ` · ${r.elapsed_ms < 1000 ? r.elapsed_ms + ' ms' : (r.elapsed_ms / 1000).toFixed(1) + ' s'}` : '');
     big.alt = `“${this.#job.word}”, result ${r.rank}`;
     if (big.dataset.for === r.links.svg && big.src) return;

@@ -164,10 +164,10 @@ fn the_pieces_a_candidate_used_show_in_the_job_view() {
     assert_eq!(plain.len(), 1, "the one-piece candidate says nothing of pieces: {v}");
 }
 
-/// The legibility a worker read (`summary.legibility`) and its most stretched glyph
-/// (`summary.widest`) are stored and shown with each candidate and result, so a client
-/// sees why a score falls below its hull IoU; a script no recognizer reads reports no
-/// legibility, and none is shown.
+/// The legibility a worker read (`summary.legibility`), its most stretched glyph
+/// (`summary.widest`) and its most leaning one (`summary.lean`) are stored and shown
+/// with each candidate and result, so a client sees why a score falls below its hull
+/// IoU; a script no recognizer reads reports no legibility, and none is shown.
 #[test]
 fn the_legibility_a_worker_read_shows_with_its_result() {
     let server = Server::start(ServerOpts::default());
@@ -181,6 +181,7 @@ fn the_legibility_a_worker_read_shows_with_its_result() {
         if k == 0 {
             summary["legibility"] = json!(0.7);
             summary["widest"] = json!(2.5);
+            summary["lean"] = json!(21.0);
         }
         complete_with(&server, &w, &t, summary);
     }
@@ -191,6 +192,8 @@ fn the_legibility_a_worker_read_shows_with_its_result() {
     assert!((results[1]["legibility"].as_f64().unwrap() - 0.7).abs() < 1e-6, "{v}");
     assert!(results[0]["widest"].is_null(), "{v}");
     assert!((results[1]["widest"].as_f64().unwrap() - 2.5).abs() < 1e-6, "{v}");
+    assert!(results[0]["lean"].is_null(), "{v}");
+    assert!((results[1]["lean"].as_f64().unwrap() - 21.0).abs() < 1e-6, "{v}");
     let stretched: Vec<&Value> =
         v["global_candidates"].as_array().unwrap().iter().filter(|c| !c["widest"].is_null()).collect();
     assert_eq!(stretched.len(), 1, "one candidate carries its glyphs' stretch: {v}");

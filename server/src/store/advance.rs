@@ -172,7 +172,7 @@ async fn queue_local(tx: &mut Tx<'_>, job: &str, user: &str, n: u32) -> sqlx::Re
 /// One `result` event per ranked result, best first.
 async fn push_results(tx: &mut Tx<'_>, job: &str, level: TaskKind, top: u32) -> sqlx::Result<()> {
     let rows = sqlx::query(concat!(
-        "SELECT seed, hull_iou, score, legibility, widest, loss, elapsed_ms, pieces FROM tasks WHERE job_id = $1 AND kind = $2 \
+        "SELECT seed, hull_iou, score, legibility, widest, lean, loss, elapsed_ms, pieces FROM tasks WHERE job_id = $1 AND kind = $2 \
          AND state = 'done' ORDER BY ",
         rank_order!(),
         " LIMIT $3"
@@ -189,6 +189,7 @@ async fn push_results(tx: &mut Tx<'_>, job: &str, level: TaskKind, top: u32) -> 
             score: r.get::<f64, _>("score") as f32,
             legibility: r.get::<Option<f64>, _>("legibility").map(|l| l as f32),
             widest: r.get::<Option<f64>, _>("widest").map(|w| w as f32),
+            lean: r.get::<Option<f64>, _>("lean").map(|l| l as f32),
             loss: r.get::<Option<f64>, _>("loss").map(|l| l as f32),
             elapsed_ms: r.get::<Option<i64>, _>("elapsed_ms").unwrap_or(0).max(0) as u64,
             pieces: super::job_views::pieces_of(r.get("pieces")),

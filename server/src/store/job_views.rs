@@ -52,7 +52,8 @@ macro_rules! task_cols {
     () => {
         "t.kind AS t_kind, t.seed AS t_seed, t.state AS t_state, t.progress_iter AS t_iter, \
          t.progress_total AS t_total, t.hull_iou AS t_hull, t.score AS t_score, t.loss AS t_loss, \
-         t.elapsed_ms AS t_elapsed, t.pieces AS t_pieces, t.legibility AS t_legibility, t.widest AS t_widest"
+         t.elapsed_ms AS t_elapsed, t.pieces AS t_pieces, t.legibility AS t_legibility, t.widest AS t_widest, \
+         t.lean AS t_lean"
     };
 }
 
@@ -65,6 +66,7 @@ fn summary_of(r: &AnyRow) -> Option<CandidateSummary> {
         score: score? as f32,
         legibility: r.get::<Option<f64>, _>("t_legibility").map(|l| l as f32),
         widest: r.get::<Option<f64>, _>("t_widest").map(|w| w as f32),
+        lean: r.get::<Option<f64>, _>("t_lean").map(|l| l as f32),
         loss: r.get::<Option<f64>, _>("t_loss").map(|l| l as f32),
         elapsed_ms: r.get::<Option<i64>, _>("t_elapsed").unwrap_or(0).max(0) as u64,
         pieces: pieces_of(r.get("t_pieces")),

@@ -44,7 +44,7 @@ impl Store {
         let row = sqlx::query(
             "UPDATE tasks SET state = 'done', result = $3, hull_iou = $4, score = $5, loss = $6, elapsed_ms = $7, \
              completions = completions + 1, lease_deadline = NULL, error = NULL, updated_at = $8, pieces = $9, \
-             legibility = $10, widest = $11 \
+             legibility = $10, widest = $11, lean = $12 \
              WHERE id = $1 AND lease_id = $2 AND state = 'leased' RETURNING job_id, kind",
         )
         .bind(task)
@@ -58,6 +58,7 @@ impl Store {
         .bind(s.pieces.map(|p| serde_json::to_string(&p).unwrap_or_default()))
         .bind(s.legibility.map(|l| l as f64))
         .bind(s.widest.map(|w| w as f64))
+        .bind(s.lean.map(|l| l as f64))
         .fetch_optional(&mut *tx)
         .await?;
         let Some(row) = row else {

@@ -135,6 +135,7 @@ pub fn execute(
         score: candidate.report.score,
         legibility: candidate.report.legibility,
         widest: candidate.report.widest,
+        lean: candidate.report.most_lean(),
         loss: candidate.report.losses.last().map(|l| l.total),
         elapsed_ms: t.elapsed().as_millis() as u64,
         pieces: candidate.report.pieces.map(|p| PiecesSummary {
