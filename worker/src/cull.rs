@@ -49,9 +49,10 @@ pub const CROSSING: f32 = 4.0;
 /// The ranking key of a measured candidate: its concave-hull IoU with the
 /// mask, less its legibility's shortfall below [`LEGIBLE`] where legibility
 /// was measured (the paper culls by IoU alone, which trades the word away),
-/// less its most leaning glyph's excess ([`lean_cost`]), less its flaws where the local level checked them (see [`flawed`]; the
-/// global level's touching neighbours and small crossings are the local
-/// level's to undo, so they do not cost a global candidate its refinement).
+/// less its most leaning glyph's excess ([`lean_cost`]), less its flaws where
+/// the local level checked them (see [`flawed`]; the global level's touching
+/// neighbours and small crossings are the local level's to undo, so they do
+/// not cost a global candidate its refinement).
 pub fn score(c: &Candidate) -> f32 {
     let base = score_of(c.report.hull_iou, c.report.legibility, c.report.widest) - lean_cost(&c.report.leans);
     match &c.report.local {

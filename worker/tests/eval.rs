@@ -66,6 +66,14 @@ fn quick_eval_keeps_its_floors() {
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("| **all** | baseline |") && md.contains("| Korean | 고양이 |"), "{md}");
+    // Every table renders: its separator row has as many cells as its header.
+    let lines: Vec<&str> = md.lines().collect();
+    let cells = |l: &str| l.trim().trim_matches('|').split('|').count();
+    for (i, l) in lines.iter().enumerate().skip(1) {
+        if l.starts_with("|---") {
+            assert_eq!(cells(l), cells(lines[i - 1]), "table at line {i}: {} under {}", l, lines[i - 1]);
+        }
+    }
 
     let all = &r["summary"]["all"];
     let f = |stage: &str, metric: &str| num(all, &[stage, metric]);

@@ -160,7 +160,7 @@ pub fn markdown(results: &[EntryResult], s: &EvalSettings, command: &str, reader
         md,
         "| language | word | concept | font | result | hull IoU | pixel IoU | PP-OCR | tesseract | tesseract ×5 | feature dist |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         for (kind, sc) in [("baseline", &r.baseline), ("global", &r.global), ("final", &r.refined)] {
             let _ = writeln!(
