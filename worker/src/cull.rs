@@ -94,6 +94,44 @@ pub fn flawed(base: f32, crossings: Intersections, min_gap: Option<f32>) -> f32 
     base - CROSSING * crossings.total() as f32 - if touching { TOUCHING } else { 0.0 }
 }
 
+/// The state with the highest key, ties to the later one, where each state's
+/// key is at most its `bound` and costly to find (a recognizer's read): the
+/// states are keyed from the highest bound down and the keying stops where
+/// no bound left can beat the best key found. The same pick as keying them
+/// all. `states` are `(bound, order, state)`; `key` gives the key and what
+/// else it measured, which comes back with the pick.
+///
+/// ```
+/// use mst::cull::best_within_bounds;
+/// let mut keyed = 0;
+/// let states = vec![(0.70, 1, 'a'), (0.80, 2, 'b'), (0.75, 3, 'c')];
+/// let best = best_within_bounds(states, |&s| {
+///     keyed += 1;
+///     let key = match s { 'a' => 0.70, 'b' => 0.78, _ => 0.60 };
+///     (key, ())
+/// });
+/// // 'b' keys 0.78, above every other bound: 'c' and 'a' are not keyed.
+/// assert_eq!((best.map(|(s, key, _)| (s, key)), keyed), (Some(('b', 0.78)), 1));
+/// ```
+pub fn best_within_bounds<T, E>(
+    mut states: Vec<(f32, u32, T)>,
+    mut key: impl FnMut(&T) -> (f32, E),
+) -> Option<(T, f32, E)> {
+    states.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.cmp(&a.1)));
+    let mut best: Option<(u32, T, f32, E)> = None;
+    for (bound, order, state) in states {
+        // Sorted: neither this state nor any after it can rank above the best.
+        if best.as_ref().is_some_and(|(o, _, k, _)| bound < *k || (bound == *k && order < *o)) {
+            break;
+        }
+        let (k, extra) = key(&state);
+        if best.as_ref().is_none_or(|(o, _, bk, _)| k > *bk || (k == *bk && order > *o)) {
+            best = Some((order, state, k, extra));
+        }
+    }
+    best.map(|(_, state, k, extra)| (state, k, extra))
+}
+
 /// Indices of `candidates` ranked by their score, best first (ties by the
 /// lower seed, as the store orders them).
 pub fn rank(candidates: &[Candidate]) -> Vec<usize> {
@@ -108,6 +146,38 @@ pub fn rank(candidates: &[Candidate]) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Keyed from the highest bound down, the pick is the one of keying every
+    /// state (highest key, ties to the later), for fewer keys.
+    #[test]
+    fn keying_by_bounds_picks_what_keying_all_picks() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut keyed, mut all) = (0, 0);
+        for _ in 0..2000 {
+            let n = rng.random_range(1..8u32);
+            // Coarse values, so bounds and keys tie often.
+            let states: Vec<(f32, u32, f32)> = (0..n)
+                .map(|i| {
+                    let bound = rng.random_range(0..6) as f32 / 4.0;
+                    let key = bound - rng.random_range(0..3) as f32 / 4.0;
+                    (bound, i, key)
+                })
+                .collect();
+            let exhaustive = states
+                .iter()
+                .max_by(|a, b| a.2.total_cmp(&b.2).then(a.1.cmp(&b.1)))
+                .map(|&(_, order, key)| (order, key));
+            all += states.len();
+            let ordered: Vec<(f32, u32, (u32, f32))> = states.iter().map(|&(b, o, k)| (b, o, (o, k))).collect();
+            let picked = best_within_bounds(ordered, |&(_, k)| {
+                keyed += 1;
+                (k, ())
+            });
+            assert_eq!(picked.map(|(s, k, _)| (s.0, k)), exhaustive, "{states:?}");
+        }
+        assert!(keyed * 2 < all, "{keyed} keyed of {all}");
+    }
 
     fn scored(seed: u64, hull_iou: f32, legibility: Option<f32>) -> Candidate {
         let mut c = Candidate { seed, canvas: 64, glyphs: vec![], report: Default::default() };

@@ -35,40 +35,66 @@ pub fn hull_mask(c: &Candidate) -> Vec<u8> {
 /// over the outlines that lie in it (each outline goes to the piece holding
 /// most of its samples, or the nearest piece when it lies in none).
 pub fn hull_mask_in<'a>(outlines: impl Iterator<Item = &'a Outline>, mask: &Mask) -> Vec<u8> {
-    let pieces = mask.pieces();
-    if pieces.len() <= 1 {
-        return hull_mask_of(outlines, mask.size);
+    HullTarget::new(mask).hull_mask(outlines)
+}
+
+/// A mask with its pieces found once, for scoring many hulls against it (the
+/// placement's search, a run's checkpoints): finding the pieces costs about
+/// as much as a hull.
+pub struct HullTarget<'m> {
+    mask: &'m Mask,
+    pieces: Vec<Mask>,
+}
+
+impl<'m> HullTarget<'m> {
+    pub fn new(mask: &'m Mask) -> HullTarget<'m> {
+        let pieces = mask.pieces();
+        // One piece is the mask itself: no need to hold a copy.
+        HullTarget { mask, pieces: if pieces.len() > 1 { pieces } else { Vec::new() } }
     }
-    let spacing = HULL_SPACING * mask.size as f32;
-    let mut groups: Vec<Vec<&Outline>> = vec![Vec::new(); pieces.len()];
-    for o in outlines {
-        let mut inside = vec![0u32; pieces.len()];
-        for p in o.contours.iter().flat_map(|ct| ct.sample_spaced(spacing)) {
-            if p.x >= 0.0 && p.y >= 0.0 {
-                for (k, piece) in pieces.iter().enumerate() {
-                    inside[k] += piece.get(p.x as u32, p.y as u32) as u32;
+
+    /// [`hull_mask_in`] against this target.
+    pub fn hull_mask<'a>(&self, outlines: impl Iterator<Item = &'a Outline>) -> Vec<u8> {
+        let (mask, pieces) = (self.mask, &self.pieces);
+        if pieces.is_empty() {
+            return hull_mask_of(outlines, mask.size);
+        }
+        let spacing = HULL_SPACING * mask.size as f32;
+        let mut groups: Vec<Vec<&Outline>> = vec![Vec::new(); pieces.len()];
+        for o in outlines {
+            let mut inside = vec![0u32; pieces.len()];
+            for p in o.contours.iter().flat_map(|ct| ct.sample_spaced(spacing)) {
+                if p.x >= 0.0 && p.y >= 0.0 {
+                    for (k, piece) in pieces.iter().enumerate() {
+                        inside[k] += piece.get(p.x as u32, p.y as u32) as u32;
+                    }
                 }
             }
+            let centre = o.bbox().center();
+            let nearest = |a: &usize, b: &usize| {
+                let d = |k: usize| pieces[k].frame.centre.distance_squared(centre);
+                d(*b).total_cmp(&d(*a))
+            };
+            let k = if inside.iter().any(|&n| n > 0) {
+                (0..pieces.len()).max_by_key(|&k| (inside[k], std::cmp::Reverse(k))).unwrap_or(0)
+            } else {
+                (0..pieces.len()).max_by(nearest).unwrap_or(0)
+            };
+            groups[k].push(o);
         }
-        let centre = o.bbox().center();
-        let nearest = |a: &usize, b: &usize| {
-            let d = |k: usize| pieces[k].frame.centre.distance_squared(centre);
-            d(*b).total_cmp(&d(*a))
-        };
-        let k = if inside.iter().any(|&n| n > 0) {
-            (0..pieces.len()).max_by_key(|&k| (inside[k], std::cmp::Reverse(k))).unwrap_or(0)
-        } else {
-            (0..pieces.len()).max_by(nearest).unwrap_or(0)
-        };
-        groups[k].push(o);
-    }
-    let mut out = vec![0u8; (mask.size * mask.size) as usize];
-    for g in groups.into_iter().filter(|g| !g.is_empty()) {
-        for (o, h) in out.iter_mut().zip(hull_mask_of(g.into_iter(), mask.size)) {
-            *o |= h;
+        let mut out = vec![0u8; (mask.size * mask.size) as usize];
+        for g in groups.into_iter().filter(|g| !g.is_empty()) {
+            for (o, h) in out.iter_mut().zip(hull_mask_of(g.into_iter(), mask.size)) {
+                *o |= h;
+            }
         }
+        out
     }
-    out
+
+    /// [`hull_iou_of`] against this target.
+    pub fn iou<'a>(&self, outlines: impl Iterator<Item = &'a Outline>) -> f32 {
+        binary_iou(&self.hull_mask(outlines), &self.mask.data)
+    }
 }
 
 /// The filled concave hull of `outlines` on a `size`×`size` canvas.
@@ -112,7 +138,7 @@ pub fn hull_iou(c: &Candidate, mask: &Mask) -> f32 {
 
 /// [`hull_iou`] of bare outlines drawn on the mask's canvas.
 pub fn hull_iou_of<'a>(outlines: impl Iterator<Item = &'a Outline>, mask: &Mask) -> f32 {
-    binary_iou(&hull_mask_in(outlines, mask), &mask.data)
+    HullTarget::new(mask).iou(outlines)
 }
 
 fn binary_iou(a: &[u8], b: &[u8]) -> f32 {

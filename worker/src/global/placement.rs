@@ -74,7 +74,8 @@ impl WordMove {
 /// canvas (grown by `slack`); returns the IoU before and after.
 pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: PlacementLimits) -> (f32, f32) {
     let bbox = ink_box(outlines);
-    let start = metric::hull_iou_of(outlines.iter(), mask);
+    let target = metric::HullTarget::new(mask);
+    let start = target.iou(outlines.iter());
     let budget = limits.evaluations.unwrap_or(0);
     if bbox.is_empty() || budget == 0 {
         return (start, start);
@@ -94,7 +95,7 @@ pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: 
         for (to, from) in moved.iter_mut().zip(outlines.iter()) {
             *to = from.map(|p| m.apply(centre, p));
         }
-        metric::hull_iou_of(moved.iter(), mask)
+        target.iou(moved.iter())
     };
     let (mut best, mut best_iou) = (WordMove::NONE, start);
     let (mut step_scale, mut step_shift) = (0.04f32, 0.02 * side);

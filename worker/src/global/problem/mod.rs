@@ -52,6 +52,8 @@ struct GlyphState {
 pub struct Problem<'a> {
     settings: GlobalSettings,
     mask: &'a Mask,
+    /// The mask's pieces, for the checkpoints' hull IoU.
+    hull_target: metric::HullTarget<'a>,
     seed: u64,
     /// The reading direction of each run of glyphs (one run, the whole word,
     /// unless the mask is in several pieces or the word over lines: then one
@@ -86,8 +88,8 @@ pub struct Problem<'a> {
     rtl: bool,
     /// The font's glyphs, for the checkpoints' proportions.
     em: Vec<Outline>,
-    /// The best checkpoint so far by the ranking key.
-    best: Option<Checkpoint>,
+    /// The checkpoints, read by [`Problem::pick_checkpoint`] at the end.
+    checkpoints: Vec<Checkpoint>,
     gentle_start: bool,
     /// The tone term, where it has a weight.
     tone: Option<loss::Tone>,
@@ -95,12 +97,15 @@ pub struct Problem<'a> {
     piece_plan: Option<PiecePlan>,
 }
 
-/// A state of the run kept for [`Problem::finish`]: its iteration, ranking
-/// key and parameters.
+/// A state of the run kept for [`Problem::finish`]: its iteration, its
+/// ranking key read perfectly (`bound`: the key less the legibility term) and
+/// its parameters. The recognizer reads it only if that bound could still win.
 struct Checkpoint {
     iteration: u32,
-    score: f32,
-    legibility: Option<f32>,
+    bound: f32,
+    hull_iou: f32,
+    widest: f32,
+    lean_cost: f32,
     params: Vec<f32>,
 }
 
@@ -241,34 +246,44 @@ impl<'a> Problem<'a> {
             text: word.word.clone(),
             rtl: word.rtl,
             em: word.glyphs.iter().map(|g| g.outline.clone()).collect(),
-            best: None,
+            checkpoints: Vec::new(),
+            hull_target: metric::HullTarget::new(mask),
             gentle_start,
             tone,
             piece_plan: plan,
         }
     }
 
-    /// Keeps the current outlines if they rank above every earlier checkpoint
-    /// (ties to the later one). The ranking key is the cull's, so a run whose
-    /// last steps trade the word's legibility for shape ends where it still
-    /// read (see [`GlobalSettings::check_every`]).
+    /// Keeps the current state with the parts of its ranking key that need
+    /// no reading; [`Problem::pick_checkpoint`] reads them at the end.
     fn checkpoint(&mut self, iteration: u32) {
         let t = Instant::now();
-        let hull_iou = metric::hull_iou_of(self.outlines.iter(), self.mask);
+        let hull_iou = self.hull_target.iou(self.outlines.iter());
         let widest = crate::legibility::widest(&self.outlines, &self.em);
         let lean_cost = crate::cull::lean_cost(&self.turns().1);
-        // The key is at most its value read perfectly: below the best so far,
-        // no reading can lift it, so the recognizer is not run.
         let bound = crate::cull::score_of(hull_iou, None, Some(widest)) - lean_cost;
-        if self.best.as_ref().is_none_or(|b| bound >= b.score) {
+        let params = self.deform.params.clone();
+        self.checkpoints.push(Checkpoint { iteration, bound, hull_iou, widest, lean_cost, params });
+        self.timings.cull_ms += t.elapsed().as_secs_f64() * 1e3;
+    }
+
+    /// The checkpoint with the best ranking key (ties to the later one), and
+    /// its legibility: the cull's key, so a run whose last steps trade the
+    /// word's legibility for shape ends where it still read (see
+    /// [`GlobalSettings::check_every`]). Read from the highest bound down
+    /// ([`crate::cull::best_within_bounds`]): one or two reads, not six.
+    fn pick_checkpoint(&mut self) -> Option<(Checkpoint, Option<f32>)> {
+        let t = Instant::now();
+        let states = std::mem::take(&mut self.checkpoints).into_iter().map(|c| (c.bound, c.iteration, c)).collect();
+        let best = crate::cull::best_within_bounds(states, |c| {
+            self.deform.params.clone_from(&c.params);
+            self.forward();
             let glyphs: Vec<&Outline> = self.outlines.iter().collect();
             let legibility = crate::legibility::measure_glyphs(&glyphs, &self.text, self.rtl);
-            let score = crate::cull::score_of(hull_iou, legibility, Some(widest)) - lean_cost;
-            if self.best.as_ref().is_none_or(|b| score >= b.score) {
-                self.best = Some(Checkpoint { iteration, score, legibility, params: self.deform.params.clone() });
-            }
-        }
+            (crate::cull::score_of(c.hull_iou, legibility, Some(c.widest)) - c.lean_cost, legibility)
+        });
         self.timings.cull_ms += t.elapsed().as_secs_f64() * 1e3;
+        best.map(|(c, _, legibility)| (c, legibility))
     }
 
     /// Each glyph's turn from upright and lean at the current parameters,
@@ -678,9 +693,9 @@ impl<'a> Problem<'a> {
         let mut read = None;
         if self.settings.check_every > 0 {
             self.checkpoint(kept_iteration);
-            if let Some(best) = self.best.take() {
+            if let Some((best, legibility)) = self.pick_checkpoint() {
                 kept_iteration = best.iteration;
-                read = Some(best.legibility);
+                read = Some(legibility);
                 self.deform.params = best.params;
                 self.forward();
             }
