@@ -22,7 +22,20 @@ pub const SETUP_SCRIPT: &str = "deploy/models.sh";
 
 /// `$MST_MODELS`, or `./models`.
 pub fn models_dir() -> PathBuf {
-    std::env::var_os("MST_MODELS").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("models"))
+    std::env::var_os("MST_MODELS").map(PathBuf::from).unwrap_or_else(default_models_dir)
+}
+
+#[cfg(not(test))]
+fn default_models_dir() -> PathBuf {
+    PathBuf::from("models")
+}
+
+/// The unit tests run in `worker/`, where `./models` is not: they use the
+/// repository's, so the ranking's reader and the OCR term run in them as they
+/// do in `mst`.
+#[cfg(test)]
+fn default_models_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"))
 }
 
 /// Why a model cannot be used.

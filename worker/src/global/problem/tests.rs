@@ -193,6 +193,9 @@ fn the_candidate_is_the_best_checkpoint_by_the_ranking_key() {
             - crate::cull::lean_cost(&c.report.leans)
     };
     assert!(key(&kept) >= key(&last) - 1e-6, "kept {} < last {}", key(&kept), key(&last));
+    if crate::testing::models().is_some() {
+        assert!(kept.report.legibility.is_some(), "with the models installed the key reads the word");
+    }
     let same = kept.glyphs.iter().zip(&last.glyphs).all(|(a, b)| a.outline == b.outline);
     assert_eq!(same, at == 200, "the last iterate's outlines exactly when it was kept");
 }
