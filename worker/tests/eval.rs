@@ -79,7 +79,7 @@ fn quick_eval_keeps_its_floors() {
     let f = |stage: &str, metric: &str| num(all, &[stage, metric]);
     println!("summary: {all:#}");
     // The floors of README.md's "Evaluation" section.
-    // Measured 0.690 with the placement on the hull (0.679 before it; 0.685 before the hull-guided reach, 0.691 before the tone term on
+    // Measured 0.696 with the placement after refining (0.691 before it), 0.690 with the placement on the hull (0.679 before it; 0.685 before the hull-guided reach, 0.691 before the tone term on
     // Korean and Arabic, 0.705 before the cell term, both of which trade hull for legible glyphs).
     assert!(f("refined", "hull_iou") >= 0.67, "final hull IoU {}", f("refined", "hull_iou"));
     assert!(f("refined", "hull_iou") >= f("baseline", "hull_iou") + 0.25, "shaping moves toward the object");
@@ -87,10 +87,10 @@ fn quick_eval_keeps_its_floors() {
     // The local level brings in the silhouette's parts: its gain over the same candidate
     // before refining, averaged over the entries (measured +0.013 with the hull-guided
     // reach at these 150 iterations, +0.004 before; +0.012 with the placement on the hull,
-    // +0.009 before it).
+    // +0.009 before it; +0.019 with the placement after refining, +0.011 before it).
     let entries = r["entries"].as_array().unwrap();
     let gain = entries.iter().map(|e| num(e, &["arrangement", "local_gain"])).sum::<f64>() / entries.len() as f64;
-    assert!(gain >= 0.006, "local gain {gain:+.3}");
+    assert!(gain >= 0.012, "local gain {gain:+.3}");
     // Ranking by legibility: PP-OCR reads the final SHARK, 鲨鱼 and うさぎ (measured 3 of 3).
     assert!(f("refined", "ppocr_exact") >= 0.66, "PP-OCR reads the final words: {}", f("refined", "ppocr_exact"));
     assert!(f("refined", "ppocr_char_accuracy") >= 0.9, "PP-OCR char accuracy {}", f("refined", "ppocr_char_accuracy"));

@@ -218,6 +218,12 @@ pub struct LocalSettings {
     /// less its flaws, `cull::flawed`: crossing-free first, then neighbours
     /// apart (0: the last iterate, unchecked).
     pub check_every: u32,
+    /// Hull evaluations of a placement of the refined word as one, moved and
+    /// scaled onto the mask's hull as the global level places its candidates
+    /// (`global::place_on_hull`; 0: none). The refinement reaches into the
+    /// parts and changes where the word fits best, and Korean, which the
+    /// global level does not place, is placed here, after its refinement.
+    pub place_evaluations: usize,
     /// The renderer this process runs on (see `GlobalSettings::backend`).
     #[serde(skip)]
     pub backend: Backend,
@@ -251,6 +257,7 @@ impl Default for LocalSettings {
             exclude: 2,
             record_every: 5,
             check_every: 100,
+            place_evaluations: 60,
             backend: Backend::Cpu,
         }
     }

@@ -436,7 +436,20 @@ impl Problem {
         }
         // As at the global level: nothing is left past the canvas's edge.
         let side = self.mask.size as f32;
-        crate::geom::onto_canvas(&mut self.outlines, side, crate::global::CANVAS_SLACK_PX * side / 256.0);
+        let slack = crate::global::CANVAS_SLACK_PX * side / 256.0;
+        crate::geom::onto_canvas(&mut self.outlines, side, slack);
+        if self.s.place_evaluations > 0 {
+            let limits =
+                crate::global::PlacementLimits { evaluations: Some(self.s.place_evaluations), ..Default::default() };
+            crate::global::place_on_hull(&mut self.outlines, &self.mask, slack, limits);
+            // A smaller word has narrower gaps: the kept state's are measured again.
+            let inv = 1.0 / self.k;
+            let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();
+            let min_gap = crate::spacing::min_gap(&canvas, self.source.canvas);
+            if let Some(k) = self.checkpoints.iter_mut().rev().find(|k| k.iteration == kept) {
+                k.min_gap = min_gap;
+            }
+        }
         let hull_after = metric::hull_iou_of(self.outlines.iter(), &self.mask);
         let mut empty = vec![Vec::new(); self.outlines.len()];
         for (e, o) in empty.iter_mut().zip(&self.outlines) {

@@ -381,3 +381,27 @@ fn hull_guided_fill_leaves_the_gap_between_glyphs() {
     assert!(closed_plain > 1.0, "the paper's fill grows both glyphs into the gap: {plain}");
     assert!(closed_guided < 0.6 * closed_plain, "hull-guided {guided}, paper's {plain}");
 }
+
+/// Refined, the word is placed on the mask's hull as one: two squares beside
+/// a mask that lies lower and to the right move onto it, and the kept
+/// state's gap is the one measured after the move.
+#[test]
+fn the_refined_word_is_placed_on_the_hull() {
+    let glyphs = vec![
+        PlacedGlyph { text: "a".into(), outline: Outline::square(6.0, 10.0, 20.0) },
+        PlacedGlyph { text: "b".into(), outline: Outline::square(30.0, 10.0, 20.0) },
+    ];
+    let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
+    let mask = mask_of(|x, y| (14..62).contains(&x) && (22..46).contains(&y));
+    let run = |place_evaluations| {
+        let s = LocalSettings { iterations: 20, ocr: false, place_evaluations, ..quick() };
+        refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap()
+    };
+    let (unplaced, placed) = (run(0), run(LocalSettings::default().place_evaluations));
+    let hull = |r: &Candidate| r.report.local.as_ref().unwrap().hull_iou_after;
+    assert!(hull(&placed) > hull(&unplaced) + 0.1, "{} -> {}", hull(&unplaced), hull(&placed));
+    let rep = placed.report.local.as_ref().unwrap();
+    let kept = rep.checkpoints.iter().rev().find(|k| k.iteration == rep.kept_iteration).unwrap();
+    let outlines: Vec<Outline> = placed.outlines().cloned().collect();
+    assert_eq!(kept.min_gap, crate::spacing::min_gap(&outlines, placed.canvas));
+}
