@@ -36,7 +36,8 @@ fn refinement_separates_crossing_glyphs() {
     assert!(before.glyph_crossings > 0, "the test starts with crossing glyphs");
     // Collision and ARAP alone: the OCR term (on wherever $MST_MODELS finds
     // the models) would read two squares as letters.
-    let s = LocalSettings { ocr: false, ..quick() };
+    // Unplaced: the placement after refining scales the word as one.
+    let s = LocalSettings { ocr: false, place_evaluations: 0, ..quick() };
     let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
     let rep = r.report.local.as_ref().unwrap();
     assert_eq!(rep.intersections_before, before);
@@ -241,7 +242,8 @@ fn ocr_term_runs_and_pulls_back_towards_the_reference() {
 #[test]
 fn the_kept_checkpoint_ranks_highest() {
     let (c, mask) = overlapping_pair();
-    let s = LocalSettings { check_every: 30, ..quick() };
+    // Unplaced, so the result is the kept state itself (placed, it is that state moved).
+    let s = LocalSettings { check_every: 30, place_evaluations: 0, ..quick() };
     let r = refine(&word(), &mask, &c, &s, 0, &mut |_| ControlFlow::Continue(())).unwrap();
     let rep = r.report.local.as_ref().unwrap();
     let its: Vec<u32> = rep.checkpoints.iter().map(|c| c.iteration).collect();
