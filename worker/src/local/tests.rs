@@ -8,12 +8,19 @@ use crate::text::{FontRequest, shape_word};
 /// Two 24-pixel squares overlapping by 3 pixels, on a 64-pixel canvas, and
 /// a mask a little larger than both.
 fn overlapping_pair() -> (Candidate, Mask) {
-    let glyphs = vec![
-        PlacedGlyph { text: "a".into(), outline: Outline::square(8.0, 20.0, 24.0) },
-        PlacedGlyph { text: "b".into(), outline: Outline::square(29.0, 21.3, 24.0) },
-    ];
-    let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
+    let c = square_pair([(8.0, 20.0), (29.0, 21.3)], 24.0);
     (c, mask_of(|x, y| (4..60).contains(&x) && (16..48).contains(&y)))
+}
+
+/// Glyphs "a" and "b" as squares of side `side` at the given corners, on a
+/// 64-pixel canvas.
+fn square_pair(corners: [(f32, f32); 2], side: f32) -> Candidate {
+    let glyphs = ["a", "b"]
+        .iter()
+        .zip(corners)
+        .map(|(t, (x, y))| PlacedGlyph { text: (*t).into(), outline: Outline::square(x, y, side) })
+        .collect();
+    Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() }
 }
 
 /// A 64² mask of the pixels where `inside` holds, loaded as a user's PNG is.
@@ -350,11 +357,7 @@ fn the_tone_term_holds_a_glyph_pulled_into_a_part() {
 /// grow into it (fill alone: no ARAP or collision to hold them).
 #[test]
 fn hull_guided_fill_leaves_the_gap_between_glyphs() {
-    let glyphs = vec![
-        PlacedGlyph { text: "a".into(), outline: Outline::square(8.0, 20.0, 22.0) },
-        PlacedGlyph { text: "b".into(), outline: Outline::square(36.0, 20.0, 22.0) },
-    ];
-    let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
+    let c = square_pair([(8.0, 20.0), (36.0, 20.0)], 22.0);
     let mask = mask_of(|x, y| (2..62).contains(&x) && (12..52).contains(&y));
     let gap = |hull_guided: bool| {
         let s = LocalSettings {
@@ -389,11 +392,7 @@ fn hull_guided_fill_leaves_the_gap_between_glyphs() {
 /// state's gap is the one measured after the move.
 #[test]
 fn the_refined_word_is_placed_on_the_hull() {
-    let glyphs = vec![
-        PlacedGlyph { text: "a".into(), outline: Outline::square(6.0, 10.0, 20.0) },
-        PlacedGlyph { text: "b".into(), outline: Outline::square(30.0, 10.0, 20.0) },
-    ];
-    let c = Candidate { seed: 0, canvas: 64, glyphs, report: CandidateReport::default() };
+    let c = square_pair([(6.0, 10.0), (30.0, 10.0)], 20.0);
     let mask = mask_of(|x, y| (14..62).contains(&x) && (22..46).contains(&y));
     let run = |place_evaluations| {
         let s = LocalSettings { iterations: 20, ocr: false, place_evaluations, ..quick() };
