@@ -11,6 +11,7 @@ use crate::candidate::Candidate;
 use crate::geom::Outline;
 use crate::mask::Mask;
 use geo::{ConcaveHull, Coord, MultiPoint, Point, concave_hull::ConcaveHullOptions};
+use std::borrow::Cow;
 use tiny_skia::{FillRule, PathBuilder, Transform};
 
 /// Spacing of the outline samples the hull is built on, as a share of the
@@ -42,20 +43,33 @@ pub fn hull_mask_in<'a>(outlines: impl Iterator<Item = &'a Outline>, mask: &Mask
 /// placement's search, a run's checkpoints): finding the pieces costs about
 /// as much as a hull.
 pub struct HullTarget<'m> {
-    mask: &'m Mask,
+    mask: Cow<'m, Mask>,
     pieces: Vec<Mask>,
 }
 
 impl<'m> HullTarget<'m> {
     pub fn new(mask: &'m Mask) -> HullTarget<'m> {
+        HullTarget::of(Cow::Borrowed(mask))
+    }
+
+    /// A target that owns its mask (a refinement's, at its own resolution).
+    pub fn owned(mask: Mask) -> HullTarget<'static> {
+        HullTarget::of(Cow::Owned(mask))
+    }
+
+    fn of(mask: Cow<'m, Mask>) -> HullTarget<'m> {
         let pieces = mask.pieces();
         // One piece is the mask itself: no need to hold a copy.
         HullTarget { mask, pieces: if pieces.len() > 1 { pieces } else { Vec::new() } }
     }
 
+    pub fn mask(&self) -> &Mask {
+        &self.mask
+    }
+
     /// [`hull_mask_in`] against this target.
     pub fn hull_mask<'a>(&self, outlines: impl Iterator<Item = &'a Outline>) -> Vec<u8> {
-        let (mask, pieces) = (self.mask, &self.pieces);
+        let (mask, pieces) = (self.mask(), &self.pieces);
         if pieces.is_empty() {
             return hull_mask_of(outlines, mask.size);
         }

@@ -38,7 +38,8 @@ pub struct Problem {
     /// Local pixels per canvas pixel.
     k: f32,
     source: Candidate,
-    mask: Mask,
+    /// The mask at the refinement's resolution, its pieces found once.
+    target: metric::HullTarget<'static>,
     points: ControlPoints,
     outlines: Vec<Outline>,
     guidance: Box<dyn Guidance>,
@@ -176,7 +177,8 @@ impl Problem {
         let x: Vec<f32> = points.params.iter().flat_map(|p| [p.x, p.y]).collect();
         let seg_grads: Vec<Vec<SegmentGrad>> =
             outlines.iter().map(|o| vec![[Vec2::ZERO; 4]; o.segment_count()]).collect();
-        let hull_before = metric::hull_iou_of(outlines.iter(), &mask);
+        let target = metric::HullTarget::owned(mask);
+        let hull_before = target.iou(outlines.iter());
         let before = intersections::count(&c.glyphs.iter().map(|g| g.outline.clone()).collect::<Vec<_>>());
         let np = points.params.len();
         let ns = samples.len();
@@ -189,7 +191,7 @@ impl Problem {
             ocr_note: String::new(),
             k,
             source: c.clone(),
-            mask,
+            target,
             adam: Adam::new(x.len()),
             lr: vec![s.learning_rate; x.len()],
             groups: (0..n).map(|g| points.glyph_params(g)).map(|r| 2 * r.start..2 * r.end).collect(),
@@ -256,9 +258,9 @@ impl Problem {
         }
         let t0 = Instant::now();
         if self.hull_guided && it.is_multiple_of(self.s.hull_every.max(1)) {
-            let hull = metric::hull_mask_in(self.outlines.iter(), &self.mask);
+            let hull = self.target.hull_mask(self.outlines.iter());
             // Inside the word's hull the mask counts as covered, for the fill and the reach.
-            let covered = hull.iter().zip(&self.mask.data).map(|(&h, &m)| h & m).collect();
+            let covered = hull.iter().zip(&self.target.mask().data).map(|(&h, &m)| h & m).collect();
             self.guidance.count_as_covered(Some(covered));
         }
         for g in &mut self.seg_grads {
@@ -398,7 +400,7 @@ impl Problem {
     /// start where every later state reads worse or fits no better.
     fn checkpoint(&mut self, iteration: u32) {
         let t = Instant::now();
-        let hull_iou = metric::hull_iou_of(self.outlines.iter(), &self.mask);
+        let hull_iou = self.target.iou(self.outlines.iter());
         let inv = 1.0 / self.k;
         let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();
         let intersections = intersections::count(&canvas);
@@ -435,13 +437,13 @@ impl Problem {
             }
         }
         // As at the global level: nothing is left past the canvas's edge.
-        let side = self.mask.size as f32;
+        let side = self.target.mask().size as f32;
         let slack = crate::global::CANVAS_SLACK_PX * side / 256.0;
         crate::geom::onto_canvas(&mut self.outlines, side, slack);
         if self.s.place_evaluations > 0 {
             let limits =
                 crate::global::PlacementLimits { evaluations: Some(self.s.place_evaluations), ..Default::default() };
-            crate::global::place_on_hull(&mut self.outlines, &self.mask, slack, limits);
+            crate::global::place_on_hull(&mut self.outlines, self.target.mask(), slack, limits);
             // A smaller word has narrower gaps: the kept state's are measured again.
             let inv = 1.0 / self.k;
             let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();
@@ -450,13 +452,13 @@ impl Problem {
                 k.min_gap = min_gap;
             }
         }
-        let hull_after = metric::hull_iou_of(self.outlines.iter(), &self.mask);
+        let hull_after = self.target.iou(self.outlines.iter());
         let mut empty = vec![Vec::new(); self.outlines.len()];
         for (e, o) in empty.iter_mut().zip(&self.outlines) {
             e.resize(o.segment_count(), [Vec2::ZERO; 4]);
         }
         self.guidance.evaluate(&self.outlines, &mut empty);
-        let pixel_iou = self.guidance.coverage().map(|x| metric::pixel_iou(x, &self.mask.data)).unwrap_or(0.0);
+        let pixel_iou = self.guidance.coverage().map(|x| metric::pixel_iou(x, &self.target.mask().data)).unwrap_or(0.0);
         let inv = 1.0 / self.k;
         let glyphs: Vec<PlacedGlyph> = self
             .source
@@ -495,7 +497,7 @@ impl Problem {
             weights: self.weights,
             hull_guided: self.hull_guided,
             iterations: self.s.iterations,
-            resolution: self.mask.size,
+            resolution: self.target.mask().size,
             hull_iou_before: self.hull_before,
             hull_iou_after: hull_after,
             intersections_before: self.before,
