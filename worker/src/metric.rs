@@ -8,7 +8,7 @@
 //! bridge the gap between them, which no glyph fills.
 
 use crate::candidate::Candidate;
-use crate::geom::Outline;
+use crate::geom::{Outline, Vec2};
 use crate::mask::Mask;
 use geo::{ConcaveHull, Coord, MultiPoint, Point, concave_hull::ConcaveHullOptions};
 use std::borrow::Cow;
@@ -109,38 +109,70 @@ impl<'m> HullTarget<'m> {
     pub fn iou<'a>(&self, outlines: impl Iterator<Item = &'a Outline>) -> f32 {
         binary_iou(&self.hull_mask(outlines), &self.mask.data)
     }
+
+    /// The hull polygon of `outlines` where this target is one piece; none
+    /// on a mask in pieces, whose hulls depend on where each glyph lies.
+    pub fn polygon<'a>(&self, outlines: impl Iterator<Item = &'a Outline>) -> Option<HullPolygon> {
+        self.pieces.is_empty().then(|| HullPolygon::of(outlines, self.mask.size))
+    }
+
+    /// The IoU of `hull` moved by `shift` with this target's mask: [`HullTarget::iou`]
+    /// of the outlines it was built from, moved by `shift`.
+    pub fn polygon_iou(&self, hull: &HullPolygon, shift: Vec2) -> f32 {
+        binary_iou(&hull.fill(shift, self.mask.size), &self.mask.data)
+    }
 }
 
 /// The filled concave hull of `outlines` on a `size`×`size` canvas.
 pub fn hull_mask_of<'a>(outlines: impl Iterator<Item = &'a Outline>, size: u32) -> Vec<u8> {
-    let spacing = HULL_SPACING * size as f32;
-    let pts: Vec<Point<f64>> = outlines
-        .flat_map(|o| o.contours.iter().flat_map(|ct| ct.sample_spaced(spacing)))
-        .map(|p| Point(Coord { x: p.x as f64, y: p.y as f64 }))
-        .collect();
-    let mut out = vec![0u8; (size * size) as usize];
-    if pts.len() < 3 {
-        return out;
-    }
-    let hull = MultiPoint(pts).concave_hull_with_options(ConcaveHullOptions {
-        concavity: CONCAVITY,
-        length_threshold: MIN_EDGE * size as f64,
-    });
-    let mut pb = PathBuilder::new();
-    for (i, p) in hull.exterior().points().enumerate() {
-        if i == 0 {
-            pb.move_to(p.x() as f32, p.y() as f32);
-        } else {
-            pb.line_to(p.x() as f32, p.y() as f32);
+    HullPolygon::of(outlines, size).fill(Vec2::ZERO, size)
+}
+
+/// The concave hull of some outlines as a polygon, before it is filled.
+/// Moving the outlines moves their hull (the samples are spaced along each
+/// contour from its start, whatever its position), so a search over a word's
+/// position builds the hull once per scale and fills it shifted.
+#[derive(Clone, Debug, Default)]
+pub struct HullPolygon(Vec<Vec2>);
+
+impl HullPolygon {
+    /// The hull of `outlines` as the metric builds it on a `size`² canvas
+    /// (empty under three samples).
+    pub fn of<'a>(outlines: impl Iterator<Item = &'a Outline>, size: u32) -> HullPolygon {
+        let spacing = HULL_SPACING * size as f32;
+        let pts: Vec<Point<f64>> = outlines
+            .flat_map(|o| o.contours.iter().flat_map(|ct| ct.sample_spaced(spacing)))
+            .map(|p| Point(Coord { x: p.x as f64, y: p.y as f64 }))
+            .collect();
+        if pts.len() < 3 {
+            return HullPolygon::default();
         }
+        let hull = MultiPoint(pts).concave_hull_with_options(ConcaveHullOptions {
+            concavity: CONCAVITY,
+            length_threshold: MIN_EDGE * size as f64,
+        });
+        HullPolygon(hull.exterior().points().map(|p| Vec2::new(p.x() as f32, p.y() as f32)).collect())
     }
-    pb.close();
-    let (Some(path), Some(mut m)) = (pb.finish(), tiny_skia::Mask::new(size, size)) else { return out };
-    m.fill_path(&path, FillRule::Winding, false, Transform::identity());
-    for (o, &v) in out.iter_mut().zip(m.data()) {
-        *o = (v > 127) as u8;
+
+    /// The polygon moved by `shift`, filled (0/1) on a `size`² canvas.
+    pub fn fill(&self, shift: Vec2, size: u32) -> Vec<u8> {
+        let mut out = vec![0u8; (size * size) as usize];
+        let mut pb = PathBuilder::new();
+        for (i, p) in self.0.iter().map(|&p| p + shift).enumerate() {
+            if i == 0 {
+                pb.move_to(p.x, p.y);
+            } else {
+                pb.line_to(p.x, p.y);
+            }
+        }
+        pb.close();
+        let (Some(path), Some(mut m)) = (pb.finish(), tiny_skia::Mask::new(size, size)) else { return out };
+        m.fill_path(&path, FillRule::Winding, false, Transform::identity());
+        for (o, &v) in out.iter_mut().zip(m.data()) {
+            *o = (v > 127) as u8;
+        }
+        out
     }
-    out
 }
 
 /// IoU of the candidate's filled concave hull (per piece, see [`hull_mask_in`])
@@ -201,6 +233,30 @@ mod tests {
             );
             let (a, b) = (hull_iou(&c, &mask), hull_iou(&split, &mask));
             assert!((a - b).abs() < 0.02, "seed {seed}: hull IoU {a} before splitting, {b} after");
+        }
+    }
+
+    /// The placement fills a hull shifted instead of building the shifted
+    /// word's: the two must agree but for pixels on the edge.
+    #[test]
+    fn a_shifted_hull_is_the_hull_of_the_shifted_word() {
+        let word = crate::text::shape_word("SHARK", None, &crate::text::FontRequest::Default).unwrap();
+        let mask = Mask::builtin("shark", 256).unwrap();
+        let s = GlobalSettings { iterations: 40, ..GlobalSettings::default() };
+        let c = global::run(&word, &mask, &s, 1, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
+        let outlines: Vec<Outline> = c.outlines().cloned().collect();
+        let hull = HullPolygon::of(outlines.iter(), 256);
+        let target = HullTarget::new(&mask);
+        for shift in [Vec2::new(7.3, -4.6), Vec2::new(-21.0, 12.5), Vec2::new(0.4, 0.0)] {
+            let moved: Vec<Outline> = outlines.iter().map(|o| o.map(|p| p + shift)).collect();
+            let rebuilt = hull_mask_of(moved.iter(), 256);
+            let filled = hull.fill(shift, 256);
+            let differ = rebuilt.iter().zip(&filled).filter(|(a, b)| a != b).count();
+            let area = rebuilt.iter().filter(|&&v| v == 1).count();
+            assert!(area > 5000 && differ * 200 < area, "shift {shift}: {differ} of {area} pixels differ");
+            let (a, b) =
+                (target.iou(moved.iter()), target.polygon_iou(&target.polygon(outlines.iter()).unwrap(), shift));
+            assert!((a - b).abs() < 0.005, "shift {shift}: IoU {a} rebuilt, {b} shifted");
         }
     }
 }

@@ -7,8 +7,7 @@
 //! word's hull meets the mask best.
 
 use crate::geom::{Outline, Rect, Vec2, ink_box};
-use crate::mask::Mask;
-use crate::metric;
+use crate::metric::{HullPolygon, HullTarget};
 use crate::text::Script;
 use serde::{Deserialize, Serialize};
 
@@ -70,11 +69,11 @@ impl WordMove {
 }
 
 /// Moves and scales `outlines` as one, in place, to the placement whose
-/// concave hull has the highest IoU with `mask`, keeping the ink on the
-/// canvas (grown by `slack`); returns the IoU before and after.
-pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: PlacementLimits) -> (f32, f32) {
+/// concave hull has the highest IoU with the target's mask, keeping the ink
+/// on the canvas (grown by `slack`); returns the IoU before and after.
+pub fn place_on_hull(outlines: &mut [Outline], target: &HullTarget, slack: f32, limits: PlacementLimits) -> (f32, f32) {
     let bbox = ink_box(outlines);
-    let target = metric::HullTarget::new(mask);
+    let mask = target.mask();
     let start = target.iou(outlines.iter());
     let budget = limits.evaluations.unwrap_or(0);
     if bbox.is_empty() || budget == 0 {
@@ -90,12 +89,26 @@ pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: 
             && mean.abs() <= limits.scale
             && (m.log_sx - m.log_sy).abs() <= limits.aspect
     };
+    // Most tries only shift the word: its hull is built once per scale and
+    // filled shifted (on a one-piece mask; see `metric::HullPolygon`).
+    let mut hulls: Vec<(WordMove, HullPolygon)> = Vec::new();
     let mut moved = outlines.to_vec();
     let mut score = |m: &WordMove| {
+        let same_scale = |(at, _): &&(WordMove, HullPolygon)| at.log_sx == m.log_sx && at.log_sy == m.log_sy;
+        if let Some((at, hull)) = hulls.iter().find(same_scale) {
+            return target.polygon_iou(hull, m.shift - at.shift);
+        }
         for (to, from) in moved.iter_mut().zip(outlines.iter()) {
             *to = from.map(|p| m.apply(centre, p));
         }
-        target.iou(moved.iter())
+        match target.polygon(moved.iter()) {
+            Some(hull) => {
+                let iou = target.polygon_iou(&hull, Vec2::ZERO);
+                hulls.push((*m, hull));
+                iou
+            }
+            None => target.iou(moved.iter()),
+        }
     };
     let (mut best, mut best_iou) = (WordMove::NONE, start);
     let (mut step_scale, mut step_shift) = (0.04f32, 0.02 * side);
@@ -141,17 +154,20 @@ pub fn place_on_hull(outlines: &mut [Outline], mask: &Mask, slack: f32, limits: 
             step_shift *= 0.5;
         }
     }
-    if best != WordMove::NONE {
-        for o in outlines.iter_mut() {
-            *o = o.map(|p| best.apply(centre, p));
-        }
+    if best == WordMove::NONE {
+        return (start, start);
     }
-    (start, best_iou)
+    for o in outlines.iter_mut() {
+        *o = o.map(|p| best.apply(centre, p));
+    }
+    // A shifted hull and the hull of the shifted word differ by rounding.
+    (start, target.iou(outlines.iter()))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mask::Mask;
 
     #[test]
     fn a_word_beside_its_silhouette_moves_onto_it_as_one() {
@@ -159,9 +175,9 @@ mod tests {
         let mut word = vec![Outline::square(20.0, 20.0, 50.0), Outline::square(80.0, 20.0, 50.0)];
         let before = word.clone();
         let limits = PlacementLimits { scale: 0.3, aspect: 0.0, evaluations: Some(200) };
-        let (start, end) = place_on_hull(&mut word, &mask, 0.5, limits);
+        let (start, end) = place_on_hull(&mut word, &HullTarget::new(&mask), 0.5, limits);
         assert!(end > start + 0.05, "hull IoU {start} -> {end}");
-        assert!((metric::hull_iou_of(word.iter(), &mask) - end).abs() < 1e-6);
+        assert!((crate::metric::hull_iou_of(word.iter(), &mask) - end).abs() < 1e-6);
         // One similarity for the word: the squares keep their sizes' ratio and their gap's.
         let ratio = word[0].area() / before[0].area();
         assert!((word[1].area() / before[1].area() - ratio).abs() < 1e-3 * ratio);
@@ -177,7 +193,7 @@ mod tests {
         let mask = Mask::builtin("shark", 256).unwrap();
         let mut word = vec![Outline::square(10.0, 100.0, 110.0), Outline::square(130.0, 100.0, 110.0)];
         let limits = PlacementLimits { scale: 0.5, aspect: 0.2, evaluations: Some(300) };
-        place_on_hull(&mut word, &mask, 0.5, limits);
+        place_on_hull(&mut word, &HullTarget::new(&mask), 0.5, limits);
         let b = ink_box(&word);
         assert!(b.min.cmpge(Vec2::splat(-0.5)).all() && b.max.cmple(Vec2::splat(256.5)).all(), "{b:?}");
     }
@@ -193,7 +209,7 @@ mod tests {
             let s = crate::global::GlobalSettings { iterations: 60, placement, ..Default::default() };
             let c = crate::global::run(&word, &mask, &s, 1, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
             let mut outlines: Vec<Outline> = c.outlines().cloned().collect();
-            let (a, b) = place_on_hull(&mut outlines, &mask, 0.5, search);
+            let (a, b) = place_on_hull(&mut outlines, &HullTarget::new(&mask), 0.5, search);
             b - a
         };
         let (placed, unplaced) =
@@ -209,7 +225,7 @@ mod tests {
         let before = word.clone();
         let (a, b) = place_on_hull(
             &mut word,
-            &mask,
+            &HullTarget::new(&mask),
             0.5,
             PlacementLimits { evaluations: Some(0), ..PlacementLimits::default() },
         );

@@ -443,7 +443,7 @@ impl Problem {
         if self.s.place_evaluations > 0 {
             let limits =
                 crate::global::PlacementLimits { evaluations: Some(self.s.place_evaluations), ..Default::default() };
-            crate::global::place_on_hull(&mut self.outlines, self.target.mask(), slack, limits);
+            crate::global::place_on_hull(&mut self.outlines, &self.target, slack, limits);
             // A smaller word has narrower gaps: the kept state's are measured again.
             let inv = 1.0 / self.k;
             let canvas: Vec<Outline> = self.outlines.iter().map(|o| o.map(|p| p * inv)).collect();

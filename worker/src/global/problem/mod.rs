@@ -710,11 +710,12 @@ impl<'a> Problem<'a> {
         let limits = self.settings.placement;
         match &self.piece_plan {
             None => {
-                super::place_on_hull(&mut self.outlines, self.mask, slack, limits);
+                super::place_on_hull(&mut self.outlines, &self.hull_target, slack, limits);
             }
             Some(plan) => {
                 for (piece, run) in &plan.runs {
-                    super::place_on_hull(&mut self.outlines[run.clone()], piece, slack, limits);
+                    let target = metric::HullTarget::new(piece);
+                    super::place_on_hull(&mut self.outlines[run.clone()], &target, slack, limits);
                 }
             }
         }
