@@ -21,7 +21,7 @@ pub use layout::{
 };
 pub use lines::{LINES_MARGIN, MAX_LINES, line_breaks, min_per_line};
 pub use pieces::{MIN_SHARE_OF_A_GLYPH, PiecePlan, plan};
-pub use placement::{PlacementLimits, place_on_hull, placement_evaluations};
+pub use placement::{PlacementLimits, place_on_hull, placement_aspect, placement_evaluations};
 pub use problem::Problem;
 
 use crate::candidate::{Candidate, Progress};
@@ -125,6 +125,7 @@ impl GlobalSettings {
         s.weights.upright = Some(s.weights.upright.unwrap_or(upright));
         s.weights.upright_free_deg = Some(s.weights.upright_free_deg.unwrap_or(upright_free_deg));
         s.placement.evaluations = Some(s.placement.evaluations.unwrap_or_else(|| placement_evaluations(script)));
+        s.placement.aspect = Some(s.placement.aspect.unwrap_or_else(|| placement_aspect(script)));
         if self.starts_gently(script, seed) {
             s.layout.max_stretch = s.layout.max_stretch.min(s.gentle_stretch.max(1.0));
             s.weights.aspect = s.weights.aspect.max(s.gentle_aspect);
@@ -248,6 +249,21 @@ mod tests {
             (Some(7.0), Some(5.0), Some(1.0), Some(0.0)),
             "what a caller sets is kept"
         );
+    }
+
+    #[test]
+    fn per_script_placement_applies_unless_set() {
+        let place = |s: &GlobalSettings, script| {
+            let p = s.for_candidate(script, 3).placement;
+            (p.evaluations, p.aspect)
+        };
+        let s = GlobalSettings::default();
+        assert_eq!(place(&s, Script::Arabic), (Some(80), Some(0.3)));
+        assert_eq!(place(&s, Script::Latin), (Some(60), Some(0.0)));
+        assert_eq!(place(&s, Script::Korean), (Some(0), Some(0.0)));
+        let mut set = GlobalSettings::default();
+        set.placement.aspect = Some(0.0);
+        assert_eq!(place(&set, Script::Arabic), (Some(80), Some(0.0)), "what a caller sets is kept");
     }
 
     /// 낙타 on the camel: at the other scripts' upright weight the syllables

@@ -18,8 +18,9 @@ pub struct PlacementLimits {
     /// Largest change of the word's scale, either way (ln).
     pub scale: f32,
     /// Largest change of its width against its height (ln); 0 keeps the
-    /// proportions.
-    pub aspect: f32,
+    /// proportions. None takes the script's default in a global run
+    /// ([`placement_aspect`]); [`place_on_hull`] itself reads it as 0.
+    pub aspect: Option<f32>,
     /// Most hull evaluations. None takes the script's default in a global
     /// run ([`placement_evaluations`], see `GlobalSettings::for_candidate`);
     /// [`place_on_hull`] itself reads it as none.
@@ -28,12 +29,13 @@ pub struct PlacementLimits {
 
 impl Default for PlacementLimits {
     fn default() -> Self {
-        PlacementLimits { scale: 0.2, aspect: 0.0, evaluations: None }
+        PlacementLimits { scale: 0.2, aspect: None, evaluations: None }
     }
 }
 
 /// How many hull evaluations the placement takes by script: 60 (where the
-/// search has converged on the suite), none for Korean. Refined from a placed
+/// search has converged on the suite), 80 for Arabic, which is stretched as
+/// well ([`placement_aspect`]), none for Korean. Refined from a placed
 /// word, 5 of 12 Korean words (suite and held out) read less by tesseract,
 /// none more (five sizes 0.61 -> 0.47), and as much less with the scale held
 /// (moves only), for 0.01 hull at most; the other scripts read as before or
@@ -41,7 +43,22 @@ impl Default for PlacementLimits {
 pub fn placement_evaluations(script: Script) -> usize {
     match script {
         Script::Korean => 0,
+        Script::Arabic => 80,
         _ => 60,
+    }
+}
+
+/// How far the placement may stretch the word, as one, by script (ln of
+/// its width against its height): 0.3 for Arabic, none elsewhere. An Arabic
+/// word is one joined run that the fill barely bends (its starts are
+/// gentle), so its hull is the word's box; stretched whole, its letters
+/// keep their joins and tesseract read as much as before (see
+/// `docs/method.md`, "Placement on the hull"). Latin, Chinese and Japanese
+/// stretched read less (PP-OCR exact 0.94 -> 0.89 over all scripts).
+pub fn placement_aspect(script: Script) -> f32 {
+    match script {
+        Script::Arabic => 0.3,
+        _ => 0.0,
     }
 }
 
@@ -76,6 +93,7 @@ pub fn place_on_hull(outlines: &mut [Outline], target: &HullTarget, slack: f32, 
     let mask = target.mask();
     let start = target.iou(outlines.iter());
     let budget = limits.evaluations.unwrap_or(0);
+    let aspect = limits.aspect.unwrap_or(0.0);
     if bbox.is_empty() || budget == 0 {
         return (start, start);
     }
@@ -87,7 +105,7 @@ pub fn place_on_hull(outlines: &mut [Outline], target: &HullTarget, slack: f32, 
         r.min.cmpge(Vec2::splat(-slack)).all()
             && r.max.cmple(Vec2::splat(side + slack)).all()
             && mean.abs() <= limits.scale
-            && (m.log_sx - m.log_sy).abs() <= limits.aspect
+            && (m.log_sx - m.log_sy).abs() <= aspect
     };
     // Most tries only shift the word: its hull is built once per scale and
     // filled shifted (on a one-piece mask; see `metric::HullPolygon`).
@@ -123,7 +141,7 @@ pub fn place_on_hull(outlines: &mut [Outline], target: &HullTarget, slack: f32, 
             WordMove { log_sx: best.log_sx + step_scale, log_sy: best.log_sy + step_scale, ..best },
             WordMove { log_sx: best.log_sx - step_scale, log_sy: best.log_sy - step_scale, ..best },
         ];
-        if limits.aspect > 0.0 {
+        if aspect > 0.0 {
             tries.push(WordMove {
                 log_sx: best.log_sx + 0.5 * step_scale,
                 log_sy: best.log_sy - 0.5 * step_scale,
@@ -174,7 +192,7 @@ mod tests {
         let mask = Mask::builtin("bird", 256).unwrap();
         let mut word = vec![Outline::square(20.0, 20.0, 50.0), Outline::square(80.0, 20.0, 50.0)];
         let before = word.clone();
-        let limits = PlacementLimits { scale: 0.3, aspect: 0.0, evaluations: Some(200) };
+        let limits = PlacementLimits { scale: 0.3, aspect: Some(0.0), evaluations: Some(200) };
         let (start, end) = place_on_hull(&mut word, &HullTarget::new(&mask), 0.5, limits);
         assert!(end > start + 0.05, "hull IoU {start} -> {end}");
         assert!((crate::metric::hull_iou_of(word.iter(), &mask) - end).abs() < 1e-6);
@@ -186,13 +204,39 @@ mod tests {
         assert!((gap - 10.0 * ratio.sqrt()).abs() < 1e-2, "{gap}");
     }
 
+    /// A wide word on a tall ellipse: allowed, the search stretches it
+    /// upright as one, within its bound, and fits better than held.
+    #[test]
+    fn a_stretch_stays_within_its_bound() {
+        let mask = crate::testing::mask_where(256, 256, 256, |x, y| {
+            let (dx, dy) = ((x as f32 - 128.0) / 60.0, (y as f32 - 128.0) / 110.0);
+            dx * dx + dy * dy < 1.0
+        });
+        let word = vec![Outline::square(60.0, 100.0, 60.0), Outline::square(130.0, 100.0, 60.0)];
+        let aspect_of = |w: &[Outline]| {
+            let size = ink_box(w).size();
+            (size.x / size.y).ln()
+        };
+        let place = |aspect| {
+            let mut w = word.clone();
+            let limits = PlacementLimits { scale: 0.3, aspect: Some(aspect), evaluations: Some(200) };
+            let (_, end) = place_on_hull(&mut w, &HullTarget::new(&mask), 0.5, limits);
+            (w, end)
+        };
+        let ((held, held_iou), (stretched, stretched_iou)) = (place(0.0), place(0.3));
+        assert!((aspect_of(&held) - aspect_of(&word)).abs() < 1e-3);
+        let change = aspect_of(&stretched) - aspect_of(&word);
+        assert!((-0.3 - 1e-3..-0.05).contains(&change), "narrower for its height: {change}");
+        assert!(stretched_iou > held_iou, "{held_iou} held, {stretched_iou} stretched");
+    }
+
     #[test]
     fn the_ink_stays_on_the_canvas() {
         // A silhouette wider than the word's room on the canvas: the word grows towards
         // the edges and stops at them.
         let mask = Mask::builtin("shark", 256).unwrap();
         let mut word = vec![Outline::square(10.0, 100.0, 110.0), Outline::square(130.0, 100.0, 110.0)];
-        let limits = PlacementLimits { scale: 0.5, aspect: 0.2, evaluations: Some(300) };
+        let limits = PlacementLimits { scale: 0.5, aspect: Some(0.2), evaluations: Some(300) };
         place_on_hull(&mut word, &HullTarget::new(&mask), 0.5, limits);
         let b = ink_box(&word);
         assert!(b.min.cmpge(Vec2::splat(-0.5)).all() && b.max.cmple(Vec2::splat(256.5)).all(), "{b:?}");
