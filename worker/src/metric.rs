@@ -245,8 +245,8 @@ mod tests {
         let s = GlobalSettings { iterations: 40, ..GlobalSettings::default() };
         let c = global::run(&word, &mask, &s, 1, &mut |_| std::ops::ControlFlow::Continue(())).unwrap();
         let outlines: Vec<Outline> = c.outlines().cloned().collect();
-        let hull = HullPolygon::of(outlines.iter(), 256);
         let target = HullTarget::new(&mask);
+        let hull = target.polygon(outlines.iter()).expect("the shark is one piece");
         for shift in [Vec2::new(7.3, -4.6), Vec2::new(-21.0, 12.5), Vec2::new(0.4, 0.0)] {
             let moved: Vec<Outline> = outlines.iter().map(|o| o.map(|p| p + shift)).collect();
             let rebuilt = hull_mask_of(moved.iter(), 256);
@@ -254,8 +254,7 @@ mod tests {
             let differ = rebuilt.iter().zip(&filled).filter(|(a, b)| a != b).count();
             let area = rebuilt.iter().filter(|&&v| v == 1).count();
             assert!(area > 5000 && differ * 200 < area, "shift {shift}: {differ} of {area} pixels differ");
-            let (a, b) =
-                (target.iou(moved.iter()), target.polygon_iou(&target.polygon(outlines.iter()).unwrap(), shift));
+            let (a, b) = (target.iou(moved.iter()), target.polygon_iou(&hull, shift));
             assert!((a - b).abs() < 0.005, "shift {shift}: IoU {a} rebuilt, {b} shifted");
         }
     }
